@@ -1,0 +1,25 @@
+// sphstream: a thin layer of subcommands over the libraries.
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+
+#include "apps/sphstream/commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "sphstream: out-of-core streaming volume renderer for SPH particle data "
+      "(Fraedrich, Auer and Westermann 2010)"};
+  app.require_subcommand(1);
+  sphstream::app::add_render_command(app);
+  sphstream::app::add_generate_command(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "sphstream: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

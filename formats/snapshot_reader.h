@@ -1,0 +1,53 @@
+// SnapshotReader: one interface over every input format, streaming by particle range so that
+// preprocess can read inputs many times larger than memory.
+//
+// open_snapshot() sniffs the format of the first file (HDF5 signature, GADGET binary record
+// markers in either endianness, the sphstream raw magic) and takes all given files as the parts of
+// one multi-file snapshot (NumFilesPerSnapshot / NumPart_Total), in the order given.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "formats/particle_batch.h"
+
+namespace sphstream::formats {
+
+struct ReadOptions {
+  int particle_type = 0;  // GADGET PartType; 0 = gas
+  // Extra named fields to read besides positions, h, mass and density (which are always read
+  // when present). Empty: none. "*": every per-particle scalar or (N,3) dataset of the type.
+  std::vector<std::string> fields;
+};
+
+struct SnapshotInfo {
+  std::vector<std::string> files;
+  std::string format;           // "gadget-hdf5", "swift-hdf5", "gadget1", "gadget2", "raw"
+  std::string hsml_convention;  // e.g. "GADGET SmoothingLength is the support radius H; h = H/2"
+  std::uint64_t count = 0;      // particles of the selected type over all files
+  double box_size = 0.0;        // 0 if not periodic / unknown
+  double time = 0.0;
+  double redshift = 0.0;
+  std::vector<std::string> available_fields;  // names read() can return in ParticleBatch::fields
+};
+
+class SnapshotReader {
+ public:
+  virtual ~SnapshotReader() = default;
+  virtual const SnapshotInfo& info() const = 0;
+  // Particles [first, first + n) of the selected type across all files, validated: throws
+  // InputError naming file, field and first bad index for NaN/Inf positions, h <= 0, m <= 0,
+  // rho <= 0 or a non-finite value.
+  virtual ParticleBatch read(std::uint64_t first, std::uint64_t n) = 0;
+};
+
+std::unique_ptr<SnapshotReader> open_snapshot(const std::vector<std::string>& paths,
+                                              const ReadOptions& options = {});
+
+// Convenience: the whole snapshot in memory.
+ParticleBatch read_snapshot(const std::vector<std::string>& paths, const ReadOptions& options = {},
+                            SnapshotInfo* info = nullptr);
+
+}  // namespace sphstream::formats

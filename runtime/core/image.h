@@ -1,0 +1,34 @@
+// Image: float32 pixels, row 0 at the top, row-major, channels interleaved. Renderers return the
+// mode's scalar image: 1 channel of column density (input units: mass / length²) for `column`,
+// 4 channels RGBA for dvr/iso/mixed (premultiplied colour, A = 1 − transmittance).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace sphstream::runtime {
+
+struct Image {
+  int width = 0, height = 0, channels = 1;
+  std::vector<float> pixels;
+
+  Image() = default;
+  Image(int w, int h, int c) : width(w), height(h), channels(c), pixels(std::size_t(w) * h * c) {}
+  float& at(int col, int row, int c = 0) {
+    return pixels[(std::size_t(row) * width + col) * channels + c];
+  }
+  float at(int col, int row, int c = 0) const {
+    return pixels[(std::size_t(row) * width + col) * channels + c];
+  }
+};
+
+// NumPy .npy, float32, shape (H, W) for one channel or (H, W, C). Written to a temporary name and
+// renamed, so a failed write leaves nothing at `path`.
+void write_npy(const std::string& path, const Image& image);
+Image read_npy(const std::string& path);  // the inverse, for tests and tools
+
+// PNG for people: a 1-channel image is mapped through log10 over [max·1e-4, max] (or
+// [lo, hi] when given) and the viridis colormap; RGBA is composited over black.
+void write_png(const std::string& path, const Image& image, double lo = 0.0, double hi = 0.0);
+
+}  // namespace sphstream::runtime

@@ -1,0 +1,122 @@
+// .npy and PNG output for runtime::Image.
+#include <png.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+
+#include "formats/atomic_file.h"
+#include "runtime/core/colormap.h"
+#include "runtime/core/image.h"
+
+namespace sphstream::runtime {
+
+void write_npy(const std::string& path, const Image& image) {
+  formats::AtomicFile file(path);
+  {
+    std::ofstream out(file.temp_path(), std::ios::binary);
+    if (!out) throw std::runtime_error(path + ": cannot open for writing");
+    std::string shape = std::to_string(image.height) + ", " + std::to_string(image.width);
+    if (image.channels > 1) shape += ", " + std::to_string(image.channels);
+    std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + shape + "), }";
+    // Magic (6) + version (2) + header length (2) + header, padded with spaces to a multiple of
+    // 64 and terminated by '\n' (NPY format 1.0).
+    const std::size_t total = 10 + header.size() + 1;
+    header.append((64 - total % 64) % 64, ' ');
+    header.push_back('\n');
+    const unsigned short len = static_cast<unsigned short>(header.size());
+    out.write("\x93NUMPY\x01\x00", 8);
+    const char len_bytes[2] = {char(len & 0xff), char(len >> 8)};
+    out.write(len_bytes, 2);
+    out.write(header.data(), header.size());
+    out.write(reinterpret_cast<const char*>(image.pixels.data()),
+              std::streamsize(image.pixels.size() * sizeof(float)));
+    if (!out) throw std::runtime_error(path + ": write failed");
+  }
+  file.commit();
+}
+
+Image read_npy(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open");
+  char magic[10];
+  in.read(magic, 10);
+  if (!in || std::memcmp(magic, "\x93NUMPY", 6) != 0) throw std::runtime_error(path + ": not .npy");
+  const std::size_t len = (unsigned char)magic[8] | ((unsigned char)magic[9] << 8);
+  std::string header(len, '\0');
+  in.read(header.data(), std::streamsize(len));
+  if (header.find("'<f4'") == std::string::npos)
+    throw std::runtime_error(path + ": only float32 .npy is supported");
+  const auto open = header.find('('), close = header.find(')');
+  int dims[3] = {0, 0, 1}, nd = 0;
+  std::string shape = header.substr(open + 1, close - open - 1);
+  for (std::size_t pos = 0; pos < shape.size() && nd < 3;) {
+    while (pos < shape.size() && !std::isdigit((unsigned char)shape[pos])) ++pos;
+    if (pos >= shape.size()) break;
+    dims[nd++] = std::stoi(shape.substr(pos));
+    while (pos < shape.size() && std::isdigit((unsigned char)shape[pos])) ++pos;
+  }
+  Image image(dims[1], dims[0], nd == 3 ? dims[2] : 1);
+  in.read(reinterpret_cast<char*>(image.pixels.data()),
+          std::streamsize(image.pixels.size() * sizeof(float)));
+  if (!in) throw std::runtime_error(path + ": truncated");
+  return image;
+}
+
+namespace {
+
+void write_rgb_png(const std::string& path, int w, int h, const std::vector<unsigned char>& rgb) {
+  formats::AtomicFile file(path);
+  {
+    FILE* fp = std::fopen(file.temp_path().c_str(), "wb");
+    if (!fp) throw std::runtime_error(path + ": cannot open for writing");
+    png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+    png_infop info = png_create_info_struct(png);
+    if (setjmp(png_jmpbuf(png))) {
+      png_destroy_write_struct(&png, &info);
+      std::fclose(fp);
+      throw std::runtime_error(path + ": PNG encoding failed");
+    }
+    png_init_io(png, fp);
+    png_set_IHDR(png, info, w, h, 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+                 PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    png_write_info(png, info);
+    for (int row = 0; row < h; ++row)
+      png_write_row(png, const_cast<unsigned char*>(rgb.data() + std::size_t(row) * w * 3));
+    png_write_end(png, nullptr);
+    png_destroy_write_struct(&png, &info);
+    if (std::fclose(fp) != 0) throw std::runtime_error(path + ": write failed");
+  }
+  file.commit();
+}
+
+unsigned char to_byte(double v) { return (unsigned char)std::lround(std::clamp(v, 0.0, 1.0) * 255); }
+
+}  // namespace
+
+void write_png(const std::string& path, const Image& image, double lo, double hi) {
+  const int w = image.width, h = image.height;
+  std::vector<unsigned char> rgb(std::size_t(w) * h * 3);
+  if (image.channels == 1) {
+    if (!(hi > 0.0)) hi = *std::max_element(image.pixels.begin(), image.pixels.end());
+    if (!(hi > 0.0)) hi = 1.0;
+    if (!(lo > 0.0) || lo >= hi) lo = hi * 1e-4;
+    const double llo = std::log10(lo), lhi = std::log10(hi);
+    for (std::size_t p = 0; p < std::size_t(w) * h; ++p) {
+      const double v = image.pixels[p];
+      const double t = v > 0 ? (std::log10(v) - llo) / (lhi - llo) : 0.0;
+      const auto c = viridis(std::clamp(t, 0.0, 1.0));
+      for (int k = 0; k < 3; ++k) rgb[p * 3 + k] = v > 0 ? to_byte(c[k]) : 0;
+    }
+  } else {
+    for (std::size_t p = 0; p < std::size_t(w) * h; ++p)
+      for (int k = 0; k < 3; ++k) rgb[p * 3 + k] = to_byte(image.pixels[p * image.channels + k]);
+  }
+  write_rgb_png(path, w, h, rgb);
+}
+
+}  // namespace sphstream::runtime

@@ -1,0 +1,43 @@
+// Line integrals of the kernels, for column density.
+//
+// With w(q) the dimensionless profile of kernel.h (support q < 2), a ray passing at distance R
+// from a particle of smoothing length h sees
+//     F(R, h) = ∫ W(√(R² + s²), h) ds = f(R/h) / h²,        f(b) = ∫ w(√(b² + t²)) dt,
+// and the part of it up to a ray coordinate s (s = 0 at the closest approach):
+//     F(R, h; s) = g(R/h, s/h) / h²,                         g(b, u) = ∫_{−∞}^{u} w(√(b²+t²)) dt.
+// The tables are built once per kernel by adaptive Gauss–Legendre quadrature in double. `full`
+// and `partial` evaluate them with cubic interpolation (error < 1e-9 of f(0)); the float samples
+// are what the GL renderer uploads and interpolates linearly.
+#pragma once
+
+#include <vector>
+
+#include "runtime/core/kernel.h"
+
+namespace sphstream::runtime {
+
+class LineIntegralTable {
+ public:
+  // Built on first use, thread-safe.
+  static const LineIntegralTable& get(KernelType kernel);
+
+  double full(double b) const;              // f(b); 0 for b >= 2
+  double partial(double b, double u) const; // g(b, u); 0 for u <= −2, f(b) for u >= 2
+
+  // GPU layout. full_samples: f(b_i), b_i = 2 i/(full_size−1). partial_samples: row-major
+  // [partial_rows][partial_cols], g(b_r, u_c) with b_r = 2 r/(rows−1), u_c = −2 + 4 c/(cols−1).
+  static constexpr int kFullSize = 4096;
+  static constexpr int kPartialRows = 256, kPartialCols = 256;
+  const std::vector<float>& full_samples() const { return full_f_; }
+  const std::vector<float>& partial_samples() const { return partial_f_; }
+
+ private:
+  explicit LineIntegralTable(KernelType kernel);
+  KernelType kernel_;
+  std::vector<double> full_;     // fine table in double for full()
+  std::vector<double> partial_;  // fine table in double for partial()
+  int partial_rows_ = 0, partial_cols_ = 0;
+  std::vector<float> full_f_, partial_f_;
+};
+
+}  // namespace sphstream::runtime

@@ -1,0 +1,57 @@
+// RenderSettings: everything both renderers (the CPU reference and GL) take besides the camera
+// and the particles. Both sides read the same struct, so a CPU-vs-GL comparison is at the same
+// discretisation by construction.
+#pragma once
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "runtime/core/kernel.h"
+#include "runtime/core/view_particles.h"
+
+namespace sphstream::runtime {
+
+enum class RenderMode { Column, Dvr, Iso, Mixed };
+RenderMode parse_mode(const std::string& name);  // column | dvr | iso | mixed
+const char* mode_name(RenderMode m);
+
+struct RenderSettings {
+  RenderMode mode = RenderMode::Column;
+  KernelType kernel = KernelType::CubicSplineM4;
+  FieldSpec field;
+
+  // Widening: h_eff = max(h, min_h_cells · κ · z) (view_particles.h), κ the grid's (or, for the
+  // column mode, the image's) lateral cell size per unit depth. 0 disables it.
+  double min_h_cells = 1.0;
+
+  // Perspective grid: one column per pixel (columns × rows = image size); slices per slab.
+  int slab_slices = 32;
+
+  // Column mode, 2D level of detail (DESIGN.md "Leave out what a scene does not need"): a
+  // particle whose footprint radius exceeds this many pixels is splatted into a coarser image
+  // level (factor 2 per level) and upsampled; 0 disables it. The CPU reference is always exact.
+  double splat_max_radius_px = 16.0;
+
+  // Transfer function (dvr, mixed; iso colours): a colormap name or a JSON file, with the field
+  // mapped to t ∈ [0, 1] linearly or logarithmically over [range_min, range_max] (NaN = fit to
+  // the particles' values in view).
+  std::string tf = "viridis";
+  bool log_scale = false;
+  double range_min = std::numeric_limits<double>::quiet_NaN();
+  double range_max = std::numeric_limits<double>::quiet_NaN();
+  // Emission-absorption (compositing.h): ε(s) = emission · rgb(t), σ(s) = absorption · α(t),
+  // σ in 1/length of the input. NaN absorption = 4 / (far − near) (about e⁻⁴ through the range
+  // for an opaque transfer function).
+  double emission = 1.0;
+  double absorption = std::numeric_limits<double>::quiet_NaN();
+
+  // Iso-surfaces (iso, mixed): values of the field; each surface's opacity.
+  std::vector<double> iso_values;
+  double iso_opacity = 1.0;
+
+  // Early ray termination: a ray is done once its transmittance falls below this.
+  double min_transmittance = 1e-3;
+};
+
+}  // namespace sphstream::runtime

@@ -1,0 +1,59 @@
+// Renderer: the interface the CPU reference (runtime/reference) and the GL renderer
+// (runtime/gl) both implement, and the statistics they report.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "runtime/core/camera.h"
+#include "runtime/core/image.h"
+#include "runtime/core/render_settings.h"
+#include "runtime/core/view_particles.h"
+
+namespace sphstream::runtime {
+
+struct RenderStats {
+  std::string backend;  // "reference" | "gl"
+  std::string device;   // GL_RENDERER string, or "cpu (N threads)"
+  std::map<std::string, double> stage_seconds;  // wall time per stage, e.g. "resample", "raycast"
+  std::uint64_t particles_in_view = 0;
+  std::uint64_t particles_resampled = 0;  // (particle, slab) assignments processed
+  std::uint64_t particle_pixel_pairs = 0; // column mode: kernel evaluations
+  int grid_columns = 0, grid_rows = 0, grid_slices = 0;
+  int slabs_total = 0, slabs_processed = 0, slabs_skipped = 0;
+  std::uint64_t gpu_bytes = 0;  // peak GPU memory the renderer allocated
+  nlohmann::json extra;         // backend-specific figures
+
+  nlohmann::json to_json() const;
+};
+
+struct RenderResult {
+  Image image;  // image.h: 1 channel (column) or RGBA (dvr, iso, mixed)
+  RenderStats stats;
+};
+
+// What a renderer is handed for one frame. `depth` is the fitted or user-given [near, far];
+// `settings` has its NaN defaults already resolved (resolve_settings).
+struct Frame {
+  const ViewTransform& view;
+  const ViewParticles& particles;
+  DepthRange depth;
+  const RenderSettings& settings;
+};
+
+class Renderer {
+ public:
+  virtual ~Renderer() = default;
+  virtual RenderResult render(const Frame& frame) = 0;
+};
+
+// Fills the NaN defaults of `s` (transfer-function range from the particles' values, absorption
+// from the depth range); a log range with min <= 0 becomes [max·1e-6, max].
+RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,
+                                const DepthRange& depth);
+
+}  // namespace sphstream::runtime

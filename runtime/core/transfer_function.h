@@ -1,0 +1,46 @@
+// TransferFunction: t ∈ [0, 1] → (r, g, b, α), piecewise linear.
+//
+// Built from a colormap name (colour from the map, α = t, a linear opacity ramp) or from a JSON
+// file of control points, documented in docs/transfer_function.md:
+//   {"points": [{"t": 0.0, "rgb": [0,0,0], "alpha": 0.0}, {"t": 1.0, "rgb": [1,1,1], "alpha": 1}]}
+//   or {"colormap": "magma", "alpha": [[0.0, 0.0], [0.5, 0.1], [1.0, 1.0]]}
+// Both renderers sample the same baked table (bake(), linear interpolation between entries), so
+// the CPU reference and the GL renderer classify identically.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "runtime/core/render_settings.h"
+
+namespace sphstream::runtime {
+
+using Rgba = std::array<double, 4>;
+
+class TransferFunction {
+ public:
+  // `spec` is a colormap name or the path of a JSON file; throws std::invalid_argument naming the
+  // file and the bad entry.
+  static TransferFunction from_spec(const std::string& spec);
+
+  Rgba sample(double t) const;  // exact piecewise-linear evaluation, t clamped to [0, 1]
+
+  // n RGBA entries at t_i = i/(n−1), interleaved, for the GPU lookup table.
+  static constexpr int kBakedSize = 1024;
+  std::vector<float> bake(int n = kBakedSize) const;
+
+ private:
+  std::vector<double> t_;
+  std::vector<Rgba> values_;
+};
+
+// Field value → transfer-function coordinate t (unclamped), linear or log10 over
+// [range_min, range_max] of resolved settings. Non-positive values map to -inf under log scale.
+double tf_coordinate(double value, const RenderSettings& s);
+
+// Linear interpolation into a baked table as the GPU does (clamp to edge, entry centres at
+// t_i = i/(n−1)), in double.
+Rgba sample_baked(const std::vector<float>& baked, double t);
+
+}  // namespace sphstream::runtime

@@ -1,0 +1,58 @@
+// ViewParticles: a ParticleBatch made camera-relative, in double, with the two weights every
+// renderer sums (DESIGN.md, SPH conventions):
+//   q_j = (m_j/ρ_j)·A_j   numerator of the estimate  A(x) = Σ q_j W_j(x); for the density field
+//                         A_j = ρ_j, so q_j = m_j and ρ_j is not needed;
+//   w_j = m_j/ρ_j         Shepard denominator Σ w_j W_j(x), filled only when normalising.
+// Column density of the field is Σ q_j F_j along the ray (F the kernel's line integral).
+// Only particles whose support sphere (radius 2h) meets the frustum (z > 0 side included) are kept.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "formats/particle_batch.h"
+#include "runtime/core/camera.h"
+
+namespace sphstream::runtime {
+
+struct FieldSpec {
+  std::string name = "density";  // "density" or a column name of the batch (e.g. InternalEnergy)
+  bool normalize = false;        // Shepard normalisation (needs density)
+};
+
+struct ViewParticles {
+  std::vector<double> x, y, z;  // view space (camera.h), same length unit as the input
+  std::vector<double> h;        // smoothing length as read (before any widening)
+  std::vector<double> q;        // numerator weight
+  std::vector<double> w;        // denominator weight; empty unless FieldSpec::normalize
+  // Range of the field's particle values A_j over the kept particles (for the density field
+  // ρ_j when the input has it, else NaN): the default transfer-function range.
+  double value_min = 0.0, value_max = 0.0;
+  std::size_t size() const { return x.size(); }
+  void reserve(std::size_t n);
+};
+
+// Throws formats::InputError (naming `source`) when the field is missing, or when the density
+// needed for m/ρ is absent.
+ViewParticles make_view_particles(const formats::ParticleBatch& batch, const ViewTransform& view,
+                                  const FieldSpec& field, const std::string& source);
+
+// Particles smaller than the local cell are widened to it without losing mass: the kernel stays
+// normalised, so Σ q_j W_j integrates to Σ q_j whatever h is. `cell` is the lateral cell (or
+// pixel) size per unit depth, κ; min_h_cells = 0 disables widening.
+inline double widened_h(double h, double z, double kappa, double min_h_cells) {
+  const double floor_h = min_h_cells * kappa * z;
+  return h > floor_h ? h : floor_h;
+}
+
+struct DepthRange {
+  double z_near = 0.0, z_far = 0.0;
+  bool empty = true;  // no particle in view
+};
+
+// Fits [near, far] to the supports of the particles in view, so that nothing in front of the
+// camera is lost: near = min(z − 2h) (floored at far·near_floor_ratio, > 0), far = max(z + 2h).
+DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio = 1e-6);
+
+}  // namespace sphstream::runtime

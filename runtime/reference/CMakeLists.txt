@@ -1,0 +1,1 @@
+sphstream_library(sphstream_reference PUBLIC sphstream_core TBB::tbb)

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages sphstream needs, only those that are missing (run as root).
+# Usage: scripts/install_deps.sh [--bench]   (--bench adds SPLASH for the peer comparison)
+set -euo pipefail
+packages=(
+  build-essential cmake pkg-config git
+  libhdf5-dev libtbb-dev libglm-dev libzstd-dev libpng-dev
+  libcli11-dev nlohmann-json3-dev libfmt-dev
+  libepoxy-dev libegl-dev libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+if [[ "${1:-}" == "--bench" ]]; then packages+=(splash hyperfine); fi
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "installing: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi

@@ -1,0 +1,30 @@
+# One test executable per library; every *_test.cpp of a folder goes into it.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Tests find the real snapshots in ../shared/data and the program at build/sphstream.
+get_filename_component(SPHSTREAM_SHARED_DATA ${SPHSTREAM_ROOT}/../shared/data ABSOLUTE)
+
+function(sphstream_test_suite name dir)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  file(GLOB helpers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_fixture.cpp)
+  add_executable(${name} ${sources} ${helpers})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    SPHSTREAM_SHARED_DATA="${SPHSTREAM_SHARED_DATA}"
+    SPHSTREAM_BINARY="$<TARGET_FILE:sphstream>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+sphstream_test_suite(formats_tests formats sphstream_formats)
+sphstream_test_suite(generate_tests generate sphstream_generate)
+sphstream_test_suite(runtime_tests runtime sphstream_core sphstream_reference sphstream_generate)
+sphstream_test_suite(gl_tests gl sphstream_gl sphstream_reference sphstream_generate)
+sphstream_test_suite(integration_tests integration sphstream_formats sphstream_generate)
+if(TARGET integration_tests)
+  add_dependencies(integration_tests sphstream)
+endif()
