@@ -14,6 +14,9 @@ function(sphstream_test_suite name dir)
   add_executable(${name} ${sources} ${helpers})
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  # Fixtures write HDF5 files with the C API directly, independent of the project's writers.
+  target_include_directories(${name} SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+  target_link_libraries(${name} PRIVATE ${HDF5_C_LIBRARIES})
   target_compile_definitions(${name} PRIVATE
     SPHSTREAM_SHARED_DATA="${SPHSTREAM_SHARED_DATA}"
     SPHSTREAM_BINARY="$<TARGET_FILE:sphstream>")
@@ -24,6 +27,7 @@ sphstream_test_suite(formats_tests formats sphstream_formats)
 sphstream_test_suite(generate_tests generate sphstream_generate)
 sphstream_test_suite(runtime_tests runtime sphstream_core sphstream_reference sphstream_generate)
 sphstream_test_suite(gl_tests gl sphstream_gl sphstream_reference sphstream_generate)
+sphstream_test_suite(preprocess_tests preprocess sphstream_preprocess sphstream_generate)
 sphstream_test_suite(integration_tests integration sphstream_formats sphstream_generate)
 if(TARGET integration_tests)
   add_dependencies(integration_tests sphstream)

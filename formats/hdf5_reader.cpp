@@ -1,0 +1,502 @@
+// HDF5 snapshot reader (GADGET / SWIFT / EAGLE layout), see hdf5_reader.h. One open() checks the
+// headers of all parts and the datasets of every part holding particles of the selected type;
+// read(first, n) then reads each part's rows by hyperslab, converted to double by HDF5, and
+// validates them.
+#include "formats/hdf5_reader.h"
+
+#include <fmt/format.h>
+#include <hdf5.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <optional>
+
+#include "formats/input_error.h"
+#include "formats/validate.h"
+
+namespace sphstream::formats {
+
+namespace {
+
+// SWIFT's kernel_gamma (support / h) of the cubic spline, used when /HydroScheme lacks it.
+constexpr double kCubicSplineGamma = 1.825742;
+
+// Owns an HDF5 identifier and closes it with the matching H5*close.
+class Hid {
+ public:
+  using Closer = herr_t (*)(hid_t);
+  Hid() = default;
+  Hid(hid_t id, Closer close) : id_(id), close_(close) {}
+  Hid(Hid&& o) noexcept : id_(o.id_), close_(o.close_) { o.id_ = -1; }
+  Hid& operator=(Hid&& o) noexcept {
+    if (this != &o) {
+      reset();
+      id_ = o.id_;
+      close_ = o.close_;
+      o.id_ = -1;
+    }
+    return *this;
+  }
+  Hid(const Hid&) = delete;
+  Hid& operator=(const Hid&) = delete;
+  ~Hid() { reset(); }
+  hid_t get() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+  void reset() {
+    if (id_ >= 0 && close_) close_(id_);
+    id_ = -1;
+  }
+
+ private:
+  hid_t id_ = -1;
+  Closer close_ = nullptr;
+};
+
+// Silences HDF5's error-stack printing while a failure is expected and reported by us.
+class QuietErrors {
+ public:
+  QuietErrors() {
+    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~QuietErrors() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+  QuietErrors(const QuietErrors&) = delete;
+  QuietErrors& operator=(const QuietErrors&) = delete;
+
+ private:
+  H5E_auto2_t func_ = nullptr;
+  void* data_ = nullptr;
+};
+
+// Whether the relative link path "A/B/C" resolves (H5Lexists needs each prefix to exist).
+bool exists(hid_t loc, const std::string& path) {
+  QuietErrors quiet;
+  for (std::size_t pos = 0;; ++pos) {
+    pos = path.find('/', pos);
+    if (H5Lexists(loc, path.substr(0, pos).c_str(), H5P_DEFAULT) <= 0) return false;
+    if (pos == std::string::npos) return true;
+  }
+}
+
+Hid open_file(const std::string& path) {
+  QuietErrors quiet;
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0)
+    throw InputError(path, "", -1,
+                     std::filesystem::exists(path) ? "cannot open as HDF5 (truncated or corrupt?)"
+                                                   : "no such file");
+  return Hid(f, H5Fclose);
+}
+
+// A numeric attribute of object `obj` converted to double; nullopt when absent.
+std::optional<std::vector<double>> attribute(hid_t file, const std::string& obj, const char* name) {
+  if (!exists(file, obj)) return std::nullopt;
+  QuietErrors quiet;
+  if (H5Aexists_by_name(file, obj.c_str(), name, H5P_DEFAULT) <= 0) return std::nullopt;
+  Hid a(H5Aopen_by_name(file, obj.c_str(), name, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  Hid type(H5Aget_type(a.get()), H5Tclose);
+  const H5T_class_t cls = H5Tget_class(type.get());
+  if (cls != H5T_INTEGER && cls != H5T_FLOAT) return std::nullopt;
+  Hid space(H5Aget_space(a.get()), H5Sclose);
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  if (n <= 0) return std::nullopt;
+  std::vector<double> v(static_cast<std::size_t>(n));
+  if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, v.data()) < 0) return std::nullopt;
+  return v;
+}
+
+// The Header attributes a reader needs from each part.
+struct Header {
+  std::vector<double> this_file, total, high_word, mass_table;
+  double num_files = 1, box_size = 0, time = 0, redshift = 0;
+};
+
+Header read_header(hid_t file, const std::string& path) {
+  Header h;
+  auto this_file = attribute(file, "Header", "NumPart_ThisFile");
+  if (!this_file) throw InputError(path, "Header/NumPart_ThisFile", -1, "missing");
+  h.this_file = *this_file;
+  h.total = attribute(file, "Header", "NumPart_Total").value_or(std::vector<double>{});
+  h.high_word = attribute(file, "Header", "NumPart_Total_HighWord").value_or(std::vector<double>{});
+  h.mass_table = attribute(file, "Header", "MassTable").value_or(std::vector<double>{});
+  h.num_files = attribute(file, "Header", "NumFilesPerSnapshot").value_or(std::vector{1.0})[0];
+  h.box_size = attribute(file, "Header", "BoxSize").value_or(std::vector{0.0})[0];
+  h.time = attribute(file, "Header", "Time").value_or(std::vector{0.0})[0];
+  h.redshift = attribute(file, "Header", "Redshift").value_or(std::vector{0.0})[0];
+  return h;
+}
+
+double at_or_zero(const std::vector<double>& v, std::size_t i) { return i < v.size() ? v[i] : 0.0; }
+
+// Shape of a per-particle dataset: rows must equal the particle count; 1 or 3 components.
+struct Shape {
+  int rank = 0;
+  int components = 0;
+};
+
+// The shape of dataset `path` if it is a numeric per-particle dataset with `rows` rows.
+std::optional<Shape> per_particle_shape(hid_t file, const std::string& path, std::uint64_t rows) {
+  QuietErrors quiet;
+  H5O_info_t oinfo;
+  if (H5Oget_info_by_name(file, path.c_str(), &oinfo, H5P_DEFAULT) < 0 ||
+      oinfo.type != H5O_TYPE_DATASET)
+    return std::nullopt;
+  Hid d(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!d.valid()) return std::nullopt;
+  Hid type(H5Dget_type(d.get()), H5Tclose);
+  const H5T_class_t cls = H5Tget_class(type.get());
+  if (cls != H5T_INTEGER && cls != H5T_FLOAT) return std::nullopt;
+  Hid space(H5Dget_space(d.get()), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 1 || rank > 2) return std::nullopt;
+  hsize_t dims[2] = {0, 1};
+  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  if (dims[0] != rows || (rank == 2 && dims[1] != 1 && dims[1] != 3)) return std::nullopt;
+  return Shape{rank, static_cast<int>(rank == 2 ? dims[1] : 1)};
+}
+
+// Names of the links in group `group`.
+std::vector<std::string> group_members(hid_t file, const std::string& group) {
+  std::vector<std::string> names;
+  if (!exists(file, group)) return names;
+  Hid g(H5Gopen2(file, group.c_str(), H5P_DEFAULT), H5Gclose);
+  auto collect = [](hid_t, const char* name, const H5L_info_t*, void* out) -> herr_t {
+    static_cast<std::vector<std::string>*>(out)->push_back(name);
+    return 0;
+  };
+  hsize_t idx = 0;
+  H5Literate(g.get(), H5_INDEX_NAME, H5_ITER_INC, &idx, collect, &names);
+  return names;
+}
+
+// How the core columns are stored, decided from the first part holding particles of the type.
+struct Layout {
+  std::string format = "gadget-hdf5";
+  std::string group;                // "PartType<N>"
+  std::string hsml, density, mass;  // dataset names in the group; density / mass empty if absent
+  double h_factor = 0.5;            // our h = h_factor * stored value
+  std::string convention;
+};
+
+// An extra per-particle dataset to read, and which batch field each component goes to.
+struct FieldRead {
+  std::string dataset;
+  Shape shape;
+  std::array<std::string, 3> targets;  // batch field per component; empty: not wanted
+};
+
+const char* const kAxes[3] = {"x", "y", "z"};
+
+struct Part {
+  std::string path;
+  std::uint64_t count = 0;  // NumPart_ThisFile[type]
+  double mass_table = 0.0;  // Header/MassTable[type]
+};
+
+class Hdf5Reader final : public SnapshotReader {
+ public:
+  Hdf5Reader(const std::vector<std::string>& paths, const ReadOptions& options);
+  const SnapshotInfo& info() const override { return info_; }
+  ParticleBatch read(std::uint64_t first, std::uint64_t n) override;
+
+ private:
+  void open_parts(const std::vector<std::string>& paths);
+  void decide_layout(hid_t file0, const Part& ref);
+  void select_fields(const Part& ref, const ReadOptions& options);
+  void check_part(const Part& part);
+  hid_t part_file(std::size_t part);
+  void read_rows(std::size_t part, const std::string& dataset, const Shape& shape,
+                 std::uint64_t first, std::uint64_t count, double* out);
+  void read_span(const PartSpan& span, ParticleBatch& b);
+
+  int type_;
+  SnapshotInfo info_;
+  Layout layout_;
+  std::vector<Part> parts_;
+  std::vector<std::uint64_t> counts_;
+  std::vector<FieldRead> fields_;
+  ColumnLabels labels_;
+  std::vector<double> scratch_;  // (n,3) rows before de-interleaving
+  std::size_t open_part_ = SIZE_MAX;
+  Hid open_file_;
+};
+
+Hdf5Reader::Hdf5Reader(const std::vector<std::string>& paths, const ReadOptions& options)
+    : type_(options.particle_type) {
+  if (type_ < 0) throw InputError(paths.front(), "", -1, "particle type must be >= 0");
+  layout_.group = fmt::format("PartType{}", type_);
+  open_parts(paths);
+
+  const Hid file0 = open_file(parts_.front().path);
+  std::size_t ref = 0;  // the first part holding particles of the type
+  while (ref + 1 < parts_.size() && parts_[ref].count == 0) ++ref;
+  decide_layout(file0.get(), parts_[ref]);
+  select_fields(parts_[ref], options);
+  for (const Part& p : parts_)
+    if (p.count > 0) check_part(p);
+
+  const std::string& g = layout_.group;
+  labels_.position = g + "/Coordinates";
+  labels_.h = g + "/" + layout_.hsml;
+  labels_.mass =
+      layout_.mass.empty() ? fmt::format("Header/MassTable[{}]", type_) : g + "/" + layout_.mass;
+  labels_.density = g + "/" + layout_.density;
+  for (const FieldRead& f : fields_)
+    for (const std::string& t : f.targets)
+      if (!t.empty()) labels_.fields[t] = g + "/" + f.dataset;
+  info_.format = layout_.format;
+  info_.hsml_convention = layout_.convention;
+}
+
+void Hdf5Reader::open_parts(const std::vector<std::string>& paths) {
+  Header h0;
+  {
+    const Hid f = open_file(paths.front());
+    h0 = read_header(f.get(), paths.front());
+  }
+  if (static_cast<std::size_t>(type_) >= h0.this_file.size())
+    throw InputError(
+        paths.front(), "Header/NumPart_ThisFile", -1,
+        fmt::format("lists {} particle types; type {} asked for", h0.this_file.size(), type_));
+  info_.files = snapshot_part_paths(paths, static_cast<std::uint64_t>(h0.num_files),
+                                    "Header/NumFilesPerSnapshot");
+  info_.box_size = h0.box_size;
+  info_.time = h0.time;
+  info_.redshift = h0.redshift;
+
+  const std::size_t ntypes = h0.this_file.size();
+  std::vector<std::vector<std::uint64_t>> per_type(ntypes);
+  for (std::size_t i = 0; i < info_.files.size(); ++i) {
+    Header h = h0;
+    if (i > 0) {
+      const Hid f = open_file(info_.files[i]);
+      h = read_header(f.get(), info_.files[i]);
+    }
+    for (std::size_t t = 0; t < ntypes; ++t)
+      per_type[t].push_back(static_cast<std::uint64_t>(at_or_zero(h.this_file, t)));
+    parts_.push_back({info_.files[i], per_type[type_].back(), at_or_zero(h.mass_table, type_)});
+    counts_.push_back(parts_.back().count);
+  }
+  // NumPart_Total (+ HighWord << 32) must equal the sum of NumPart_ThisFile over the parts.
+  for (std::size_t t = 0; t < std::min(ntypes, h0.total.size()); ++t) {
+    const auto total = static_cast<std::uint64_t>(h0.total[t]) +
+                       (static_cast<std::uint64_t>(at_or_zero(h0.high_word, t)) << 32);
+    check_total_count(info_.files, per_type[t], total, fmt::format("Header/NumPart_Total[{}]", t),
+                      fmt::format("Header/NumPart_ThisFile[{}]", t));
+  }
+  for (const std::uint64_t c : counts_) info_.count += c;
+}
+
+void Hdf5Reader::decide_layout(hid_t file0, const Part& ref) {
+  const Hid f = open_file(ref.path);
+  const std::string& g = layout_.group;
+  auto has = [&](const char* name) { return exists(f.get(), g + "/" + name); };
+  const bool swift = exists(file0, "HydroScheme") || has("SmoothingLengths");
+  if (swift) {
+    layout_.format = "swift-hdf5";
+    layout_.hsml = "SmoothingLengths";
+    double gamma = kCubicSplineGamma;
+    std::string source = "the cubic spline's; /HydroScheme has no \"Kernel gamma\"";
+    if (auto a = attribute(file0, "HydroScheme", "Kernel gamma")) {
+      gamma = (*a)[0];
+      source = "from /HydroScheme \"Kernel gamma\"";
+    }
+    if (!std::isfinite(gamma) || gamma <= 0)
+      throw InputError(ref.path, "HydroScheme/Kernel gamma", -1, fmt::format("is {}", gamma));
+    layout_.h_factor = gamma / 2.0;
+    layout_.convention = fmt::format(
+        "SWIFT SmoothingLengths is h_SWIFT with kernel support gamma*h_SWIFT, gamma = {} ({}); "
+        "h = gamma*h_SWIFT/2",
+        gamma, source);
+  } else {
+    const bool eagle = exists(file0, "Constants") || exists(file0, "RuntimePars");
+    layout_.format = eagle ? "eagle-hdf5" : "gadget-hdf5";
+    layout_.hsml = "SmoothingLength";
+    layout_.h_factor = 0.5;
+    layout_.convention = fmt::format("{} SmoothingLength is the kernel support radius H; h = H/2",
+                                     eagle ? "EAGLE" : "GADGET");
+  }
+  if (ref.count == 0) return;  // no particles of the type: nothing more to decide
+  for (const char* name : {"Density", "Densities"})
+    if (has(name)) {
+      layout_.density = name;
+      break;
+    }
+  for (const char* name : {"Masses", "Mass"})
+    if (has(name)) {
+      layout_.mass = name;
+      break;
+    }
+}
+
+void Hdf5Reader::select_fields(const Part& ref, const ReadOptions& options) {
+  if (ref.count == 0) return;
+  const Hid f = open_file(ref.path);
+  const std::string& g = layout_.group;
+  const std::vector<std::string> core = {"Coordinates", "SmoothingLength", "SmoothingLengths",
+                                         "Density",     "Densities",       "Masses",
+                                         "Mass"};
+  auto is_core = [&](const std::string& n) {
+    return std::find(core.begin(), core.end(), n) != core.end();
+  };
+  std::map<std::string, Shape> available;
+  for (const std::string& name : group_members(f.get(), g)) {
+    if (is_core(name)) continue;
+    const auto shape = per_particle_shape(f.get(), g + "/" + name, ref.count);
+    if (!shape) continue;
+    available[name] = *shape;
+    if (shape->components == 1) {
+      info_.available_fields.push_back(name);
+    } else {
+      for (const char* axis : kAxes) info_.available_fields.push_back(name + "." + axis);
+    }
+  }
+
+  std::map<std::string, FieldRead> wanted;
+  auto want = [&](const std::string& dataset, int component) {
+    FieldRead& fr = wanted[dataset];
+    fr.dataset = dataset;
+    fr.shape = available.at(dataset);
+    if (fr.shape.components == 1) {
+      fr.targets[0] = dataset;
+      return;
+    }
+    for (int c = 0; c < 3; ++c)
+      if (component < 0 || component == c) fr.targets[c] = dataset + "." + kAxes[c];
+  };
+  for (const std::string& name : options.fields) {
+    if (name == "*") {
+      for (const auto& [dataset, shape] : available) want(dataset, -1);
+    } else if (available.count(name)) {
+      want(name, -1);
+    } else if (is_core(name)) {
+      continue;  // read into the core columns anyway
+    } else {
+      const auto dot = name.rfind('.');
+      const std::string base = dot == std::string::npos ? name : name.substr(0, dot);
+      const std::string axis = dot == std::string::npos ? "" : name.substr(dot + 1);
+      const int c = axis == "x" ? 0 : axis == "y" ? 1 : axis == "z" ? 2 : -1;
+      if (c < 0 || !available.count(base) || available.at(base).components != 3) {
+        std::string list;
+        for (const std::string& a : info_.available_fields) list += (list.empty() ? "" : " ") + a;
+        throw InputError(ref.path, g + "/" + name, -1,
+                         "requested field not found; available: " + list);
+      }
+      want(base, c);
+    }
+  }
+  for (auto& [dataset, fr] : wanted) fields_.push_back(fr);
+}
+
+void Hdf5Reader::check_part(const Part& part) {
+  const Hid f = open_file(part.path);
+  const std::string& g = layout_.group;
+  auto require = [&](const std::string& dataset, int components) {
+    const std::string path = g + "/" + dataset;
+    if (!exists(f.get(), path)) throw InputError(part.path, path, -1, "required dataset missing");
+    const auto shape = per_particle_shape(f.get(), path, part.count);
+    if (!shape || shape->components != components)
+      throw InputError(part.path, path, -1,
+                       fmt::format("expected a numeric ({}{}) dataset, {} rows = "
+                                   "Header/NumPart_ThisFile[{}]",
+                                   part.count, components == 3 ? ", 3" : "", part.count, type_));
+  };
+  require("Coordinates", 3);
+  require(layout_.hsml, 1);
+  if (!layout_.density.empty()) require(layout_.density, 1);
+  if (!layout_.mass.empty()) {
+    require(layout_.mass, 1);
+  } else if (!std::isfinite(part.mass_table) || part.mass_table <= 0) {
+    throw InputError(
+        part.path, g + "/Masses", -1,
+        fmt::format("missing, and Header/MassTable[{}] is {} (no mass)", type_, part.mass_table));
+  }
+  for (const FieldRead& fr : fields_) require(fr.dataset, fr.shape.components);
+}
+
+hid_t Hdf5Reader::part_file(std::size_t part) {
+  if (open_part_ != part) {
+    open_file_.reset();
+    open_file_ = open_file(parts_[part].path);
+    open_part_ = part;
+  }
+  return open_file_.get();
+}
+
+// Rows [first, first + count) of `dataset` (in the type's group) as doubles, row-major.
+void Hdf5Reader::read_rows(std::size_t part, const std::string& dataset, const Shape& shape,
+                           std::uint64_t first, std::uint64_t count, double* out) {
+  const hid_t file = part_file(part);
+  const std::string path = layout_.group + "/" + dataset;
+  QuietErrors quiet;
+  Hid d(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!d.valid()) throw InputError(parts_[part].path, path, -1, "cannot open dataset");
+  Hid fspace(H5Dget_space(d.get()), H5Sclose);
+  const hsize_t start[2] = {first, 0};
+  const hsize_t rows[2] = {count, static_cast<hsize_t>(shape.components)};
+  const hsize_t total = count * static_cast<hsize_t>(shape.components);
+  Hid mspace(H5Screate_simple(1, &total, nullptr), H5Sclose);
+  if (H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, rows, nullptr) < 0 ||
+      H5Dread(d.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT, out) < 0)
+    throw InputError(parts_[part].path, path, static_cast<std::int64_t>(first),
+                     fmt::format("reading {} rows failed (corrupt or truncated file?)", count));
+}
+
+void Hdf5Reader::read_span(const PartSpan& s, ParticleBatch& b) {
+  const std::size_t o = s.out_offset, n = s.count;
+  scratch_.resize(3 * n);
+  read_rows(s.part, "Coordinates", {2, 3}, s.first, n, scratch_.data());
+  for (std::size_t i = 0; i < n; ++i) {
+    b.x[o + i] = scratch_[3 * i];
+    b.y[o + i] = scratch_[3 * i + 1];
+    b.z[o + i] = scratch_[3 * i + 2];
+  }
+  read_rows(s.part, layout_.hsml, {1, 1}, s.first, n, b.h.data() + o);
+  for (std::size_t i = 0; i < n; ++i) b.h[o + i] *= layout_.h_factor;
+  if (layout_.mass.empty()) {
+    std::fill_n(b.mass.begin() + o, n, parts_[s.part].mass_table);
+  } else {
+    read_rows(s.part, layout_.mass, {1, 1}, s.first, n, b.mass.data() + o);
+  }
+  if (!layout_.density.empty())
+    read_rows(s.part, layout_.density, {1, 1}, s.first, n, b.density.data() + o);
+  for (const FieldRead& fr : fields_) {
+    if (fr.shape.components == 1) {
+      read_rows(s.part, fr.dataset, fr.shape, s.first, n, b.fields[fr.targets[0]].data() + o);
+      continue;
+    }
+    read_rows(s.part, fr.dataset, fr.shape, s.first, n, scratch_.data());
+    for (int c = 0; c < 3; ++c) {
+      if (fr.targets[c].empty()) continue;
+      double* dst = b.fields[fr.targets[c]].data() + o;
+      for (std::size_t i = 0; i < n; ++i) dst[i] = scratch_[3 * i + c];
+    }
+  }
+}
+
+ParticleBatch Hdf5Reader::read(std::uint64_t first, std::uint64_t n) {
+  const std::vector<PartSpan> spans = split_range(counts_, first, n);
+  ParticleBatch b;
+  for (const FieldRead& fr : fields_)
+    for (const std::string& t : fr.targets)
+      if (!t.empty()) b.fields[t];
+  if (!layout_.density.empty()) b.density.resize(n);
+  b.resize(n);
+  for (const PartSpan& s : spans) {
+    read_span(s, b);
+    validate_particles(b, s.out_offset, s.count, parts_[s.part].path, s.first, labels_);
+  }
+  return b;
+}
+
+}  // namespace
+
+std::unique_ptr<SnapshotReader> open_hdf5_snapshot(const std::vector<std::string>& paths,
+                                                   const ReadOptions& options) {
+  return std::make_unique<Hdf5Reader>(paths, options);
+}
+
+}  // namespace sphstream::formats

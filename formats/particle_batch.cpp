@@ -1,0 +1,55 @@
+// ParticleBatch column management: resize, append and lookup by name. The conventions the columns
+// carry (h with support 2h, positions in double) are set by the readers, see particle_batch.h.
+#include "formats/particle_batch.h"
+
+#include <stdexcept>
+
+namespace sphstream::formats {
+
+void ParticleBatch::resize(std::size_t n) {
+  x.resize(n);
+  y.resize(n);
+  z.resize(n);
+  h.resize(n);
+  mass.resize(n);
+  // An empty density column means "the input has none"; keep that meaning.
+  if (!density.empty()) density.resize(n);
+  for (auto& [name, column] : fields) column.resize(n);
+}
+
+void ParticleBatch::append(const ParticleBatch& other) {
+  if (size() == 0) {  // nothing here to keep: take other's columns as they are
+    *this = other;
+    return;
+  }
+  if (other.size() == 0) return;
+  if (has_density() != other.has_density())
+    throw std::invalid_argument(
+        "ParticleBatch::append: one batch has a density column, the other not");
+  if (fields.size() != other.fields.size())
+    throw std::invalid_argument("ParticleBatch::append: the batches carry different fields");
+  for (const auto& [name, column] : other.fields)
+    if (!fields.count(name))
+      throw std::invalid_argument("ParticleBatch::append: field '" + name + "' missing here");
+
+  auto cat = [](std::vector<double>& dst, const std::vector<double>& src) {
+    dst.insert(dst.end(), src.begin(), src.end());
+  };
+  cat(x, other.x);
+  cat(y, other.y);
+  cat(z, other.z);
+  cat(h, other.h);
+  cat(mass, other.mass);
+  cat(density, other.density);
+  for (const auto& [name, column] : other.fields) cat(fields[name], column);
+}
+
+const std::vector<double>* ParticleBatch::column(const std::string& name) const {
+  if (name == "Density") return has_density() ? &density : nullptr;
+  if (name == "SmoothingLength") return &h;
+  if (name == "Masses") return &mass;
+  const auto it = fields.find(name);
+  return it == fields.end() ? nullptr : &it->second;
+}
+
+}  // namespace sphstream::formats

@@ -1,0 +1,150 @@
+// Value checks and multi-file consistency checks shared by all snapshot readers (validate.h).
+#include "formats/validate.h"
+
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+#include "formats/input_error.h"
+
+namespace sphstream::formats {
+
+namespace {
+
+// Index of the first value in v[0, n) failing `ok`, or n.
+template <typename Ok>
+std::size_t first_bad(const double* v, std::size_t n, Ok ok) {
+  for (std::size_t i = 0; i < n; ++i)
+    if (!ok(v[i])) return i;
+  return n;
+}
+
+bool finite(double v) { return std::isfinite(v); }
+bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
+
+[[noreturn]] void fail(const std::string& file, const std::string& label, std::uint64_t index,
+                       const std::string& what, double value) {
+  throw InputError(file, label, static_cast<std::int64_t>(index),
+                   fmt::format("{} (value {})", what, value));
+}
+
+void check_column(const std::vector<double>& column, std::size_t begin, std::size_t count,
+                  const std::string& file, std::uint64_t first_index, const std::string& label,
+                  bool positive) {
+  const double* v = column.data() + begin;
+  const std::size_t i =
+      positive ? first_bad(v, count, finite_positive) : first_bad(v, count, finite);
+  if (i == count) return;
+  fail(file, label, first_index + i, std::isfinite(v[i]) ? "not > 0" : "not finite", v[i]);
+}
+
+std::string file_name_of(const std::string& path) {
+  return std::filesystem::path(path).filename().string();
+}
+
+}  // namespace
+
+void validate_particles(const ParticleBatch& batch, std::size_t begin, std::size_t count,
+                        const std::string& file, std::uint64_t first_index,
+                        const ColumnLabels& labels) {
+  if (count == 0) return;
+  {
+    const double *x = batch.x.data() + begin, *y = batch.y.data() + begin,
+                 *z = batch.z.data() + begin;
+    for (std::size_t i = 0; i < count; ++i) {
+      if (std::isfinite(x[i]) && std::isfinite(y[i]) && std::isfinite(z[i])) continue;
+      const double bad = !std::isfinite(x[i]) ? x[i] : !std::isfinite(y[i]) ? y[i] : z[i];
+      const int axis = !std::isfinite(x[i]) ? 0 : !std::isfinite(y[i]) ? 1 : 2;
+      const std::string& label = labels.axes[axis].empty() ? labels.position : labels.axes[axis];
+      fail(file, label, first_index + i, fmt::format("position {} not finite", "xyz"[axis]), bad);
+    }
+  }
+  check_column(batch.h, begin, count, file, first_index, labels.h, true);
+  check_column(batch.mass, begin, count, file, first_index, labels.mass, true);
+  if (batch.has_density())
+    check_column(batch.density, begin, count, file, first_index, labels.density, true);
+  for (const auto& [name, column] : batch.fields) {
+    const auto it = labels.fields.find(name);
+    check_column(column, begin, count, file, first_index,
+                 it == labels.fields.end() ? name : it->second, false);
+  }
+}
+
+std::vector<PartSpan> split_range(const std::vector<std::uint64_t>& part_counts,
+                                  std::uint64_t first, std::uint64_t n) {
+  std::uint64_t total = 0;
+  for (const std::uint64_t c : part_counts) total += c;
+  if (first > total || n > total - first)
+    throw std::out_of_range(
+        fmt::format("read({}, {}): the snapshot has {} particles", first, n, total));
+  std::vector<PartSpan> spans;
+  std::uint64_t part_begin = 0;
+  std::size_t out = 0;
+  for (std::size_t p = 0; p < part_counts.size() && n > 0; ++p) {
+    const std::uint64_t part_end = part_begin + part_counts[p];
+    if (first < part_end) {
+      const std::uint64_t take = std::min(n, part_end - first);
+      spans.push_back({p, first - part_begin, take, out});
+      out += take;
+      first += take;
+      n -= take;
+    }
+    part_begin = part_end;
+  }
+  return spans;
+}
+
+std::vector<std::string> snapshot_part_paths(const std::vector<std::string>& paths,
+                                             std::uint64_t num_files,
+                                             const std::string& num_files_label) {
+  if (num_files == 0) num_files = 1;
+  if (paths.size() == num_files) return paths;
+  if (paths.size() != 1)
+    throw InputError(
+        paths.front(), num_files_label, -1,
+        fmt::format("the snapshot has {} files but {} were given", num_files, paths.size()));
+  // Only part 0 given: its siblings differ in the part index, "snap.0.hdf5" -> "snap.1.hdf5"
+  // or "snap_005.0" -> "snap_005.1".
+  const std::filesystem::path p0(paths.front());
+  const std::string name = p0.filename().string();
+  std::string prefix, suffix;
+  if (const auto pos = name.rfind(".0."); pos != std::string::npos) {
+    prefix = name.substr(0, pos + 1);
+    suffix = name.substr(pos + 2);
+  } else if (name.size() > 2 && name.compare(name.size() - 2, 2, ".0") == 0) {
+    prefix = name.substr(0, name.size() - 1);
+  } else {
+    throw InputError(paths.front(), num_files_label, -1,
+                     fmt::format("the snapshot has {} files but only this one was given, and its "
+                                 "name has no '.0.' part index to find the others by",
+                                 num_files));
+  }
+  std::vector<std::string> parts{paths.front()};
+  for (std::uint64_t i = 1; i < num_files; ++i) {
+    const std::string sibling = (p0.parent_path() / (prefix + std::to_string(i) + suffix)).string();
+    if (!std::filesystem::exists(sibling))
+      throw InputError(paths.front(), num_files_label, -1,
+                       fmt::format("the snapshot has {} files but part {} is missing: {}",
+                                   num_files, i, sibling));
+    parts.push_back(sibling);
+  }
+  return parts;
+}
+
+void check_total_count(const std::vector<std::string>& files,
+                       const std::vector<std::uint64_t>& counts_this_file, std::uint64_t total,
+                       const std::string& total_label, const std::string& this_file_label) {
+  std::uint64_t sum = 0;
+  for (const std::uint64_t c : counts_this_file) sum += c;
+  if (sum == total) return;
+  std::string per_file;
+  for (std::size_t i = 0; i < files.size(); ++i)
+    per_file += fmt::format("{}{}={}", i ? ", " : "", file_name_of(files[i]), counts_this_file[i]);
+  throw InputError(files.front(), total_label, -1,
+                   fmt::format("is {} but {} over the {} file(s) adds up to {} ({})", total,
+                               this_file_label, files.size(), sum, per_file));
+}
+
+}  // namespace sphstream::formats
