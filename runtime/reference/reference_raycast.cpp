@@ -1,0 +1,279 @@
+// dvr / iso / mixed modes of the CPU reference: the exact field at every vertex of each
+// perspective-grid column (ColumnField), composited front to back as compositing.h defines.
+//
+// The field of a column is evaluated a slab at a time, only as far as the ray gets.
+// Per segment k (vertices k, k+1): s̄ = (s_k + s_{k+1})/2 classified through the baked transfer
+// function (ε = emission·rgb, σ = absorption·α); iso crossings at f = (v − s_k)/(s_{k+1} − s_k)
+// with normals from central differences in index space mapped through J^{-T}; in mixed mode the
+// segment's volume part (same s̄) is split at the crossings. The ray stops after the first
+// segment that leaves its transmittance below settings.min_transmittance.
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <stdexcept>
+#include <utility>
+
+#include "runtime/core/compositing.h"
+#include "runtime/core/transfer_function.h"
+#include "runtime/reference/column_field.h"
+#include "runtime/reference/reference_modes.h"
+#include "runtime/reference/reference_renderer.h"
+
+namespace sphstream::runtime {
+namespace {
+
+struct VolumeContext {
+  const ColumnField& field;
+  const ScreenBins& bins;
+  const RenderSettings& s;
+  const std::vector<float>& baked;
+};
+
+double field_value(double num, double den, bool normalize) {
+  if (!normalize) return num;
+  return den > 0.0 ? num / den : 0.0;
+}
+
+// The field along one column, evaluated lazily a slab (settings.slab_slices slices) at a time as
+// the ray walks down, so that slabs behind the point of early termination are never computed.
+class LazyColumn {
+ public:
+  LazyColumn(const VolumeContext& c, int t, int i, int j, std::vector<double>& num,
+             std::vector<double>& den, std::vector<double>& col)
+      : c_(c),
+        t_(t),
+        i_(i),
+        j_(j),
+        num_(num),
+        den_(den),
+        col_(col),
+        chunk_(std::max(1, c.s.slab_slices)) {
+    c.field.gather(i, j, 0, c.field.grid.slices(), c.bins.begin(t), c.bins.end(t), hits_);
+  }
+
+  double operator[](int k) {
+    while (filled_ <= k) fill_next();
+    return col_[k];
+  }
+  void fill_all() {
+    while (filled_ < c_.field.grid.slices()) fill_next();
+  }
+  int filled() const { return filled_; }                // slices [0, filled) are evaluated
+  std::uint64_t pairs() const { return hits_.size(); }  // particles meeting the ray
+
+ private:
+  void fill_next() {
+    const int a = filled_, b = std::min(filled_ + chunk_, c_.field.grid.slices());
+    std::fill(num_.begin() + a, num_.begin() + b, 0.0);
+    std::fill(den_.begin() + a, den_.begin() + b, 0.0);
+    c_.field.sum(i_, j_, a, b, hits_.data(), hits_.data() + hits_.size(), num_.data() + a,
+                 den_.data() + a);
+    for (int k = a; k < b; ++k) col_[k] = field_value(num_[k], den_[k], c_.field.normalize);
+    filled_ = b;
+  }
+  const VolumeContext& c_;
+  int t_, i_, j_;
+  std::vector<double>&num_, &den_, &col_;
+  int chunk_, filled_ = 0;
+  std::vector<ColumnField::RayHit> hits_;
+};
+
+// The field at vertex (i, j, k) of another column, from the candidate list of tile t (which
+// holds every particle whose support meets the rays of the tile's pixels and their neighbours).
+double vertex_value(const VolumeContext& c, int t, int i, int j, int k) {
+  double num = 0.0, den = 0.0;
+  c.field.accumulate(i, j, k, k + 1, c.bins.begin(t), c.bins.end(t), &num, &den);
+  return field_value(num, den, c.field.normalize);
+}
+
+// View-space gradient at vertex (i, j, k) of column (i, j): differences in index space (central,
+// one-sided at the grid's boundary) mapped through J^{-T}.
+glm::dvec3 vertex_gradient(const VolumeContext& c, int t, int i, int j, int k, LazyColumn& col) {
+  const PerspectiveGrid& g = c.field.grid;
+  const double here = col[k];
+  auto diff = [&](int idx, int size, auto&& value_at) {
+    if (size < 2) return 0.0;
+    if (idx == 0) return value_at(1) - here;
+    if (idx == size - 1) return here - value_at(size - 2);
+    return 0.5 * (value_at(idx + 1) - value_at(idx - 1));
+  };
+  const double gi = diff(i, g.columns(), [&](int ii) { return vertex_value(c, t, ii, j, k); });
+  const double gj = diff(j, g.rows(), [&](int jj) { return vertex_value(c, t, i, jj, k); });
+  const double gk = diff(k, g.slices(), [&](int kk) { return col[kk]; });
+  const glm::dmat3 J = g.jacobian(i, j, k);
+  return glm::inverse(glm::transpose(J)) * glm::dvec3(gi, gj, gk);
+}
+
+struct Crossing {
+  double f;
+  double value;
+};
+
+// Composites column (i, j); returns the last slice the ray used. Records the depth and value
+// of each iso crossing it composited into *hits when given.
+int cast_column(const VolumeContext& c, int t, int i, int j, LazyColumn& col, RayState& ray,
+                std::vector<std::pair<double, double>>* hits = nullptr) {
+  const PerspectiveGrid& g = c.field.grid;
+  const RenderMode mode = c.s.mode;
+  const bool volume = mode == RenderMode::Dvr || mode == RenderMode::Mixed;
+  const bool surfaces = mode == RenderMode::Iso || mode == RenderMode::Mixed;
+  const glm::dvec3 dir = glm::normalize(glm::dvec3(g.u(i), g.v(j), 1.0));
+  std::vector<Crossing> crossings;
+  int last = 0;
+  for (int k = 0; k + 1 < g.slices(); ++k) {
+    const double L = g.segment_length(i, j, k);
+    const double sa = col[k], sb = col[k + 1];
+    double er = 0.0, eg = 0.0, eb = 0.0, sigma = 0.0;
+    if (volume) {
+      const Rgba cl = sample_baked(c.baked, tf_coordinate(0.5 * (sa + sb), c.s));
+      er = c.s.emission * cl[0];
+      eg = c.s.emission * cl[1];
+      eb = c.s.emission * cl[2];
+      sigma = c.s.absorption * cl[3];
+    }
+    crossings.clear();
+    if (surfaces)
+      for (double v : c.s.iso_values) {
+        const double a = sa - v, b = sb - v;
+        if ((a < 0.0 && b >= 0.0) || (a > 0.0 && b <= 0.0)) crossings.push_back({-a / (b - a), v});
+      }
+    if (crossings.empty()) {
+      if (volume) composite_segment(ray, er, eg, eb, sigma, L);
+    } else {
+      std::stable_sort(crossings.begin(), crossings.end(),
+                       [](const Crossing& x, const Crossing& y) { return x.f < y.f; });
+      const glm::dvec3 ga = vertex_gradient(c, t, i, j, k, col);
+      const glm::dvec3 gb = vertex_gradient(c, t, i, j, k + 1, col);
+      double f_prev = 0.0;
+      for (const Crossing& x : crossings) {
+        if (volume) composite_segment(ray, er, eg, eb, sigma, (x.f - f_prev) * L);
+        f_prev = x.f;
+        const glm::dvec3 n = (1.0 - x.f) * ga + x.f * gb;
+        const double n_len = glm::length(n);
+        // A vanishing gradient (no defined normal) is shaded as if facing the light.
+        const double n_dot_l = n_len > 0.0 ? glm::dot(n / n_len, -dir) : 1.0;
+        const Rgba cl = sample_baked(c.baked, tf_coordinate(x.value, c.s));
+        const double shade = headlight_shade(n_dot_l);
+        composite_surface(ray, cl[0] * shade, cl[1] * shade, cl[2] * shade, c.s.iso_opacity);
+        if (hits)
+          hits->emplace_back(c.field.z[k] + x.f * (c.field.z[k + 1] - c.field.z[k]), x.value);
+      }
+      if (volume) composite_segment(ray, er, eg, eb, sigma, (1.0 - f_prev) * L);
+    }
+    last = k + 1;
+    if (ray.transmittance < c.s.min_transmittance) break;
+  }
+  return last;
+}
+
+bool check_weights(const Frame& frame) {
+  const bool normalize = frame.settings.field.normalize;
+  if (normalize && frame.particles.w.size() != frame.particles.size())
+    throw std::invalid_argument("reference renderer: normalising needs the particles' weights w");
+  return normalize;
+}
+
+// Everything a frame's rays share: the grid, widened h, tile bins, slice depths, baked TF.
+struct VolumeSetup {
+  explicit VolumeSetup(const Frame& frame)
+      : s(frame.settings),
+        grid(frame.view, frame.depth.z_near, frame.depth.z_far),
+        h(widened_smoothing(frame.particles, grid.kappa(), s.min_h_cells)),
+        bins(grid_rays(grid), frame.particles, support_radii(h), 1),
+        field(frame.particles, h, grid, s.kernel, check_weights(frame)),
+        baked(TransferFunction::from_spec(s.tf).bake()),
+        ctx{field, bins, s, baked} {}
+  int tile_of(int i, int j) const {
+    return (j / ScreenBins::kTile) * bins.tiles_x() + i / ScreenBins::kTile;
+  }
+
+  const RenderSettings& s;
+  PerspectiveGrid grid;
+  std::vector<double> h;
+  ScreenBins bins;
+  ColumnField field;
+  std::vector<float> baked;
+  VolumeContext ctx;
+};
+
+}  // namespace
+
+RenderResult render_volume_reference(const Frame& frame) {
+  using Clock = std::chrono::steady_clock;
+  const auto t_setup = Clock::now();
+  const VolumeSetup setup(frame);
+  const auto t_cast = Clock::now();
+  const PerspectiveGrid& grid = setup.grid;
+  const ScreenBins& bins = setup.bins;
+  const RenderSettings& s = frame.settings;
+  RenderResult result;
+  result.image = Image(grid.columns(), grid.rows(), 4);
+  std::atomic<std::uint64_t> pairs{0};
+  std::atomic<int> deepest{0};
+
+  tbb::parallel_for(0, bins.tile_count(), [&](int t) {
+    std::vector<double> num(grid.slices()), den(grid.slices()), col(grid.slices());
+    const PixelRect tile = bins.tile_rect(t);
+    std::uint64_t tile_pairs = 0;
+    int tile_deepest = 0;  // slices evaluated on the deepest ray
+    for (int j = tile.j0; j <= tile.j1; ++j)
+      for (int i = tile.i0; i <= tile.i1; ++i) {
+        LazyColumn column(setup.ctx, t, i, j, num, den, col);
+        RayState ray;
+        cast_column(setup.ctx, t, i, j, column, ray);
+        tile_pairs += column.pairs();
+        tile_deepest = std::max(tile_deepest, column.filled());
+        result.image.at(i, j, 0) = float(ray.r);
+        result.image.at(i, j, 1) = float(ray.g);
+        result.image.at(i, j, 2) = float(ray.b);
+        result.image.at(i, j, 3) = float(1.0 - ray.transmittance);
+      }
+    pairs += tile_pairs;
+    int prev = deepest.load();
+    while (prev < tile_deepest && !deepest.compare_exchange_weak(prev, tile_deepest)) {
+    }
+  });
+
+  RenderStats& st = result.stats;
+  st.stage_seconds["setup"] = std::chrono::duration<double>(t_cast - t_setup).count();
+  st.stage_seconds["raycast"] = std::chrono::duration<double>(Clock::now() - t_cast).count();
+  st.grid_columns = grid.columns();
+  st.grid_rows = grid.rows();
+  st.grid_slices = grid.slices();
+  st.slabs_total = grid.slab_count(std::max(1, s.slab_slices));
+  // A slab counts as processed when some ray evaluated it.
+  const int slab = std::max(1, s.slab_slices);
+  st.slabs_processed = std::min(st.slabs_total, (deepest.load() + slab - 1) / slab);
+  st.slabs_skipped = st.slabs_total - st.slabs_processed;
+  st.extra["particle_ray_pairs"] = std::uint64_t(pairs);
+  return result;
+}
+
+ReferenceRay reference_trace_ray(const Frame& frame, int i, int j) {
+  ReferenceRay out;
+  if (frame.depth.empty || frame.particles.size() == 0) return out;
+  const VolumeSetup setup(frame);
+  if (i < 0 || j < 0 || i >= setup.grid.columns() || j >= setup.grid.rows())
+    throw std::invalid_argument("reference_trace_ray: pixel outside the image");
+  const int n = setup.grid.slices(), t = setup.tile_of(i, j);
+  std::vector<double> num(n), den(n);
+  out.samples.resize(n);
+  LazyColumn column(setup.ctx, t, i, j, num, den, out.samples);
+  RayState ray;
+  std::vector<std::pair<double, double>> hits;
+  out.last_slice = cast_column(setup.ctx, t, i, j, column, ray, &hits);
+  column.fill_all();
+  out.r = ray.r;
+  out.g = ray.g;
+  out.b = ray.b;
+  out.transmittance = ray.transmittance;
+  for (const auto& [z, v] : hits) {
+    out.hit_depths.push_back(z);
+    out.hit_values.push_back(v);
+  }
+  return out;
+}
+
+}  // namespace sphstream::runtime
