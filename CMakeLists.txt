@@ -48,6 +48,7 @@ function(sphstream_library name)
 endfunction()
 
 add_subdirectory(formats)
+add_subdirectory(preprocess)
 add_subdirectory(runtime)
 add_subdirectory(generate)
 add_subdirectory(apps/sphstream)
