@@ -3,12 +3,16 @@
 //
 // Samples s_k are the field at the perspective-grid vertices of the ray's column. The segment
 // between samples k and k+1 has length L_k = |d|·(z_{k+1} − z_k) (PerspectiveGrid::
-// segment_length) and the value s̄ = (s_k + s_{k+1})/2. Emission-absorption with the segment
+// segment_length) and the value s̄ = (s_k + s_{k+1})/2, classified through the transfer function
+// as (rgb, α)(t(s̄)) with emission ε = emission·α·rgb and extinction σ = absorption·α: both scale
+// with the opacity α, so a transparent region (α = 0, e.g. empty space) emits nothing, while the
+// two scales stay independent (absorption 0 gives emission-only projection). Emission-absorption
+// with the segment
 // constant is integrated exactly, which is what corrects opacity for the growing step:
 //     C += T · ε(s̄) · (1 − e^{−σ(s̄)L}) / σ(s̄)     (→ T·ε·L as σ → 0)
 //     T *= e^{−σ(s̄)L}
-// With σ = 0 and ε(s) = s this is the trapezoidal rule for ∫ s dl: DVR then reproduces the
-// column density.
+// With σ = 0 and ε(s) = s (a white transfer function with α = t over [0, max]) this is the
+// trapezoidal rule for ∫ s dl: DVR then reproduces the column density.
 //
 // Iso-surface v is crossed inside a segment when (s_k − v) and (s_{k+1} − v) differ in sign
 // (s_{k+1} == v counts); the crossing is at fraction f = (v − s_k)/(s_{k+1} − s_k). In mixed mode

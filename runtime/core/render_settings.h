@@ -40,7 +40,7 @@ struct RenderSettings {
   bool log_scale = false;
   double range_min = std::numeric_limits<double>::quiet_NaN();
   double range_max = std::numeric_limits<double>::quiet_NaN();
-  // Emission-absorption (compositing.h): ε(s) = emission · rgb(t), σ(s) = absorption · α(t),
+  // Emission-absorption (compositing.h): ε(s) = emission · α(t) · rgb(t), σ(s) = absorption · α(t),
   // σ in 1/length of the input. NaN absorption = 4 / (far − near) (about e⁻⁴ through the range
   // for an opaque transfer function).
   double emission = 1.0;

@@ -50,15 +50,20 @@ TransferFunction TransferFunction::from_spec(const std::string& spec) {
     }
     return tf;
   }
-  const std::string& file = spec;
-  if (!std::filesystem::is_regular_file(file))
-    throw std::invalid_argument("transfer function '" + spec +
-                                "': neither a colormap name nor a readable file");
-  std::ifstream in(file);
-  if (!in) fail(file, "file", "cannot open");
+  const bool inline_json = !spec.empty() && spec.front() == '{';
+  const std::string file = inline_json ? std::string("inline transfer function") : spec;
   json doc;
   try {
-    doc = json::parse(in);
+    if (inline_json) {
+      doc = json::parse(spec);
+    } else {
+      if (!std::filesystem::is_regular_file(file))
+        throw std::invalid_argument("transfer function '" + spec +
+                                    "': neither a colormap name nor a readable file");
+      std::ifstream in(file);
+      if (!in) fail(file, "file", "cannot open");
+      doc = json::parse(in);
+    }
   } catch (const json::parse_error& e) {
     fail(file, "file", std::string("invalid JSON: ") + e.what());
   }

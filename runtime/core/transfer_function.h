@@ -1,7 +1,8 @@
 // TransferFunction: t ∈ [0, 1] → (r, g, b, α), piecewise linear.
 //
-// Built from a colormap name (colour from the map, α = t, a linear opacity ramp) or from a JSON
-// file of control points, documented in docs/transfer_function.md:
+// Built from a colormap name (colour from the map, α = t, a linear opacity ramp), from a JSON
+// file of control points, or from the same JSON given inline (a spec starting with '{'),
+// documented in docs/transfer_function.md:
 //   {"points": [{"t": 0.0, "rgb": [0,0,0], "alpha": 0.0}, {"t": 1.0, "rgb": [1,1,1], "alpha": 1}]}
 //   or {"colormap": "magma", "alpha": [[0.0, 0.0], [0.5, 0.1], [1.0, 1.0]]}
 // Both renderers sample the same baked table (bake(), linear interpolation between entries), so

@@ -3,7 +3,7 @@
 //
 // The field of a column is evaluated a slab at a time, only as far as the ray gets.
 // Per segment k (vertices k, k+1): s̄ = (s_k + s_{k+1})/2 classified through the baked transfer
-// function (ε = emission·rgb, σ = absorption·α); iso crossings at f = (v − s_k)/(s_{k+1} − s_k)
+// function (ε = emission·α·rgb, σ = absorption·α); iso crossings at f = (v − s_k)/(s_{k+1} − s_k)
 // with normals from central differences in index space mapped through J^{-T}; in mixed mode the
 // segment's volume part (same s̄) is split at the crossings. The ray stops after the first
 // segment that leaves its transmittance below settings.min_transmittance.
@@ -128,9 +128,9 @@ int cast_column(const VolumeContext& c, int t, int i, int j, LazyColumn& col, Ra
     double er = 0.0, eg = 0.0, eb = 0.0, sigma = 0.0;
     if (volume) {
       const Rgba cl = sample_baked(c.baked, tf_coordinate(0.5 * (sa + sb), c.s));
-      er = c.s.emission * cl[0];
-      eg = c.s.emission * cl[1];
-      eb = c.s.emission * cl[2];
+      er = c.s.emission * cl[3] * cl[0];
+      eg = c.s.emission * cl[3] * cl[1];
+      eb = c.s.emission * cl[3] * cl[2];
       sigma = c.s.absorption * cl[3];
     }
     crossings.clear();

@@ -53,6 +53,10 @@ TEST(ReferenceResample, EqualsFieldAtVertices) {
   EXPECT_TRUE(reference_resample({view, p, depth, s}, grid, k0, k0 + 2).denominator.empty());
 }
 
+// ε = emission·α·rgb with rgb = 1 and α = t: emission linear in the field.
+constexpr const char* kWhiteRamp =
+    R"({"points": [{"t": 0, "rgb": [1, 1, 1], "alpha": 0}, {"t": 1, "rgb": [1, 1, 1], "alpha": 1}]})";
+
 // One M4 particle, h = 1, q = 1, at depth z0 = 10 on the central ray of a 65 × 65 image; the
 // raw field is W(r, 1), so the iso-surface W = W(1.2) is the sphere r_iso = 1.2.
 class SingleParticleIso : public ::testing::Test {
@@ -159,7 +163,7 @@ TEST_F(SingleParticleIso, ShadingUsesPerspectivelyCorrectNormals) {
   EXPECT_GT(checked, 40);
 }
 
-// DVR with σ = 0 and ε(s) = s (gray TF over [0, S], emission S) is the trapezoidal rule for
+// DVR with σ = 0 and ε(s) = s (white TF with α = t over [0, S], emission S) is the trapezoidal rule for
 // ∫ s dl on the geometric grid; the column mode integrates the same (equally widened) kernels
 // exactly. Error of the trapezoid per pixel, summed over particles:
 //  - the step grows geometrically, Δs ≈ κ s, which leaves −(1/12)∫Δ² s'' dl = −(κ²/6)∫ s dl
@@ -182,7 +186,7 @@ TEST(ReferenceDvr, ZeroAbsorptionReproducesColumnDensity) {
   for (std::size_t n = 0; n < p.size(); ++n) peak += p.q[n] * kernel_W(col.kernel, 0.0, p.h[n]);
   RenderSettings dvr = col;
   dvr.mode = RenderMode::Dvr;
-  dvr.tf = "gray";
+  dvr.tf = kWhiteRamp;
   dvr.range_min = 0.0;
   dvr.range_max = peak;
   dvr.emission = peak;
