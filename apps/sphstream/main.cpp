@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/sphstream/commands.h"
+#include "apps/sphstream/store_commands.h"
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -13,6 +14,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   sphstream::app::add_render_command(app);
   sphstream::app::add_generate_command(app);
+  sphstream::app::add_compare_command(app);
+  sphstream::app::add_preprocess_command(app);
+  sphstream::app::add_info_command(app);
+  sphstream::app::add_verify_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

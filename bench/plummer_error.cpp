@@ -1,0 +1,107 @@
+// plummer_error: relative L2 error of a column-density image of the benchmark's Plummer sphere
+// (M = 1, a = 1, centred at the origin, sampled to r_t = 50a) against the analytic column density.
+//   plummer_error --npy IMG.npy --fov DEG --distance D     sphstream's perspective camera on +z
+//   plummer_error --pfm IMG.pfm --half-width X             SPLASH's orthographic x-y projection
+// Perspective rays start at the camera, so their analytic value is the density integrated from
+// s = 0 to ∞ along the ray (Simpson quadrature); orthographic ones see M a²/(π(a²+R²)²).
+// Both are scaled by 1/f_t for the truncation. Used by bench/column_vs_splash.sh, so that
+// sphstream and SPLASH are held against the same exact answer.
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "generate/plummer.h"
+#include "runtime/core/camera.h"
+#include "runtime/core/image.h"
+
+namespace {
+
+using sphstream::gen::plummer_density;
+
+double ray_column(const glm::dvec3& origin, const glm::dvec3& dir, double s_max) {
+  // Composite Simpson with 20000 intervals: the density varies on scale a = 1 and s_max ≈ 60.
+  const int n = 20000;
+  const double ds = s_max / n;
+  double sum = 0.0;
+  for (int k = 0; k <= n; ++k) {
+    const double w = (k == 0 || k == n) ? 1.0 : (k % 2 ? 4.0 : 2.0);
+    const glm::dvec3 p = origin + (k * ds) * dir;
+    sum += w * plummer_density(1.0, 1.0, glm::length(p));
+  }
+  return sum * ds / 3.0;
+}
+
+sphstream::runtime::Image read_pfm(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string magic;
+  int w = 0, h = 0;
+  double scale = 0.0;
+  in >> magic >> w >> h >> scale;
+  in.get();
+  if (magic != "Pf" || w <= 0 || h <= 0) throw std::runtime_error(path + ": not a grey PFM");
+  sphstream::runtime::Image img(w, h, 1);
+  std::vector<float> rows(std::size_t(w) * h);
+  in.read(reinterpret_cast<char*>(rows.data()), std::streamsize(rows.size() * 4));
+  if (!in) throw std::runtime_error(path + ": truncated");
+  // PFM stores rows bottom to top; Image has row 0 at the top.
+  for (int r = 0; r < h; ++r)
+    std::memcpy(&img.pixels[std::size_t(r) * w], &rows[std::size_t(h - 1 - r) * w], 4 * w);
+  return img;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string npy, pfm;
+  double fov = 40.0, distance = 6.0, half_width = 0.0;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    if (a == "--npy") npy = argv[i + 1];
+    else if (a == "--pfm") pfm = argv[i + 1];
+    else if (a == "--fov") fov = std::stod(argv[i + 1]);
+    else if (a == "--distance") distance = std::stod(argv[i + 1]);
+    else if (a == "--half-width") half_width = std::stod(argv[i + 1]);
+  }
+  if (npy.empty() == pfm.empty()) {
+    std::fprintf(stderr, "usage: plummer_error --npy F [--fov D --distance D] | --pfm F --half-width X\n");
+    return 2;
+  }
+  const double ft = sphstream::gen::plummer_truncated_fraction(50.0);
+  const sphstream::runtime::Image img = npy.empty() ? read_pfm(pfm) : sphstream::runtime::read_npy(npy);
+  double d2 = 0.0, r2 = 0.0;
+  std::vector<double> exact(img.pixels.size());
+  if (!npy.empty()) {
+    sphstream::runtime::Camera cam;
+    cam.eye = {0, 0, distance};
+    cam.look_at = {0, 0, 0};
+    cam.fov_y_deg = fov;
+    cam.width = img.width;
+    cam.height = img.height;
+    const sphstream::runtime::ViewTransform view(cam);
+    for (int j = 0; j < img.height; ++j)
+      for (int i = 0; i < img.width; ++i) {
+        const glm::dvec3 d = view.pixel_ray(i, j);
+        const glm::dvec3 world = glm::normalize(d.x * view.right() + d.y * view.up() + d.z * view.forward());
+        exact[std::size_t(j) * img.width + i] = ray_column(cam.eye, world, distance + 60.0) / ft;
+      }
+  } else {
+    for (int j = 0; j < img.height; ++j)
+      for (int i = 0; i < img.width; ++i) {
+        const double x = -half_width + (i + 0.5) * 2.0 * half_width / img.width;
+        const double y = half_width - (j + 0.5) * 2.0 * half_width / img.height;
+        const double R2 = x * x + y * y;
+        exact[std::size_t(j) * img.width + i] = 1.0 / (M_PI * (1.0 + R2) * (1.0 + R2)) / ft;
+      }
+  }
+  for (std::size_t p = 0; p < exact.size(); ++p) {
+    const double d = img.pixels[p] - exact[p];
+    d2 += d * d;
+    r2 += exact[p] * exact[p];
+  }
+  std::printf("rel_l2_vs_analytic %.6g\n", std::sqrt(d2 / r2));
+  return 0;
+}

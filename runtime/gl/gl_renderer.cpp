@@ -1,0 +1,44 @@
+// GlRenderer: mode dispatch and statistics (see gl_renderer.h).
+#include "runtime/gl/gl_renderer.h"
+
+#include <chrono>
+
+#include "runtime/gl/column_splatter.h"
+#include "runtime/gl/render_context.h"
+#include "runtime/gl/slab_renderer.h"
+
+namespace sphstream::runtime::gl {
+
+GlRenderer::GlRenderer(std::shared_ptr<EglContext> context)
+    : egl_(context ? std::move(context) : std::make_shared<EglContext>()),
+      rc_(std::make_unique<RenderContext>(*egl_)) {}
+
+GlRenderer::~GlRenderer() = default;
+
+RenderResult GlRenderer::render(const Frame& frame) {
+  const auto t0 = std::chrono::steady_clock::now();
+  RenderResult result;
+  RenderStats& stats = result.stats;
+  stats.backend = "gl";
+  stats.device = egl_->device();
+  stats.particles_in_view = frame.particles.size();
+  stats.extra = nlohmann::json::object();
+  rc_->tally().peak = rc_->tally().current;  // persistent tables count towards the peak
+  if (frame.settings.mode == RenderMode::Column) {
+    stats.grid_columns = frame.view.camera().width;
+    stats.grid_rows = frame.view.camera().height;
+    result.image = render_column(*rc_, frame, stats);
+  } else {
+    result.image = render_slabs(*rc_, frame, stats);
+  }
+  stats.gpu_bytes = rc_->tally().peak;
+  stats.stage_seconds["total"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return result;
+}
+
+GridSamples GlRenderer::resample(const Frame& frame, const PerspectiveGrid& grid, int k0, int k1) {
+  return resample_slices(*rc_, frame, grid, k0, k1);
+}
+
+}  // namespace sphstream::runtime::gl

@@ -1,0 +1,45 @@
+// GlRenderer: the OpenGL 4.5 renderer (runtime::Renderer) over a headless EGL context.
+//
+//   column          — column_splatter.h: per-particle line integrals splatted into an image with
+//                     a 2D level of detail; no 3D grid.
+//   dvr, iso, mixed — slab_renderer.h: the perspective grid in slabs front to back; per slab the
+//                     candidate particles are resampled at the true vertex positions, then the
+//                     slab is ray-cast and composited (compositing.h) with early termination.
+// Particles are uploaded camera-relative in float (ViewParticles is already view space) with
+// their widened smoothing lengths. Results match ReferenceRenderer at the same discretisation
+// up to float precision (tests/gl).
+#pragma once
+
+#include <memory>
+
+#include "runtime/core/grid_samples.h"
+#include "runtime/core/perspective_grid.h"
+#include "runtime/core/renderer.h"
+#include "runtime/gl/egl_context.h"
+
+namespace sphstream::runtime::gl {
+
+class RenderContext;
+
+class GlRenderer : public Renderer {
+ public:
+  // Creates its own EglContext when `context` is null. The context must be current on the
+  // calling thread for every call.
+  explicit GlRenderer(std::shared_ptr<EglContext> context = nullptr);
+  ~GlRenderer() override;
+
+  RenderResult render(const Frame& frame) override;
+
+  // The GPU's resampled numerator (and denominator when normalising) at the vertices of slices
+  // [k0, k1) of `grid`, for comparison with reference_resample.
+  GridSamples resample(const Frame& frame, const PerspectiveGrid& grid, int k0, int k1);
+
+  EglContext& context() { return *egl_; }
+  const std::string& device() const { return egl_->device(); }
+
+ private:
+  std::shared_ptr<EglContext> egl_;
+  std::unique_ptr<RenderContext> rc_;
+};
+
+}  // namespace sphstream::runtime::gl

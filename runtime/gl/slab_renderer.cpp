@@ -1,0 +1,347 @@
+// Slab pipeline: candidate selection, GPU resampling and ray casting (see slab_renderer.h).
+#include "runtime/gl/slab_renderer.h"
+
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "runtime/core/transfer_function.h"
+#include "runtime/gl/particle_window.h"
+
+namespace sphstream::runtime::gl {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Particles whose support meets [z_near, z_last], sorted by the front of their support.
+struct SlabParticles {
+  std::vector<float> pos_h;    // 4 per particle: view x, y, z, h_eff (widened with the grid's κ)
+  std::vector<float> weights;  // 2 per particle: q, w (w = 0 unless normalising)
+  std::vector<double> zmin;    // z − 2h_eff, ascending
+  std::vector<double> zmax_prefix;  // running maximum of z + 2h_eff
+  std::size_t size() const { return zmin.size(); }
+
+  // [lo, hi): every particle whose support overlaps (za, zb) lies in it.
+  std::pair<std::size_t, std::size_t> candidates(double za, double zb) const {
+    const std::size_t hi = std::lower_bound(zmin.begin(), zmin.end(), zb) - zmin.begin();
+    const std::size_t lo =
+        std::upper_bound(zmax_prefix.begin(), zmax_prefix.begin() + hi, za) - zmax_prefix.begin();
+    return {lo, std::max(lo, hi)};
+  }
+};
+
+// Supports wider than this many cells (radius, at their nearest depth) take the work-group-per-
+// (particle, slice) shader variant (resample_scatter.comp, LARGE).
+constexpr double kLargeRadiusCells = 4.0;
+
+bool is_large(double z, double h, const PerspectiveGrid& grid) {
+  const double nearest = std::max(z - 2.0 * h, grid.z_near());
+  return 2.0 * h > kLargeRadiusCells * grid.kappa() * nearest;
+}
+
+// `large`: which of the two classes (is_large) to take.
+SlabParticles prepare_particles(const Frame& frame, const PerspectiveGrid& grid, double z_lo,
+                                double z_hi, bool large) {
+  const ViewParticles& p = frame.particles;
+  const bool normalize = frame.settings.field.normalize && !p.w.empty();
+  const std::size_t n = p.size();
+  std::vector<double> h(n);
+  std::vector<std::pair<double, std::uint32_t>> order;
+  order.reserve(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i != r.end(); ++i)
+      h[i] = widened_h(p.h[i], p.z[i], grid.kappa(), frame.settings.min_h_cells);
+  });
+  for (std::size_t i = 0; i < n; ++i)
+    if (p.z[i] + 2.0 * h[i] > z_lo && p.z[i] - 2.0 * h[i] < z_hi &&
+        is_large(p.z[i], h[i], grid) == large)
+      order.emplace_back(p.z[i] - 2.0 * h[i], std::uint32_t(i));
+  tbb::parallel_sort(order.begin(), order.end());
+  SlabParticles s;
+  const std::size_t m = order.size();
+  s.pos_h.resize(4 * m);
+  s.weights.resize(2 * m);
+  s.zmin.resize(m);
+  s.zmax_prefix.resize(m);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m), [&](const auto& r) {
+    for (std::size_t k = r.begin(); k != r.end(); ++k) {
+      const std::uint32_t i = order[k].second;
+      s.pos_h[4 * k + 0] = float(p.x[i]);
+      s.pos_h[4 * k + 1] = float(p.y[i]);
+      s.pos_h[4 * k + 2] = float(p.z[i]);
+      s.pos_h[4 * k + 3] = float(h[i]);
+      s.weights[2 * k + 0] = float(p.q[i]);
+      s.weights[2 * k + 1] = normalize ? float(p.w[i]) : 0.0f;
+      s.zmin[k] = order[k].first;
+      s.zmax_prefix[k] = p.z[i] + 2.0 * h[i];
+    }
+  });
+  for (std::size_t k = 1; k < m; ++k)
+    s.zmax_prefix[k] = std::max(s.zmax_prefix[k], s.zmax_prefix[k - 1]);
+  return s;
+}
+
+// GPU side of the resampling: slice depths, the particle windows of both classes and the num/den
+// slab buffers.
+class SlabResampler {
+ public:
+  SlabResampler(RenderContext& rc, const Frame& frame, const PerspectiveGrid& grid,
+                const SlabParticles& small, const SlabParticles& large, int max_held)
+      : grid_(grid), normalize_(frame.settings.field.normalize && !frame.particles.w.empty()) {
+    std::vector<float> depths(2 * std::size_t(grid.slices()));
+    for (int k = 0; k < grid.slices(); ++k) {
+      const double z = grid.slice_depth(k);
+      depths[2 * k] = float(z);
+      depths[2 * k + 1] = k + 1 < grid.slices() ? float(grid.slice_depth(k + 1) - z) : 0.0f;
+    }
+    depths_ = make_buffer(depths.size() * sizeof(float), &rc.tally(), depths.data());
+    slice_floats_ = std::size_t(grid.columns()) * grid.rows();
+    const std::size_t bytes = slice_floats_ * max_held * sizeof(float);
+    num_ = make_buffer(bytes, &rc.tally());
+    den_ = make_buffer(normalize_ ? bytes : 4, &rc.tally());
+    const std::string defines =
+        "#define KERNEL_TYPE " + std::to_string(int(frame.settings.kernel)) +
+        "\n#define NORMALIZE " + std::to_string(int(normalize_)) + "\n#define ATOMIC_FLOAT " +
+        std::to_string(int(rc.atomic_float())) + "\n";
+    for (int c = 0; c < 2; ++c) {
+      const SlabParticles& sp = c ? large : small;
+      classes_[c].particles = &sp;
+      classes_[c].large = c == 1;
+      classes_[c].window = std::make_unique<ParticleWindow>(
+          std::vector<HostArray>{{0, 4, sp.pos_h.data()}, {1, 2, sp.weights.data()}}, sp.size(),
+          &rc.tally(), c ? 65535 : ParticleWindow::kMaxCapacity);
+      classes_[c].program = &rc.programs().get(
+          {"resample_scatter.comp"}, defines + "#define LARGE " + std::to_string(c) + "\n");
+    }
+  }
+
+  bool normalize() const { return normalize_; }
+  GLuint num() const { return num_.id(); }
+  GLuint den() const { return den_.id(); }
+  double upload_seconds() const {
+    return classes_[0].window->upload_seconds() + classes_[1].window->upload_seconds();
+  }
+
+  // Zeroes num/den and resamples held slices [k0, k0 + held); returns the candidate count.
+  std::uint64_t resample(int k0, int held) {
+    const GLsizeiptr bytes = GLsizeiptr(slice_floats_ * held * sizeof(float));
+    glClearNamedBufferSubData(num_.id(), GL_R32F, 0, bytes, GL_RED, GL_FLOAT, nullptr);
+    if (normalize_)
+      glClearNamedBufferSubData(den_.id(), GL_R32F, 0, bytes, GL_RED, GL_FLOAT, nullptr);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    std::uint64_t candidates = 0;
+    for (Class& c : classes_) {
+      const auto [lo, hi] =
+          c.particles->candidates(grid_.slice_depth(k0), grid_.slice_depth(k0 + held - 1));
+      if (lo == hi) continue;
+      candidates += hi - lo;
+      c.program->use();
+      bind_grid_uniforms(*c.program);
+      glUniform1i(c.program->uniform("u_k0"), k0);
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, num_.id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, den_.id());
+      for (std::size_t a = lo; a < hi; a += c.window->capacity()) {
+        const std::size_t b = std::min(hi, a + c.window->capacity());
+        const std::size_t offset = c.window->bind(a, b);
+        glUniform1i(c.program->uniform("u_first"), GLint(offset));
+        glUniform1i(c.program->uniform("u_count"), GLint(b - a));
+        const GLuint groups = c.large ? GLuint(b - a) : GLuint((b - a + 63) / 64);
+        glDispatchCompute(groups, GLuint(held), 1);
+      }
+    }
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    return candidates;
+  }
+
+  void bind_grid_uniforms(const Program& prog) const {
+    glUniform2i(prog.uniform("u_grid"), grid_.columns(), grid_.rows());
+    // tan_x = u at the right image edge (i = columns − ½), tan_y = v at the top edge (j = −½).
+    const double tx = grid_.u(grid_.columns() - 0.5), ty = grid_.v(-0.5);
+    glUniform2f(prog.uniform("u_tan"), float(tx), float(ty));
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, depths_.id());
+  }
+
+ private:
+  struct Class {
+    const SlabParticles* particles = nullptr;
+    std::unique_ptr<ParticleWindow> window;
+    const Program* program = nullptr;
+    bool large = false;
+  };
+  const PerspectiveGrid& grid_;
+  bool normalize_;
+  Class classes_[2];
+  Buffer depths_, num_, den_;
+  std::size_t slice_floats_ = 0;
+};
+
+// Slices per slab such that num/den ([held][rows][columns] floats) fit one SSBO block.
+int slab_slices_for(const RenderContext& rc, const PerspectiveGrid& grid, int wanted, int halo) {
+  const std::size_t per_slice = std::size_t(grid.columns()) * grid.rows() * sizeof(float);
+  const std::size_t fit = std::size_t(std::max(rc.max_ssbo_block(), 0)) / per_slice;
+  const int s =
+      int(std::min<std::size_t>(std::max(wanted, 1), fit > std::size_t(halo) ? fit - halo : 0));
+  if (s < 1) throw std::runtime_error("GL renderer: one grid slice exceeds the SSBO block size");
+  return s;
+}
+
+void set_tf_uniforms(const Program& prog, const RenderSettings& s) {
+  glUniform1i(prog.uniform("u_tf"), 0);
+  glUniform1i(prog.uniform("u_tf_size"), TransferFunction::kBakedSize);
+  glUniform1i(prog.uniform("u_tf_log"), s.log_scale ? 1 : 0);
+  const double lo = s.log_scale ? std::log10(s.range_min) : s.range_min;
+  const double hi = s.log_scale ? std::log10(s.range_max) : s.range_max;
+  glUniform1f(prog.uniform("u_tf_offset"), float(lo));
+  glUniform1f(prog.uniform("u_tf_scale"), float(1.0 / (hi - lo)));
+}
+
+}  // namespace
+
+GridSamples resample_slices(RenderContext& rc, const Frame& frame, const PerspectiveGrid& grid,
+                            int k0, int k1) {
+  if (!(0 <= k0 && k0 < k1 && k1 <= grid.slices()))
+    throw std::invalid_argument("resample_slices: need 0 <= k0 < k1 <= slices");
+  GridSamples out;
+  out.k0 = k0, out.k1 = k1, out.columns = grid.columns(), out.rows = grid.rows();
+  const std::size_t per_slice = std::size_t(grid.columns()) * grid.rows();
+  out.numerator.assign(per_slice * (k1 - k0), 0.0);
+  const bool normalize = frame.settings.field.normalize && !frame.particles.w.empty();
+  if (normalize) out.denominator.assign(out.numerator.size(), 0.0);
+  const SlabParticles small =
+      prepare_particles(frame, grid, grid.slice_depth(k0), grid.slice_depth(k1 - 1), false);
+  const SlabParticles large =
+      prepare_particles(frame, grid, grid.slice_depth(k0), grid.slice_depth(k1 - 1), true);
+  const int step = slab_slices_for(rc, grid, k1 - k0, 0);
+  SlabResampler resampler(rc, frame, grid, small, large, step);
+  std::vector<float> buf(per_slice * step);
+  for (int k = k0; k < k1; k += step) {
+    const int held = std::min(step, k1 - k);
+    resampler.resample(k, held);
+    const std::size_t n = per_slice * held, at = per_slice * (k - k0);
+    glGetNamedBufferSubData(resampler.num(), 0, GLsizeiptr(n * sizeof(float)), buf.data());
+    std::copy(buf.begin(), buf.begin() + n, out.numerator.begin() + at);
+    if (normalize) {
+      glGetNamedBufferSubData(resampler.den(), 0, GLsizeiptr(n * sizeof(float)), buf.data());
+      std::copy(buf.begin(), buf.begin() + n, out.denominator.begin() + at);
+    }
+  }
+  rc.egl().check("resample_slices");
+  return out;
+}
+
+Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
+  const Camera& cam = frame.view.camera();
+  Image image(cam.width, cam.height, 4);
+  if (frame.depth.empty || frame.particles.size() == 0) return image;
+  const RenderSettings s = resolve_settings(frame.settings, frame.particles, frame.depth);
+  const RenderMode mode = s.mode;
+  const bool gradients = mode == RenderMode::Iso || mode == RenderMode::Mixed;
+  const PerspectiveGrid grid(frame.view, frame.depth.z_near, frame.depth.z_far);
+  stats.grid_columns = grid.columns();
+  stats.grid_rows = grid.rows();
+  stats.grid_slices = grid.slices();
+  const int halo = gradients ? 1 : 0;
+  const int S = slab_slices_for(rc, grid, s.slab_slices, halo);
+  const int slabs = grid.slab_count(S);
+  stats.slabs_total = slabs;
+  stats.extra["slab_slices"] = S;
+
+  auto t0 = Clock::now();
+  const double z_last = grid.slice_depth(grid.slices() - 1);
+  const SlabParticles small = prepare_particles(frame, grid, grid.z_near(), z_last, false);
+  const SlabParticles large = prepare_particles(frame, grid, grid.z_near(), z_last, true);
+  stats.stage_seconds["sort"] = seconds_since(t0);
+  stats.extra["large_particles"] = large.size();
+
+  t0 = Clock::now();
+  SlabResampler resampler(rc, frame, grid, small, large, S + halo);
+  const std::size_t rays = std::size_t(grid.columns()) * grid.rows();
+  Buffer ray_state = make_buffer(rays * 16, &rc.tally());
+  Buffer ray_last = make_buffer(rays * 16, &rc.tally());
+  const float init_state[4] = {0.0f, 0.0f, 0.0f, 1.0f}, zero4[4] = {0, 0, 0, 0};
+  glClearNamedBufferData(ray_state.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, init_state);
+  glClearNamedBufferData(ray_last.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, zero4);
+  Buffer counter = make_buffer(4, &rc.tally());
+  const std::vector<float> baked = TransferFunction::from_spec(s.tf).bake();
+  Texture tf = make_texture_1d(GL_RGBA32F, TransferFunction::kBakedSize, GL_RGBA, baked.data(),
+                               &rc.tally(), 16);
+  const int mode_id = mode == RenderMode::Dvr ? 1 : mode == RenderMode::Iso ? 2 : 3;
+  const Program& cast = rc.programs().get(
+      {"raymarch_slab.comp"}, "#define MODE " + std::to_string(mode_id) + "\n#define NORMALIZE " +
+                                  std::to_string(int(resampler.normalize())) + "\n");
+  std::vector<float> iso(s.iso_values.begin(), s.iso_values.end());
+  if (iso.size() > 8) throw std::invalid_argument("GL renderer: at most 8 iso values");
+  glFinish();
+  double setup = seconds_since(t0), resample_s = 0.0, raycast_s = 0.0;
+
+  for (int slab = 0; slab < slabs; ++slab) {
+    const int k0 = slab * S, k1 = std::min(k0 + S, grid.slices());
+    const int held = std::min(k1 + halo, grid.slices()) - k0;
+    t0 = Clock::now();
+    stats.particles_resampled += resampler.resample(k0, held);
+    glFinish();
+    resample_s += seconds_since(t0);
+
+    t0 = Clock::now();
+    cast.use();
+    resampler.bind_grid_uniforms(cast);
+    set_tf_uniforms(cast, s);
+    glBindTextureUnit(0, tf.id());
+    glUniform1i(cast.uniform("u_k0"), k0);
+    glUniform1i(cast.uniform("u_k1"), k1);
+    glUniform1i(cast.uniform("u_slices"), grid.slices());
+    glUniform1f(cast.uniform("u_log_ratio"), float(std::log(grid.ratio())));
+    glUniform1f(cast.uniform("u_emission"), float(s.emission));
+    glUniform1f(cast.uniform("u_absorption"), float(s.absorption));
+    glUniform1f(cast.uniform("u_min_transmittance"), float(s.min_transmittance));
+    glUniform1i(cast.uniform("u_iso_count"), GLint(iso.size()));
+    if (!iso.empty()) glUniform1fv(cast.uniform("u_iso"), GLsizei(iso.size()), iso.data());
+    glUniform1f(cast.uniform("u_iso_opacity"), float(s.iso_opacity));
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, resampler.num());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, resampler.den());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, ray_state.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, ray_last.id());
+    const GLuint zero = 0;
+    glClearNamedBufferData(counter.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    glBindBufferBase(GL_ATOMIC_COUNTER_BUFFER, 0, counter.id());
+    glDispatchCompute(GLuint((grid.columns() + 7) / 8), GLuint((grid.rows() + 7) / 8), 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_ATOMIC_COUNTER_BARRIER_BIT |
+                    GL_BUFFER_UPDATE_BARRIER_BIT);
+    GLuint active = 0;
+    glGetNamedBufferSubData(counter.id(), 0, 4, &active);
+    raycast_s += seconds_since(t0);
+    ++stats.slabs_processed;
+    if (active == 0) {
+      stats.slabs_skipped = slabs - slab - 1;
+      break;
+    }
+  }
+  rc.egl().check("slab rendering");
+
+  t0 = Clock::now();
+  std::vector<float> state(rays * 4);
+  glGetNamedBufferSubData(ray_state.id(), 0, GLsizeiptr(state.size() * sizeof(float)),
+                          state.data());
+  for (std::size_t r = 0; r < rays; ++r) {
+    for (int c = 0; c < 3; ++c) image.pixels[4 * r + c] = state[4 * r + c];
+    image.pixels[4 * r + 3] = 1.0f - state[4 * r + 3];
+  }
+  stats.stage_seconds["readback"] = seconds_since(t0);
+  stats.stage_seconds["upload"] = resampler.upload_seconds();
+  stats.stage_seconds["setup"] = setup;
+  stats.stage_seconds["resample"] = resample_s - resampler.upload_seconds();
+  stats.stage_seconds["raycast"] = raycast_s;
+  return image;
+}
+
+}  // namespace sphstream::runtime::gl

@@ -1,0 +1,12 @@
+// Perspective-grid geometry shared by the resampling and ray-casting shaders, mirroring
+// runtime/core/perspective_grid.h: vertex (i, j, k) = z_k (u_i, v_j, 1) with
+//   u_i = (2(i+1/2)/columns - 1) tan_x,  v_j = (1 - 2(j+1/2)/rows) tan_y.
+// Slice depths come from the host (double precision, narrowed once) in an SSBO:
+//   slice_depth[k] = (z_k, z_{k+1} - z_k).
+uniform ivec2 u_grid;   // columns, rows
+uniform vec2 u_tan;     // tan_x = tan(fov/2)·aspect, tan_y = tan(fov/2)
+
+layout(std430, binding = 4) readonly buffer SliceDepths { vec2 slice_depth[]; };
+
+float grid_u(float i) { return (2.0 * (i + 0.5) / float(u_grid.x) - 1.0) * u_tan.x; }
+float grid_v(float j) { return (1.0 - 2.0 * (j + 0.5) / float(u_grid.y)) * u_tan.y; }

@@ -1,0 +1,114 @@
+#version 450
+// Resampling of one slab: invocation (p, s) adds particle p's kernel to every vertex of held
+// slice s that lies inside its support, evaluated at the TRUE view-space vertex position
+// z_k (u_i, v_j, 1) (perspective_grid.h):
+//   num[v] += q_p W(|x_v − x_p|, h_p),  den[v] += w_p W(...)  (NORMALIZE only)
+// with h_p already widened on the host. Additions are atomic float adds
+// (GL_NV_shader_atomic_float) or, without it, a compare-and-swap loop on the float's bits.
+// Layout of num/den: [s][j][i], i fastest.
+// LARGE = 0: one invocation per (particle, slice), for supports a few cells wide.
+// LARGE = 1: one work group per (particle, slice), its 64 invocations striding over the vertices
+//            of the disc's box, so a particle spanning thousands of vertices keeps every SIMD
+//            lane busy instead of serialising its loop on one.
+#if ATOMIC_FLOAT
+#extension GL_NV_shader_atomic_float : require
+#endif
+layout(local_size_x = 64) in;
+
+#include "common/kernel.glsl"
+#include "common/grid.glsl"
+
+layout(std430, binding = 0) readonly buffer Positions { vec4 pos_h[]; };  // view xyz, h_eff
+layout(std430, binding = 1) readonly buffer Weights { vec2 weight[]; };   // q, w
+#if ATOMIC_FLOAT
+layout(std430, binding = 2) buffer Numerator { float num[]; };
+layout(std430, binding = 3) buffer Denominator { float den[]; };
+#define ADD(buf, idx, value) atomicAdd(buf[idx], value)
+#else
+layout(std430, binding = 2) buffer Numerator { uint num[]; };
+layout(std430, binding = 3) buffer Denominator { uint den[]; };
+#define ADD(buf, idx, value) atomic_add_bits(buf, idx, value)
+#endif
+
+uniform int u_first;  // first candidate in the resident particle window
+uniform int u_count;  // candidates
+uniform int u_k0;     // grid slice of held slice 0
+
+#if !ATOMIC_FLOAT
+// GLSL cannot pass buffer arrays to functions, so the CAS loop is a macro per buffer.
+#define atomic_add_bits(buf, idx, value)                                             \
+  {                                                                                  \
+    uint old_ = buf[idx];                                                            \
+    for (;;) {                                                                       \
+      const uint seen_ = old_;                                                       \
+      old_ = atomicCompSwap(buf[idx], seen_, floatBitsToUint(uintBitsToFloat(seen_) + (value))); \
+      if (old_ == seen_) break;                                                      \
+    }                                                                                \
+  }
+#endif
+
+void main() {
+#if LARGE
+  const int p = int(gl_WorkGroupID.x);
+  const int s = int(gl_WorkGroupID.y);
+  const int lane = int(gl_LocalInvocationID.x);
+#else
+  const int p = int(gl_GlobalInvocationID.x);
+  const int s = int(gl_GlobalInvocationID.y);
+#endif
+  if (p >= u_count) return;
+  const vec4 ph = pos_h[u_first + p];
+  const float h = ph.w, rho = 2.0 * h;
+  const float zk = slice_depth[u_k0 + s].x;
+  const float dz = zk - ph.z;
+  if (abs(dz) >= rho) return;
+  // The support meets plane z = zk in a disc of radius rk around (x, y): vertex index ranges.
+  const float rk = sqrt(rho * rho - dz * dz);
+  const float cols = float(u_grid.x), rows = float(u_grid.y);
+  const float ia = ((ph.x - rk) / zk / u_tan.x + 1.0) * 0.5 * cols - 0.5;
+  const float ib = ((ph.x + rk) / zk / u_tan.x + 1.0) * 0.5 * cols - 0.5;
+  const float ja = (1.0 - (ph.y + rk) / zk / u_tan.y) * 0.5 * rows - 0.5;
+  const float jb = (1.0 - (ph.y - rk) / zk / u_tan.y) * 0.5 * rows - 0.5;
+  const int i0 = int(ceil(clamp(ia, -1.0, cols))), i1 = int(floor(clamp(ib, -1.0, cols)));
+  const int j0 = int(ceil(clamp(ja, -1.0, rows))), j1 = int(floor(clamp(jb, -1.0, rows)));
+  const int ilo = max(i0, 0), ihi = min(i1, u_grid.x - 1);
+  const int jlo = max(j0, 0), jhi = min(j1, u_grid.y - 1);
+  const vec2 qw = weight[u_first + p];
+  const float inv_h3 = 1.0 / (h * h * h);
+#if LARGE
+  // The 64 invocations as an 8×8 tile striding over the box (no integer division per vertex:
+  // it is scalarised on CPU drivers).
+  const int lx = lane & 7, ly = lane >> 3;
+  for (int j = jlo + ly; j <= jhi; j += 8) {
+    const float dy = grid_v(float(j)) * zk - ph.y;
+    const float ryz2 = dy * dy + dz * dz;
+    const int row = (s * u_grid.y + j) * u_grid.x;
+    for (int i = ilo + lx; i <= ihi; i += 8) {
+      const float dx = grid_u(float(i)) * zk - ph.x;
+      const float r = sqrt(dx * dx + ryz2);
+      if (r >= rho) continue;
+      const float wk = kernel_w(r / h) * inv_h3;
+      ADD(num, row + i, qw.x * wk);
+#if NORMALIZE
+      ADD(den, row + i, qw.y * wk);
+#endif
+    }
+  }
+#else
+  for (int j = jlo; j <= jhi; ++j) {
+    const float dy = grid_v(float(j)) * zk - ph.y;
+    const float ryz2 = dy * dy + dz * dz;
+    const int row = (s * u_grid.y + j) * u_grid.x;
+    for (int i = ilo; i <= ihi; ++i) {
+      const float dx = grid_u(float(i)) * zk - ph.x;
+      const float r = sqrt(dx * dx + ryz2);
+      if (r >= rho) continue;
+      const float wk = kernel_w(r / h) * inv_h3;
+      ADD(num, row + i, qw.x * wk);
+#if NORMALIZE
+      ADD(den, row + i, qw.y * wk);
+#endif
+    }
+  }
+#endif
+}

@@ -1,0 +1,91 @@
+// Column mode (column_splatter.h) against the exact double-precision reference.
+#include <gtest/gtest.h>
+
+#include "gl/gl_fixture.h"
+#include "runtime/reference/reference_renderer.h"
+
+namespace sphstream::test {
+namespace {
+
+runtime::RenderSettings column_settings(double lod_px) {
+  runtime::RenderSettings s;
+  s.mode = runtime::RenderMode::Column;
+  s.splat_max_radius_px = lod_px;
+  return s;
+}
+
+// LOD off: the GPU evaluates the same line integral per pixel in float. Error sources: the
+// perpendicular distance R from float positions (~1e-7·z absolute, h >= κz so ~1e-5 relative in
+// b at 128 rows, mostly cancelling in the sum), and linear interpolation of the 4096-entry
+// f(b) table (step 4.9e-4: error <= step²/8·max|f''| ≈ 1e-7 of f(0)). Measured ~5e-7 in L2.
+TEST(Column, ExactSplattingMatchesReference) {
+  for (const auto kernel : {runtime::KernelType::CubicSplineM4, runtime::KernelType::WendlandC2}) {
+    runtime::RenderSettings s = column_settings(0.0);
+    s.kernel = kernel;
+    auto f = prepare(plummer(20000), make_camera(128, 96), s);
+    const auto gl = gl_renderer().render(f->frame());
+    const auto ref = runtime::ReferenceRenderer().render(f->frame());
+    const ImageDiff d = compare(gl.image, ref.image);
+    EXPECT_LT(d.rel_l2, 1e-5) << runtime::kernel_name(kernel);
+    EXPECT_LT(d.max_rel_peak, 1e-4) << runtime::kernel_name(kernel);
+    EXPECT_EQ(gl.stats.extra["splat_levels"], 1);
+    EXPECT_GT(gl.stats.particle_pixel_pairs, 0u);
+  }
+}
+
+// LOD on (default 16 px): a particle wider than 16 px is splatted at a level 2^L coarser, where
+// its radius r is 8–16 level pixels, and upsampled bilinearly. Bilinear interpolation of the
+// footprint q f(R/h)/h² errs by ≈ Δ²/8·|F''| ≈ 0.75/r² of that particle's peak (|f''|/f ≈ 1.5 for
+// M4), i.e. <= 1.2% at r = 8 for an isolated particle; overlapping particles of different
+// levels and phases average this down. Measured (rel L2 / max of peak) on Plummer spheres:
+// 1e5 particles, 512², eye at 60a: 1.8e-5 / 5e-6; eye at 12a: 2.4e-4 / 2.4e-4; this close-up
+// (2e4 particles, 128², eye at 5a, most of the column in LOD particles): 6.3e-4 / 9.1e-4.
+// Stated bound for the default: 1e-3 in L2, 2e-3 of the peak.
+TEST(Column, LevelOfDetailWithinStatedBound) {
+  auto f = prepare(plummer(20000), make_camera(128, 128, {0, 0, 5}), column_settings(16.0));
+  const auto gl = gl_renderer().render(f->frame());
+  const auto ref = runtime::ReferenceRenderer().render(f->frame());
+  ASSERT_GT(gl.stats.extra["splat_levels"].get<int>(), 2);  // coarse levels are in use
+  const ImageDiff d = compare(gl.image, ref.image);
+  EXPECT_LT(d.rel_l2, 1e-3);
+  EXPECT_LT(d.max_rel_peak, 2e-3);
+  // The level of detail must actually save (particle, pixel) pairs.
+  auto exact = prepare(plummer(20000), make_camera(128, 128, {0, 0, 5}), column_settings(0.0));
+  const auto gl_exact = gl_renderer().render(exact->frame());
+  EXPECT_LT(double(gl.stats.particle_pixel_pairs),
+            0.6 * double(gl_exact.stats.particle_pixel_pairs));
+}
+
+// Particles straddling the near plane take the partial integrals g(b, u): the 256×256 table is
+// interpolated bilinearly (steps 0.0157 in u, 0.0078 in b: error ~ step²/8·|g''| ≈ 3e-5 of f(0)
+// per particle, checked on the CPU: max 1.9e-5), so the bound is looser than for full integrals.
+// LOD off, so only the clipping is tested.
+TEST(Column, NearAndFarPlanesClipSupports) {
+  runtime::Camera cam = make_camera(96, 96, {0, 0, 2.0}, {0, 0, 0}, 60.0);
+  cam.z_near = 1.5;  // cuts through the densest part of the sphere
+  cam.z_far = 3.0;
+  auto f = prepare(plummer(20000), cam, column_settings(0.0));
+  const auto gl = gl_renderer().render(f->frame());
+  const auto ref = runtime::ReferenceRenderer().render(f->frame());
+  const ImageDiff d = compare(gl.image, ref.image);
+  EXPECT_LT(d.rel_l2, 1e-4);
+  EXPECT_LT(d.max_rel_peak, 2e-4);
+  // Clipping removed mass: the clipped image is well below the unclipped one at the centre.
+  runtime::Camera open = cam;
+  open.z_near = open.z_far = 0.0;
+  auto g = prepare(plummer(20000), open, column_settings(0.0));
+  const auto full = gl_renderer().render(g->frame());
+  EXPECT_LT(gl.image.at(48, 48), 0.9 * full.image.at(48, 48));
+}
+
+TEST(Column, EmptyFrustumGivesBlackImageFast) {
+  auto f =
+      prepare(plummer(20000), make_camera(128, 128, {0, 0, 8}, {0, 0, 20}), column_settings(16));
+  ASSERT_EQ(f->particles.size(), 0u);
+  const auto gl = gl_renderer().render(f->frame());
+  for (float v : gl.image.pixels) ASSERT_EQ(v, 0.0f);
+  EXPECT_LT(gl.stats.stage_seconds.at("total"), 0.05);
+}
+
+}  // namespace
+}  // namespace sphstream::test

@@ -1,0 +1,91 @@
+// Shared fixtures of the GL tests (see gl_fixture.h).
+#include "gl/gl_fixture.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <tuple>
+
+#include "generate/plummer.h"
+
+namespace sphstream::test {
+
+runtime::gl::GlRenderer& gl_renderer() {
+  static runtime::gl::GlRenderer renderer;
+  return renderer;
+}
+
+const formats::ParticleBatch& plummer(std::uint64_t n, std::uint64_t seed, double truncation) {
+  static std::map<std::tuple<std::uint64_t, std::uint64_t, double>, formats::ParticleBatch> cache;
+  const auto key = std::make_tuple(n, seed, truncation);
+  auto it = cache.find(key);
+  if (it == cache.end()) {
+    gen::PlummerOptions o;
+    o.n = n;
+    o.seed = seed;
+    o.truncation = truncation;
+    it = cache.emplace(key, gen::make_plummer(o)).first;
+  }
+  return it->second;
+}
+
+runtime::Camera make_camera(int width, int height, glm::dvec3 eye, glm::dvec3 look_at,
+                            double fov_deg) {
+  runtime::Camera c;
+  c.eye = eye;
+  c.look_at = look_at;
+  c.fov_y_deg = fov_deg;
+  c.width = width;
+  c.height = height;
+  return c;
+}
+
+std::unique_ptr<PreparedFrame> prepare(const formats::ParticleBatch& batch,
+                                       const runtime::Camera& camera,
+                                       const runtime::RenderSettings& settings) {
+  runtime::ViewTransform view(camera);
+  runtime::ViewParticles particles =
+      runtime::make_view_particles(batch, view, settings.field, "test scene");
+  runtime::DepthRange depth;
+  if (camera.z_near > 0.0 && camera.z_far > camera.z_near) {
+    depth.z_near = camera.z_near;
+    depth.z_far = camera.z_far;
+    depth.empty = particles.size() == 0;
+  } else {
+    depth = runtime::fit_depth_range(particles);
+  }
+  runtime::RenderSettings resolved = runtime::resolve_settings(settings, particles, depth);
+  return std::unique_ptr<PreparedFrame>(
+      new PreparedFrame{view, std::move(particles), depth, std::move(resolved)});
+}
+
+ImageDiff compare(const runtime::Image& a, const runtime::Image& b, double threshold) {
+  if (a.width != b.width || a.height != b.height || a.channels != b.channels)
+    throw std::invalid_argument("compare: image shapes differ");
+  ImageDiff d;
+  double num = 0, den = 0, sum_abs = 0, peak = 0;
+  std::size_t above = 0;
+  const std::size_t pixels = std::size_t(a.width) * a.height;
+  for (std::size_t p = 0; p < pixels; ++p) {
+    bool over = false;
+    for (int c = 0; c < a.channels; ++c) {
+      const double x = a.pixels[p * a.channels + c], y = b.pixels[p * a.channels + c];
+      const double e = std::fabs(x - y);
+      num += e * e;
+      den += y * y;
+      sum_abs += e;
+      d.max_abs = std::max(d.max_abs, e);
+      peak = std::max(peak, std::fabs(y));
+      over = over || e > threshold;
+    }
+    above += over;
+  }
+  d.rel_l2 = den > 0 ? std::sqrt(num / den) : std::sqrt(num);
+  d.mean_abs = sum_abs / double(a.pixels.size());
+  d.frac_above = double(above) / double(pixels);
+  d.max_rel_peak = peak > 0 ? d.max_abs / peak : d.max_abs;
+  return d;
+}
+
+}  // namespace sphstream::test

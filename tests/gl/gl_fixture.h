@@ -1,0 +1,47 @@
+// Shared fixtures of the GL tests: one GlRenderer (one EGL context) for the whole executable,
+// cached Plummer scenes (generate/plummer.h, fixed seeds) and frames prepared exactly as the
+// program does it (view particles, fitted depth range, resolved settings), plus image metrics.
+#pragma once
+
+#include <memory>
+
+#include "formats/particle_batch.h"
+#include "runtime/core/image.h"
+#include "runtime/core/renderer.h"
+#include "runtime/gl/gl_renderer.h"
+
+namespace sphstream::test {
+
+runtime::gl::GlRenderer& gl_renderer();
+
+// Plummer sphere (a = 1, M = 1) truncated at `truncation` a, cached by its arguments. The tests'
+// default truncation (4a) keeps a camera at 8a outside every support unless a test moves it.
+const formats::ParticleBatch& plummer(std::uint64_t n, std::uint64_t seed = 7,
+                                      double truncation = 4.0);
+
+runtime::Camera make_camera(int width, int height, glm::dvec3 eye = {0.0, 0.0, 8.0},
+                            glm::dvec3 look_at = {0.0, 0.0, 0.0}, double fov_deg = 45.0);
+
+// Everything a Frame refers to, kept alive together.
+struct PreparedFrame {
+  runtime::ViewTransform view;
+  runtime::ViewParticles particles;
+  runtime::DepthRange depth;
+  runtime::RenderSettings settings;
+  runtime::Frame frame() const { return {view, particles, depth, settings}; }
+};
+// Depth range: the camera's z_near/z_far when set, else fitted to the particles.
+std::unique_ptr<PreparedFrame> prepare(const formats::ParticleBatch& batch,
+                                       const runtime::Camera& camera,
+                                       const runtime::RenderSettings& settings);
+
+struct ImageDiff {
+  double rel_l2 = 0;        // ‖a − b‖₂ / ‖b‖₂ over all channels
+  double max_abs = 0;       // max |a − b|
+  double mean_abs = 0;      // mean |a − b| over pixel channels
+  double frac_above = 0;    // fraction of pixels with some channel |a − b| > threshold
+  double max_rel_peak = 0;  // max |a − b| / max |b|
+};
+ImageDiff compare(const runtime::Image& a, const runtime::Image& b, double threshold = 0.0);
+
+}  // namespace sphstream::test
