@@ -61,14 +61,4 @@ runtime::gl::GlRenderer& gl_renderer() {
   return renderer;
 }
 
-double relative_l2(const runtime::Image& a, const runtime::Image& ref) {
-  double d2 = 0.0, r2 = 0.0;
-  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
-    const double d = double(a.pixels[i]) - ref.pixels[i];
-    d2 += d * d;
-    r2 += double(ref.pixels[i]) * ref.pixels[i];
-  }
-  return r2 > 0 ? std::sqrt(d2 / r2) : std::sqrt(d2);
-}
-
 }  // namespace sphstream::bench

@@ -36,6 +36,4 @@ const runtime::Image& reference_image(const std::string& key, const Scene& scene
 // One GL renderer (and EGL context) for the whole run.
 runtime::gl::GlRenderer& gl_renderer();
 
-double relative_l2(const runtime::Image& a, const runtime::Image& ref);
-
 }  // namespace sphstream::bench

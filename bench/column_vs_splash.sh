@@ -25,13 +25,13 @@ time_cmd() {  # seconds of wall time of "$@", median over REPEAT runs
   done | median
 }
 
-echo "# $N particles, ${W}x${W}, column density; $(nproc) cores; GL: $(EGL_PLATFORM=surfaceless eglinfo 2>/dev/null | grep -m1 'OpenGL core profile renderer' | cut -d: -f2)"
+echo "# $N particles, ${W}x${W}, column density; $(nproc) cores"
 [[ -f $out/ref.npy ]] || { t=$(time_cmd $bin render "$out/plummer.hdf5" $cam --backend reference --raw "$out/ref.npy"); echo "reference (double, exact): ${t} s"; }
 for r in 0 32 16 8; do
   t=$(time_cmd $bin render "$out/plummer.hdf5" $cam --backend gl --splat-max-radius $r --raw "$out/gl-$r.npy" --stats "$out/gl-$r.json")
   err=$($bin compare "$out/gl-$r.npy" "$out/ref.npy")
   ana=$(build/bench/plummer_error --npy "$out/gl-$r.npy" --fov 40 --distance 6)
-  echo "gl splat-max-radius $r: ${t} s   vs reference: $err   $ana"
+  echo "gl splat-max-radius $r: ${t} s   vs reference: $err   $ana   device: $(grep -m1 '"device"' "$out/gl-$r.json" | cut -d'"' -f4)"
 done
 echo "reference: $(build/bench/plummer_error --npy "$out/ref.npy" --fov 40 --distance 6)"
 if command -v splash >/dev/null; then

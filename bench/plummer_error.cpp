@@ -2,14 +2,15 @@
 // (M = 1, a = 1, centred at the origin, sampled to r_t = 50a) against the analytic column density.
 //   plummer_error --npy IMG.npy --fov DEG --distance D     sphstream's perspective camera on +z
 //   plummer_error --pfm IMG.pfm --half-width X             SPLASH's orthographic x-y projection
-// Perspective rays start at the camera, so their analytic value is the density integrated from
-// s = 0 to ∞ along the ray (Simpson quadrature); orthographic ones see M a²/(π(a²+R²)²).
+// Perspective rays start at the camera, so their analytic value is the full line's minus the part
+// behind the camera (Simpson quadrature); orthographic ones see M a²/(π(a²+R²)²).
 // Both are scaled by 1/f_t for the truncation. Used by bench/column_vs_splash.sh, so that
 // sphstream and SPLASH are held against the same exact answer.
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -22,17 +23,22 @@ namespace {
 
 using sphstream::gen::plummer_density;
 
-double ray_column(const glm::dvec3& origin, const glm::dvec3& dir, double s_max) {
-  // Composite Simpson with 20000 intervals: the density varies on scale a = 1 and s_max ≈ 60.
-  const int n = 20000;
-  const double ds = s_max / n;
-  double sum = 0.0;
+// Column density along a ray that starts at `origin` and runs to infinity in direction `dir`
+// (unit): the full line's analytic M a²/(π(a²+b²)²), b the impact parameter, minus the part
+// behind the origin, ∫_{-∞}^{0} ρ ds, by composite Simpson over [−60, 0] (the density there is
+// ≤ ρ(|origin|) and smooth on scale a; its share of the total is ~1e-4, so 400 intervals are ample).
+double ray_column(const glm::dvec3& origin, const glm::dvec3& dir) {
+  const double s0 = -glm::dot(origin, dir);  // closest approach to the centre
+  const double b2 = glm::dot(origin + s0 * dir, origin + s0 * dir);
+  const double full = 1.0 / (M_PI * (1.0 + b2) * (1.0 + b2));
+  const int n = 400;
+  const double ds = 60.0 / n;
+  double behind = 0.0;
   for (int k = 0; k <= n; ++k) {
     const double w = (k == 0 || k == n) ? 1.0 : (k % 2 ? 4.0 : 2.0);
-    const glm::dvec3 p = origin + (k * ds) * dir;
-    sum += w * plummer_density(1.0, 1.0, glm::length(p));
+    behind += w * plummer_density(1.0, 1.0, glm::length(origin - (k * ds) * dir));
   }
-  return sum * ds / 3.0;
+  return full - behind * ds / 3.0;
 }
 
 sphstream::runtime::Image read_pfm(const std::string& path) {
@@ -41,7 +47,7 @@ sphstream::runtime::Image read_pfm(const std::string& path) {
   int w = 0, h = 0;
   double scale = 0.0;
   in >> magic >> w >> h >> scale;
-  in.get();
+  in.ignore(1 << 20, '\n');  // SPLASH pads the scale line with spaces
   if (magic != "Pf" || w <= 0 || h <= 0) throw std::runtime_error(path + ": not a grey PFM");
   sphstream::runtime::Image img(w, h, 1);
   std::vector<float> rows(std::size_t(w) * h);
@@ -86,7 +92,7 @@ int main(int argc, char** argv) {
       for (int i = 0; i < img.width; ++i) {
         const glm::dvec3 d = view.pixel_ray(i, j);
         const glm::dvec3 world = glm::normalize(d.x * view.right() + d.y * view.up() + d.z * view.forward());
-        exact[std::size_t(j) * img.width + i] = ray_column(cam.eye, world, distance + 60.0) / ft;
+        exact[std::size_t(j) * img.width + i] = ray_column(cam.eye, world) / ft;
       }
   } else {
     for (int j = 0; j < img.height; ++j)

@@ -35,7 +35,7 @@ void BM_ColumnGl(benchmark::State& state) {
   auto& gl = gl_renderer();
   runtime::RenderResult r;
   for (auto _ : state) r = gl.render({*scene.view, scene.particles, scene.depth, s});
-  set_counters(state, r.stats, relative_l2(r.image, ref));
+  set_counters(state, r.stats, runtime::relative_l2(r.image, ref));
 }
 BENCHMARK(BM_ColumnGl)
     ->ArgsProduct({{100000}, {512}, {0, 8, 16, 32}})
@@ -67,7 +67,7 @@ void BM_SlabsGl(benchmark::State& state) {
   runtime::RenderResult r;
   for (auto _ : state) r = gl.render({*scene.view, scene.particles, scene.depth, s});
   for (const auto& [stage, sec] : r.stats.stage_seconds) state.counters["s_" + stage] = sec;
-  set_counters(state, r.stats, relative_l2(r.image, ref));
+  set_counters(state, r.stats, runtime::relative_l2(r.image, ref));
 }
 BENCHMARK(BM_SlabsGl)
     ->ArgsProduct({{1, 2, 3}, {100000}, {256}, {32}})

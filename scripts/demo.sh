@@ -7,16 +7,20 @@ bash scripts/install_deps.sh
 bash scripts/build.sh
 out=out/demo
 mkdir -p "$out"
-./build/sphstream generate plummer --n 200000 --seed 1 -o "$out/plummer.hdf5"
-cam=(--width 768 --height 768 --eye 0,0,6 --look-at 0,0,0 --fov 40)
-./build/sphstream render "$out/plummer.hdf5" "${cam[@]}" --mode column -o "$out/column.png" \
-  --raw "$out/column.npy" --stats "$out/column.json"
-./build/sphstream render "$out/plummer.hdf5" "${cam[@]}" --mode dvr --log --tf magma \
+# Truncated at 5 scale radii so the camera, 12 scale radii away, is outside the data and the
+# fitted depth range is tight (a camera inside the data makes the perspective grid reach down to
+# near = far·1e-6, thousands of slices).
+./build/sphstream generate plummer --n 100000 --seed 1 --truncate 5 -o "$out/plummer.hdf5"
+cam=(--eye 0,0,12 --look-at 0,0,0 --fov 50)
+./build/sphstream render "$out/plummer.hdf5" "${cam[@]}" --width 768 --height 768 --mode column \
+  -o "$out/column.png" --raw "$out/column.npy" --stats "$out/column.json"
+vol=("${cam[@]}" --width 256 --height 256)
+./build/sphstream render "$out/plummer.hdf5" "${vol[@]}" --mode dvr --log --tf magma \
   -o "$out/dvr.png" --stats "$out/dvr.json"
-./build/sphstream render "$out/plummer.hdf5" "${cam[@]}" --mode iso --iso 0.05,0.5 \
+./build/sphstream render "$out/plummer.hdf5" "${vol[@]}" --mode iso --iso 0.02,0.2 \
   --iso-opacity 0.5 -o "$out/iso.png" --stats "$out/iso.json"
-./build/sphstream render "$out/plummer.hdf5" "${cam[@]}" --mode mixed --log --tf viridis \
-  --iso 1.0 --iso-opacity 0.6 -o "$out/mixed.png" --stats "$out/mixed.json"
+./build/sphstream render "$out/plummer.hdf5" "${vol[@]}" --mode mixed --log --tf viridis \
+  --iso 0.2 --iso-opacity 0.6 -o "$out/mixed.png" --stats "$out/mixed.json"
 echo
 echo "demo images (with .json statistics beside them):"
 for f in column dvr iso mixed; do echo "  $(pwd)/$out/$f.png"; done

@@ -6,6 +6,9 @@
 // with h_p already widened on the host. Additions are atomic float adds
 // (GL_NV_shader_atomic_float) or, without it, a compare-and-swap loop on the float's bits.
 // Layout of num/den: [s][j][i], i fastest.
+// Level of detail: the lattice is every u_step-th column, row and slice of the grid (u_step = 2^L;
+// 1 = the slab itself), u_dims its columns and rows; lattice vertex (i, j, s) is grid vertex
+// (i·u_step, j·u_step, u_k0 + s·u_step), at its true position (columns beyond the image included).
 // LARGE = 0: one invocation per (particle, slice), for supports a few cells wide.
 // LARGE = 1: one work group per (particle, slice), its 64 invocations striding over the vertices
 //            of the disc's box, so a particle spanning thousands of vertices keeps every SIMD
@@ -33,6 +36,8 @@ layout(std430, binding = 3) buffer Denominator { uint den[]; };
 uniform int u_first;  // first candidate in the resident particle window
 uniform int u_count;  // candidates
 uniform int u_k0;     // grid slice of held slice 0
+uniform int u_step;   // lattice step in grid indices (2^L)
+uniform ivec2 u_dims; // lattice columns, rows
 
 #if !ATOMIC_FLOAT
 // GLSL cannot pass buffer arrays to functions, so the CAS loop is a macro per buffer.
@@ -59,20 +64,22 @@ void main() {
   if (p >= u_count) return;
   const vec4 ph = pos_h[u_first + p];
   const float h = ph.w, rho = 2.0 * h;
-  const float zk = slice_depth[u_k0 + s].x;
+  const float zk = slice_depth[u_k0 + s * u_step].x;
   const float dz = zk - ph.z;
   if (abs(dz) >= rho) return;
   // The support meets plane z = zk in a disc of radius rk around (x, y): vertex index ranges.
   const float rk = sqrt(rho * rho - dz * dz);
   const float cols = float(u_grid.x), rows = float(u_grid.y);
-  const float ia = ((ph.x - rk) / zk / u_tan.x + 1.0) * 0.5 * cols - 0.5;
-  const float ib = ((ph.x + rk) / zk / u_tan.x + 1.0) * 0.5 * cols - 0.5;
-  const float ja = (1.0 - (ph.y + rk) / zk / u_tan.y) * 0.5 * rows - 0.5;
-  const float jb = (1.0 - (ph.y - rk) / zk / u_tan.y) * 0.5 * rows - 0.5;
-  const int i0 = int(ceil(clamp(ia, -1.0, cols))), i1 = int(floor(clamp(ib, -1.0, cols)));
-  const int j0 = int(ceil(clamp(ja, -1.0, rows))), j1 = int(floor(clamp(jb, -1.0, rows)));
-  const int ilo = max(i0, 0), ihi = min(i1, u_grid.x - 1);
-  const int jlo = max(j0, 0), jhi = min(j1, u_grid.y - 1);
+  // Grid indices of the disc's box, then lattice indices (division by a power of two: exact).
+  const float step = float(u_step), lcols = float(u_dims.x), lrows = float(u_dims.y);
+  const float ia = (((ph.x - rk) / zk / u_tan.x + 1.0) * 0.5 * cols - 0.5) / step;
+  const float ib = (((ph.x + rk) / zk / u_tan.x + 1.0) * 0.5 * cols - 0.5) / step;
+  const float ja = ((1.0 - (ph.y + rk) / zk / u_tan.y) * 0.5 * rows - 0.5) / step;
+  const float jb = ((1.0 - (ph.y - rk) / zk / u_tan.y) * 0.5 * rows - 0.5) / step;
+  const int i0 = int(ceil(clamp(ia, -1.0, lcols))), i1 = int(floor(clamp(ib, -1.0, lcols)));
+  const int j0 = int(ceil(clamp(ja, -1.0, lrows))), j1 = int(floor(clamp(jb, -1.0, lrows)));
+  const int ilo = max(i0, 0), ihi = min(i1, u_dims.x - 1);
+  const int jlo = max(j0, 0), jhi = min(j1, u_dims.y - 1);
   const vec2 qw = weight[u_first + p];
   const float inv_h3 = 1.0 / (h * h * h);
 #if LARGE
@@ -80,11 +87,11 @@ void main() {
   // it is scalarised on CPU drivers).
   const int lx = lane & 7, ly = lane >> 3;
   for (int j = jlo + ly; j <= jhi; j += 8) {
-    const float dy = grid_v(float(j)) * zk - ph.y;
+    const float dy = grid_v(float(j * u_step)) * zk - ph.y;
     const float ryz2 = dy * dy + dz * dz;
-    const int row = (s * u_grid.y + j) * u_grid.x;
+    const int row = (s * u_dims.y + j) * u_dims.x;
     for (int i = ilo + lx; i <= ihi; i += 8) {
-      const float dx = grid_u(float(i)) * zk - ph.x;
+      const float dx = grid_u(float(i * u_step)) * zk - ph.x;
       const float r = sqrt(dx * dx + ryz2);
       if (r >= rho) continue;
       const float wk = kernel_w(r / h) * inv_h3;
@@ -96,11 +103,11 @@ void main() {
   }
 #else
   for (int j = jlo; j <= jhi; ++j) {
-    const float dy = grid_v(float(j)) * zk - ph.y;
+    const float dy = grid_v(float(j * u_step)) * zk - ph.y;
     const float ryz2 = dy * dy + dz * dz;
-    const int row = (s * u_grid.y + j) * u_grid.x;
+    const int row = (s * u_dims.y + j) * u_dims.x;
     for (int i = ilo; i <= ihi; ++i) {
-      const float dx = grid_u(float(i)) * zk - ph.x;
+      const float dx = grid_u(float(i * u_step)) * zk - ph.x;
       const float r = sqrt(dx * dx + ryz2);
       if (r >= rho) continue;
       const float wk = kernel_w(r / h) * inv_h3;

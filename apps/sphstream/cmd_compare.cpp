@@ -21,17 +21,15 @@ void run_compare(const CompareOptions& o) {
   const runtime::Image a = runtime::read_npy(o.a), b = runtime::read_npy(o.b);
   if (a.width != b.width || a.height != b.height || a.channels != b.channels)
     throw std::invalid_argument(o.a + " and " + o.b + " differ in shape");
-  double diff2 = 0.0, ref2 = 0.0, max_abs = 0.0, sum_abs = 0.0, sum_a = 0.0, sum_b = 0.0;
+  const double rel_l2 = runtime::relative_l2(a, b);
+  double max_abs = 0.0, sum_abs = 0.0, sum_a = 0.0, sum_b = 0.0;
   for (std::size_t p = 0; p < a.pixels.size(); ++p) {
     const double d = double(a.pixels[p]) - double(b.pixels[p]);
-    diff2 += d * d;
-    ref2 += double(b.pixels[p]) * b.pixels[p];
     max_abs = std::max(max_abs, std::fabs(d));
     sum_abs += std::fabs(d);
     sum_a += a.pixels[p];
     sum_b += b.pixels[p];
   }
-  const double rel_l2 = ref2 > 0 ? std::sqrt(diff2 / ref2) : std::sqrt(diff2);
   const double mean_abs = sum_abs / double(a.pixels.size());
   if (o.json)
     std::printf("{\"rel_l2\": %.9g, \"max_abs\": %.9g, \"mean_abs\": %.9g, \"sum_a\": %.9g, "

@@ -214,6 +214,10 @@ void add_render_command(CLI::App& app) {
   c->add_option("--splat-max-radius", o->settings.splat_max_radius_px,
                 "Column mode: particles wider than this many pixels are splatted into a coarser "
                 "image level and upsampled (0 = off)")->capture_default_str();
+  c->add_option("--resample-max-radius", o->settings.resample_max_radius_cells,
+                "dvr/iso/mixed: particles wider than this many grid cells are resampled into a "
+                "coarser level of the perspective grid and interpolated (0 = off, exact)")
+      ->capture_default_str();
   c->add_option("--min-transmittance", o->settings.min_transmittance,
                 "Early ray termination threshold")->capture_default_str();
   c->add_option("--backend", o->backend, "gl | reference (the exact double-precision CPU renderer)")

@@ -27,6 +27,10 @@ struct Image {
 void write_npy(const std::string& path, const Image& image);
 Image read_npy(const std::string& path);  // the inverse, for tests and tools
 
+// ‖a − ref‖₂ / ‖ref‖₂ over all pixels and channels, in double (‖a − ref‖₂ when ref is 0): the
+// error figure tests, benchmarks and `sphstream compare` quote. Shapes must match.
+double relative_l2(const Image& a, const Image& reference);
+
 // PNG for people: a 1-channel image is mapped through log10 over [max·1e-4, max] (or
 // [lo, hi] when given) and the viridis colormap; RGBA is composited over black.
 void write_png(const std::string& path, const Image& image, double lo = 0.0, double hi = 0.0);

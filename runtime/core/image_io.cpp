@@ -67,6 +67,18 @@ Image read_npy(const std::string& path) {
   return image;
 }
 
+double relative_l2(const Image& a, const Image& ref) {
+  if (a.width != ref.width || a.height != ref.height || a.channels != ref.channels)
+    throw std::invalid_argument("relative_l2: images differ in shape");
+  double d2 = 0.0, r2 = 0.0;
+  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
+    const double d = double(a.pixels[i]) - double(ref.pixels[i]);
+    d2 += d * d;
+    r2 += double(ref.pixels[i]) * ref.pixels[i];
+  }
+  return r2 > 0.0 ? std::sqrt(d2 / r2) : std::sqrt(d2);
+}
+
 namespace {
 
 void write_rgb_png(const std::string& path, int w, int h, const std::vector<unsigned char>& rgb) {

@@ -33,6 +33,12 @@ struct RenderSettings {
   // level (factor 2 per level) and upsampled; 0 disables it. The CPU reference is always exact.
   double splat_max_radius_px = 16.0;
 
+  // dvr / iso / mixed, 3D level of detail: a particle whose support radius exceeds this many
+  // lateral grid cells (at the far side of its support) is resampled into a coarser lattice of
+  // the slab's vertices (every 2^L-th column, row and slice, L >= 1 chosen per particle) and
+  // interpolated trilinearly into the slab; 0 disables it. The CPU reference is always exact.
+  double resample_max_radius_cells = 8.0;
+
   // Transfer function (dvr, mixed; iso colours): a colormap name or a JSON file, with the field
   // mapped to t ∈ [0, 1] linearly or logarithmically over [range_min, range_max] (NaN = fit to
   // the particles' values in view).

@@ -1,6 +1,8 @@
 // Slab pipeline: candidate selection, GPU resampling and ray casting (see slab_renderer.h).
 #include "runtime/gl/slab_renderer.h"
 
+#include <glm/glm.hpp>
+
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
@@ -40,66 +42,106 @@ struct SlabParticles {
   }
 };
 
-// Supports wider than this many cells (radius, at their nearest depth) take the work-group-per-
-// (particle, slice) shader variant (resample_scatter.comp, LARGE).
+// Supports wider than this many cells (radius, at their nearest depth, in cells of their level)
+// take the work-group-per-(particle, slice) shader variant (resample_scatter.comp, LARGE).
 constexpr double kLargeRadiusCells = 4.0;
+// Coarsest level of detail: lattice step 2^kMaxLevel.
+constexpr int kMaxLevel = 8;
 
-bool is_large(double z, double h, const PerspectiveGrid& grid) {
-  const double nearest = std::max(z - 2.0 * h, grid.z_near());
-  return 2.0 * h > kLargeRadiusCells * grid.kappa() * nearest;
+// Level of detail of a particle: the smallest L with its support radius, in lateral cells at the
+// far side of its support (where it spans the fewest cells), at most max_cells · 2^L; 0 when
+// max_cells <= 0. Every level-L particle thus spans more than max_cells/2 lattice cells per
+// support radius everywhere, which bounds the trilinear interpolation error (tests/gl/lod_test).
+int level_of(double z, double h, const PerspectiveGrid& grid, double max_cells) {
+  if (!(max_cells > 0.0)) return 0;
+  const double far =
+      std::max(std::min(z + 2.0 * h, grid.slice_depth(grid.slices() - 1)), grid.z_near());
+  const double cells = 2.0 * h / (grid.kappa() * far);
+  int level = 0;
+  while (level < kMaxLevel && cells > max_cells * double(1 << level)) ++level;
+  return level;
 }
 
-// `large`: which of the two classes (is_large) to take.
-SlabParticles prepare_particles(const Frame& frame, const PerspectiveGrid& grid, double z_lo,
-                                double z_hi, bool large) {
+bool is_large(double z, double h, const PerspectiveGrid& grid, int level) {
+  const double nearest = std::max(z - 2.0 * h, grid.z_near());
+  return 2.0 * h > kLargeRadiusCells * double(1 << level) * grid.kappa() * nearest;
+}
+
+// Particles of slices [k_lo, k_hi] in classes c = 2·level + large (is_large). A level-L class also
+// takes the particles meeting the lattice's extra layer, up to slice k_hi + 2^L.
+std::vector<SlabParticles> prepare_particles(const Frame& frame, const PerspectiveGrid& grid,
+                                             int k_lo, int k_hi) {
   const ViewParticles& p = frame.particles;
   const bool normalize = frame.settings.field.normalize && !p.w.empty();
+  const double max_cells = frame.settings.resample_max_radius_cells;
   const std::size_t n = p.size();
   std::vector<double> h(n);
-  std::vector<std::pair<double, std::uint32_t>> order;
-  order.reserve(n);
+  std::vector<std::uint8_t> cls(n);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const auto& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i)
+    for (std::size_t i = r.begin(); i != r.end(); ++i) {
       h[i] = widened_h(p.h[i], p.z[i], grid.kappa(), frame.settings.min_h_cells);
-  });
-  for (std::size_t i = 0; i < n; ++i)
-    if (p.z[i] + 2.0 * h[i] > z_lo && p.z[i] - 2.0 * h[i] < z_hi &&
-        is_large(p.z[i], h[i], grid) == large)
-      order.emplace_back(p.z[i] - 2.0 * h[i], std::uint32_t(i));
-  tbb::parallel_sort(order.begin(), order.end());
-  SlabParticles s;
-  const std::size_t m = order.size();
-  s.pos_h.resize(4 * m);
-  s.weights.resize(2 * m);
-  s.zmin.resize(m);
-  s.zmax_prefix.resize(m);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m), [&](const auto& r) {
-    for (std::size_t k = r.begin(); k != r.end(); ++k) {
-      const std::uint32_t i = order[k].second;
-      s.pos_h[4 * k + 0] = float(p.x[i]);
-      s.pos_h[4 * k + 1] = float(p.y[i]);
-      s.pos_h[4 * k + 2] = float(p.z[i]);
-      s.pos_h[4 * k + 3] = float(h[i]);
-      s.weights[2 * k + 0] = float(p.q[i]);
-      s.weights[2 * k + 1] = normalize ? float(p.w[i]) : 0.0f;
-      s.zmin[k] = order[k].first;
-      s.zmax_prefix[k] = p.z[i] + 2.0 * h[i];
+      const int level = level_of(p.z[i], h[i], grid, max_cells);
+      cls[i] = std::uint8_t(2 * level + int(is_large(p.z[i], h[i], grid, level)));
     }
   });
-  for (std::size_t k = 1; k < m; ++k)
-    s.zmax_prefix[k] = std::max(s.zmax_prefix[k], s.zmax_prefix[k - 1]);
-  return s;
+  const int classes = 2 * (kMaxLevel + 1);
+  std::vector<double> z_hi(classes);
+  for (int c = 0; c < classes; ++c) z_hi[c] = grid.slice_depth(k_hi + (c >= 2 ? 1 << (c / 2) : 0));
+  const double z_lo = grid.slice_depth(k_lo);
+  std::vector<std::vector<std::pair<double, std::uint32_t>>> order(classes);
+  for (std::size_t i = 0; i < n; ++i)
+    if (p.z[i] + 2.0 * h[i] > z_lo && p.z[i] - 2.0 * h[i] < z_hi[cls[i]])
+      order[cls[i]].emplace_back(p.z[i] - 2.0 * h[i], std::uint32_t(i));
+  std::vector<SlabParticles> out(classes);
+  for (int c = 0; c < classes; ++c) {
+    auto& o = order[c];
+    tbb::parallel_sort(o.begin(), o.end());
+    SlabParticles& s = out[c];
+    const std::size_t m = o.size();
+    s.pos_h.resize(4 * m);
+    s.weights.resize(2 * m);
+    s.zmin.resize(m);
+    s.zmax_prefix.resize(m);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m), [&](const auto& r) {
+      for (std::size_t k = r.begin(); k != r.end(); ++k) {
+        const std::uint32_t i = o[k].second;
+        s.pos_h[4 * k + 0] = float(p.x[i]);
+        s.pos_h[4 * k + 1] = float(p.y[i]);
+        s.pos_h[4 * k + 2] = float(p.z[i]);
+        s.pos_h[4 * k + 3] = float(h[i]);
+        s.weights[2 * k + 0] = float(p.q[i]);
+        s.weights[2 * k + 1] = normalize ? float(p.w[i]) : 0.0f;
+        s.zmin[k] = o[k].first;
+        s.zmax_prefix[k] = p.z[i] + 2.0 * h[i];
+      }
+    });
+    for (std::size_t k = 1; k < m; ++k)
+      s.zmax_prefix[k] = std::max(s.zmax_prefix[k], s.zmax_prefix[k - 1]);
+  }
+  return out;
 }
 
-// GPU side of the resampling: slice depths, the particle windows of both classes and the num/den
-// slab buffers.
+// Vertex lattice of level L over a slab of `held` slices: every 2^L-th column, row and slice,
+// vertex-aligned with the grid (lattice vertex 0 = grid vertex 0 / the slab's first slice) and
+// one vertex beyond the last grid column/row/slice where 2^L does not divide the span, so it
+// covers the slab exactly.
+glm::ivec3 lattice_dims(const PerspectiveGrid& grid, int level, int held) {
+  const int step = 1 << level;
+  auto n = [&](int m) { return (m - 1 + step - 1) / step + 1; };
+  return {n(grid.columns()), n(grid.rows()), n(held)};
+}
+
+// GPU side of the resampling: slice depths, the particle windows of every class, the num/den
+// slab buffers and the coarse level lattices.
 class SlabResampler {
  public:
   SlabResampler(RenderContext& rc, const Frame& frame, const PerspectiveGrid& grid,
-                const SlabParticles& small, const SlabParticles& large, int max_held)
+                const std::vector<SlabParticles>& classes, int max_held)
       : grid_(grid), normalize_(frame.settings.field.normalize && !frame.particles.w.empty()) {
-    std::vector<float> depths(2 * std::size_t(grid.slices()));
-    for (int k = 0; k < grid.slices(); ++k) {
+    // Depths of the grid's slices and, for the coarse lattices' extra layer, 2^kMaxLevel beyond.
+    const int depth_count = grid.slices() + (1 << kMaxLevel);
+    std::vector<float> depths(2 * std::size_t(depth_count));
+    for (int k = 0; k < depth_count; ++k) {
       const double z = grid.slice_depth(k);
       depths[2 * k] = float(z);
       depths[2 * k + 1] = k + 1 < grid.slices() ? float(grid.slice_depth(k + 1) - z) : 0.0f;
@@ -113,53 +155,99 @@ class SlabResampler {
         "#define KERNEL_TYPE " + std::to_string(int(frame.settings.kernel)) +
         "\n#define NORMALIZE " + std::to_string(int(normalize_)) + "\n#define ATOMIC_FLOAT " +
         std::to_string(int(rc.atomic_float())) + "\n";
-    for (int c = 0; c < 2; ++c) {
-      const SlabParticles& sp = c ? large : small;
-      classes_[c].particles = &sp;
-      classes_[c].large = c == 1;
-      classes_[c].window = std::make_unique<ParticleWindow>(
+    for (std::size_t c = 0; c < classes.size(); ++c) {
+      const SlabParticles& sp = classes[c];
+      if (sp.size() == 0) continue;
+      Class k;
+      k.particles = &sp;
+      k.large = c % 2 == 1;
+      k.level = int(c / 2);
+      k.window = std::make_unique<ParticleWindow>(
           std::vector<HostArray>{{0, 4, sp.pos_h.data()}, {1, 2, sp.weights.data()}}, sp.size(),
-          &rc.tally(), c ? 65535 : ParticleWindow::kMaxCapacity);
-      classes_[c].program = &rc.programs().get(
-          {"resample_scatter.comp"}, defines + "#define LARGE " + std::to_string(c) + "\n");
+          &rc.tally(), k.large ? 65535 : ParticleWindow::kMaxCapacity);
+      k.program =
+          &rc.programs().get({"resample_scatter.comp"},
+                             defines + "#define LARGE " + std::to_string(int(k.large)) + "\n");
+      levels_ = std::max(levels_, k.level);
+      classes_.push_back(std::move(k));
     }
+    for (int level = 1; level <= levels_; ++level) {
+      const glm::ivec3 d = lattice_dims(grid, level, max_held);
+      const std::size_t lb = std::size_t(d.x) * d.y * d.z * sizeof(float);
+      lod_num_.push_back(make_buffer(lb, &rc.tally()));
+      lod_den_.push_back(make_buffer(normalize_ ? lb : 4, &rc.tally()));
+    }
+    if (levels_ > 0)
+      upsample_ = &rc.programs().get({"lod_upsample.comp"},
+                                     "#define NORMALIZE " + std::to_string(int(normalize_)) + "\n");
   }
 
   bool normalize() const { return normalize_; }
+  int levels() const { return levels_; }
   GLuint num() const { return num_.id(); }
   GLuint den() const { return den_.id(); }
   double upload_seconds() const {
-    return classes_[0].window->upload_seconds() + classes_[1].window->upload_seconds();
+    double s = 0;
+    for (const Class& c : classes_) s += c.window->upload_seconds();
+    return s;
   }
 
-  // Zeroes num/den and resamples held slices [k0, k0 + held); returns the candidate count.
+  // Zeroes num/den and resamples held slices [k0, k0 + held), the coarse levels included (then
+  // interpolated into num/den); returns the candidate count.
   std::uint64_t resample(int k0, int held) {
-    const GLsizeiptr bytes = GLsizeiptr(slice_floats_ * held * sizeof(float));
-    glClearNamedBufferSubData(num_.id(), GL_R32F, 0, bytes, GL_RED, GL_FLOAT, nullptr);
-    if (normalize_)
-      glClearNamedBufferSubData(den_.id(), GL_R32F, 0, bytes, GL_RED, GL_FLOAT, nullptr);
+    clear(num_.id(), den_.id(), slice_floats_ * held);
+    std::vector<glm::ivec3> dims(levels_ + 1);
+    for (int level = 0; level <= levels_; ++level) {
+      dims[level] = lattice_dims(grid_, level, held);
+      if (level > 0)
+        clear(lod_num_[level - 1].id(), lod_den_[level - 1].id(),
+              std::size_t(dims[level].x) * dims[level].y * dims[level].z);
+    }
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     std::uint64_t candidates = 0;
+    int used = 0;  // coarsest level that received particles in this slab
     for (Class& c : classes_) {
+      const glm::ivec3 d = dims[c.level];
+      const int step = 1 << c.level;
       const auto [lo, hi] =
-          c.particles->candidates(grid_.slice_depth(k0), grid_.slice_depth(k0 + held - 1));
+          c.particles->candidates(grid_.slice_depth(k0), grid_.slice_depth(k0 + (d.z - 1) * step));
       if (lo == hi) continue;
       candidates += hi - lo;
+      used = std::max(used, c.level);
       c.program->use();
       bind_grid_uniforms(*c.program);
       glUniform1i(c.program->uniform("u_k0"), k0);
-      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, num_.id());
-      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, den_.id());
+      glUniform1i(c.program->uniform("u_step"), step);
+      glUniform2i(c.program->uniform("u_dims"), d.x, d.y);
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2,
+                       c.level ? lod_num_[c.level - 1].id() : num_.id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3,
+                       c.level ? lod_den_[c.level - 1].id() : den_.id());
       for (std::size_t a = lo; a < hi; a += c.window->capacity()) {
         const std::size_t b = std::min(hi, a + c.window->capacity());
         const std::size_t offset = c.window->bind(a, b);
         glUniform1i(c.program->uniform("u_first"), GLint(offset));
         glUniform1i(c.program->uniform("u_count"), GLint(b - a));
         const GLuint groups = c.large ? GLuint(b - a) : GLuint((b - a + 63) / 64);
-        glDispatchCompute(groups, GLuint(held), 1);
+        glDispatchCompute(groups, GLuint(d.z), 1);
       }
     }
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    // Coarsest used level down to the slab: level L's interpolant is added into level L − 1.
+    for (int level = used; level >= 1; --level) {
+      upsample_->use();
+      const glm::ivec3 t = dims[level - 1], s = dims[level];
+      glUniform3i(upsample_->uniform("u_target"), t.x, t.y, t.z);
+      glUniform3i(upsample_->uniform("u_source"), s.x, s.y, s.z);
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2,
+                       level > 1 ? lod_num_[level - 2].id() : num_.id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3,
+                       level > 1 ? lod_den_[level - 2].id() : den_.id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, lod_num_[level - 1].id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 8, lod_den_[level - 1].id());
+      glDispatchCompute(GLuint((t.x + 7) / 8), GLuint((t.y + 7) / 8), GLuint(t.z));
+      glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    }
     return candidates;
   }
 
@@ -177,11 +265,22 @@ class SlabResampler {
     std::unique_ptr<ParticleWindow> window;
     const Program* program = nullptr;
     bool large = false;
+    int level = 0;  // lattice step 2^level
   };
+
+  void clear(GLuint num, GLuint den, std::size_t floats) const {
+    const GLsizeiptr bytes = GLsizeiptr(floats * sizeof(float));
+    glClearNamedBufferSubData(num, GL_R32F, 0, bytes, GL_RED, GL_FLOAT, nullptr);
+    if (normalize_) glClearNamedBufferSubData(den, GL_R32F, 0, bytes, GL_RED, GL_FLOAT, nullptr);
+  }
+
   const PerspectiveGrid& grid_;
   bool normalize_;
-  Class classes_[2];
+  std::vector<Class> classes_;
+  int levels_ = 0;  // coarsest level with particles
   Buffer depths_, num_, den_;
+  std::vector<Buffer> lod_num_, lod_den_;  // level L at [L − 1]
+  const Program* upsample_ = nullptr;
   std::size_t slice_floats_ = 0;
 };
 
@@ -217,12 +316,9 @@ GridSamples resample_slices(RenderContext& rc, const Frame& frame, const Perspec
   out.numerator.assign(per_slice * (k1 - k0), 0.0);
   const bool normalize = frame.settings.field.normalize && !frame.particles.w.empty();
   if (normalize) out.denominator.assign(out.numerator.size(), 0.0);
-  const SlabParticles small =
-      prepare_particles(frame, grid, grid.slice_depth(k0), grid.slice_depth(k1 - 1), false);
-  const SlabParticles large =
-      prepare_particles(frame, grid, grid.slice_depth(k0), grid.slice_depth(k1 - 1), true);
+  const std::vector<SlabParticles> classes = prepare_particles(frame, grid, k0, k1 - 1);
   const int step = slab_slices_for(rc, grid, k1 - k0, 0);
-  SlabResampler resampler(rc, frame, grid, small, large, step);
+  SlabResampler resampler(rc, frame, grid, classes, step);
   std::vector<float> buf(per_slice * step);
   for (int k = k0; k < k1; k += step) {
     const int held = std::min(step, k1 - k);
@@ -257,14 +353,19 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   stats.extra["slab_slices"] = S;
 
   auto t0 = Clock::now();
-  const double z_last = grid.slice_depth(grid.slices() - 1);
-  const SlabParticles small = prepare_particles(frame, grid, grid.z_near(), z_last, false);
-  const SlabParticles large = prepare_particles(frame, grid, grid.z_near(), z_last, true);
+  const std::vector<SlabParticles> classes = prepare_particles(frame, grid, 0, grid.slices() - 1);
   stats.stage_seconds["sort"] = seconds_since(t0);
-  stats.extra["large_particles"] = large.size();
+  std::size_t large = 0;
+  nlohmann::json per_level = nlohmann::json::array();
+  for (std::size_t c = 0; c < classes.size(); c += 2) {
+    large += classes[c + 1].size();
+    per_level.push_back(classes[c].size() + classes[c + 1].size());
+  }
+  stats.extra["large_particles"] = large;
+  stats.extra["lod_particles"] = per_level;  // particles prepared per level of detail
 
   t0 = Clock::now();
-  SlabResampler resampler(rc, frame, grid, small, large, S + halo);
+  SlabResampler resampler(rc, frame, grid, classes, S + halo);
   const std::size_t rays = std::size_t(grid.columns()) * grid.rows();
   Buffer ray_state = make_buffer(rays * 16, &rc.tally());
   Buffer ray_last = make_buffer(rays * 16, &rc.tally());

@@ -8,6 +8,16 @@
 //      adds into SSBOs num/den, [slice][row][column];
 //   3. ray-cast (raymarch_slab.comp): composite the slab's segments per column, carrying ray
 //      state (colour, T, last vertex value + gradient) between slabs; count rays still active.
+// 3D level of detail (RenderSettings::resample_max_radius_cells = R_max > 0): a particle whose
+// support radius spans more than R_max lateral cells at the far side of its support is resampled
+// at level L >= 1 (smallest L with radius <= R_max·2^L cells): into a lattice of every 2^L-th
+// column, row and slice of the slab, vertex-aligned with it (lattice vertex (I, J, K) = grid
+// vertex (2^L I, 2^L J, k0 + 2^L K), at its true view-space position) and one vertex beyond the
+// last column / row / slice where 2^L does not divide the span, so that it covers the slab's
+// first and last slice and the image edges. After the scatter, lod_upsample.comp adds each
+// level's trilinear interpolant into the next finer one, down to num/den, before the ray cast.
+// R_max = 0: every particle at level 0, exactly the resampling above. resample_slices() applies
+// the frame's setting too, so tests measure the level of detail on the field itself.
 // Slabs after the one that leaves no active ray are skipped. Gradients (one halo slice behind the
 // slab) only for iso/mixed. Slabs are limited so that num/den each fit one SSBO block.
 #pragma once

@@ -38,6 +38,7 @@ TEST_P(Resample, MatchesReferenceInL2) {
   s.mode = runtime::RenderMode::Dvr;
   s.kernel = c.kernel;
   s.field.normalize = c.normalize;
+  s.resample_max_radius_cells = 0.0;  // exact resampling (the level of detail: lod_test.cpp)
   auto f = prepare(plummer(20000), make_camera(128, 128), s);
   const runtime::PerspectiveGrid grid(f->view, f->depth.z_near, f->depth.z_far);
   // A slab through the centre of the sphere (the densest part, z ≈ 8) and one at the front.

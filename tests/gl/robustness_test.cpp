@@ -63,6 +63,7 @@ TEST(Robustness, FarOverNearOfAMillion) {
   runtime::RenderSettings s;
   s.mode = runtime::RenderMode::Dvr;
   s.log_scale = true;
+  s.resample_max_radius_cells = 0.0;  // exact resampling (the level of detail: lod_test.cpp)
   auto f = prepare(plummer(5000), cam, s);
   const auto gl = gl_renderer().render(f->frame());
   ASSERT_GT(gl.stats.grid_slices, 800);

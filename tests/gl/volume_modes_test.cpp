@@ -17,6 +17,7 @@ runtime::RenderSettings volume_settings(runtime::RenderMode mode) {
   s.iso_values = {0.02, 0.2};
   s.iso_opacity = 0.6;
   s.log_scale = true;
+  s.resample_max_radius_cells = 0.0;  // exact resampling (the level of detail: lod_test.cpp)
   return s;
 }
 

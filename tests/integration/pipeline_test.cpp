@@ -14,16 +14,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-double rel_l2(const runtime::Image& a, const runtime::Image& b) {
-  double d2 = 0.0, r2 = 0.0;
-  for (std::size_t i = 0; i < a.pixels.size(); ++i) {
-    const double d = double(a.pixels[i]) - b.pixels[i];
-    d2 += d * d;
-    r2 += double(b.pixels[i]) * b.pixels[i];
-  }
-  return std::sqrt(d2 / r2);
-}
-
 TEST(Pipeline, MultiFileSnapshotRendersLikeOneFile) {
   TempDir dir;
   const std::string one = dir.file("one.hdf5"), parts = dir.file("parts.hdf5");
@@ -62,7 +52,7 @@ TEST(Pipeline, GlAgreesWithReferenceOnStiffScene) {
   // Float accumulation of up to ~1e3 overlapping splats per pixel and the float line-integral
   // table (linear interpolation, 4096 samples: ~1e-7 of f(0)) bound the difference near 1e-5;
   // 1e-3 would still catch a lost cluster (its mass is 1 % of the total, concentrated).
-  EXPECT_LT(rel_l2(runtime::read_npy(dir.file("g.npy")), runtime::read_npy(dir.file("r.npy"))), 1e-3);
+  EXPECT_LT(runtime::relative_l2(runtime::read_npy(dir.file("g.npy")), runtime::read_npy(dir.file("r.npy"))), 1e-3);
 }
 
 TEST(Pipeline, PreprocessInfoVerifyAndCorruption) {
