@@ -92,7 +92,8 @@ void run_render(RenderOptions& o) {
     throw std::invalid_argument("--backend must be gl or reference");
 
   nlohmann::json stats;
-  const auto t_read = Clock::now();
+  const auto t_start = Clock::now();
+  const auto t_read = t_start;
   formats::ReadOptions read_options;
   read_options.particle_type = o.particle_type;
   if (o.field != "density" && o.field != "Density") read_options.fields = {o.field};
@@ -156,8 +157,7 @@ void run_render(RenderOptions& o) {
   stats["tf_range"] = {resolved.range_min, resolved.range_max};
   if (!o.stats.empty()) write_json(o.stats, stats);
 
-  double total = 0.0;
-  for (const auto& [stage, sec] : stats["stage_seconds"].items()) total += sec.get<double>();
+  const double total = seconds_since(t_start);
   std::printf("rendered %s, %zu particles (%llu in view), %dx%d %s via %s in %.3f s%s%s\n",
               info.files.empty() ? o.inputs.front().c_str() : info.files.front().c_str(),
               batch.size(), (unsigned long long)particles.size(), o.width, o.height, o.mode.c_str(),
@@ -201,7 +201,8 @@ void add_render_command(CLI::App& app) {
   c->add_flag("--log", o->log_scale, "Map the field to the transfer function logarithmically");
   c->add_option("--range", o->range, "Field range LO,HI mapped onto the transfer function "
                                      "(default: the particles' values in view)")->delimiter(',');
-  c->add_option("--emission", o->settings.emission, "Emission scale")->capture_default_str();
+  c->add_option("--emission", o->settings.emission,
+                "Emission per unit length at opacity 1 (default: equal to the absorption)");
   c->add_option("--absorption", o->settings.absorption,
                 "Absorption per unit length at opacity 1 (default 4/(far-near))");
   c->add_option("--iso", o->iso, "Iso-values V1,V2,... (iso, mixed)")->delimiter(',');

@@ -41,15 +41,17 @@ struct RenderSettings {
 
   // Transfer function (dvr, mixed; iso colours): a colormap name or a JSON file, with the field
   // mapped to t ∈ [0, 1] linearly or logarithmically over [range_min, range_max] (NaN = fit to
-  // the particles' values in view).
+  // the particles' values in view — under log scale at most four decades below the maximum; in
+  // iso mode, to the iso-values, so each surface gets its own colour).
   std::string tf = "viridis";
   bool log_scale = false;
   double range_min = std::numeric_limits<double>::quiet_NaN();
   double range_max = std::numeric_limits<double>::quiet_NaN();
   // Emission-absorption (compositing.h): ε(s) = emission · α(t) · rgb(t), σ(s) = absorption · α(t),
   // σ in 1/length of the input. NaN absorption = 4 / (far − near) (about e⁻⁴ through the range
-  // for an opaque transfer function).
-  double emission = 1.0;
+  // for an opaque transfer function); NaN emission = the absorption, so that ε = σ·rgb: an opaque
+  // region shows its transfer-function colour and no pixel exceeds the brightest colour.
+  double emission = std::numeric_limits<double>::quiet_NaN();
   double absorption = std::numeric_limits<double>::quiet_NaN();
 
   // Iso-surfaces (iso, mixed): values of the field; each surface's opacity.
