@@ -14,7 +14,7 @@ mkdir -p "$out"
 cam=(--eye 0,0,12 --look-at 0,0,0 --fov 50)
 ./build/sphstream render "$out/plummer.hdf5" "${cam[@]}" --width 768 --height 768 --mode column \
   -o "$out/column.png" --raw "$out/column.npy" --stats "$out/column.json"
-vol=("${cam[@]}" --width 256 --height 256)
+vol=("${cam[@]}" --width 512 --height 512)
 ./build/sphstream render "$out/plummer.hdf5" "${vol[@]}" --mode dvr --log --tf magma \
   -o "$out/dvr.png" --stats "$out/dvr.json"
 ./build/sphstream render "$out/plummer.hdf5" "${vol[@]}" --mode iso --iso 0.02,0.2 \
