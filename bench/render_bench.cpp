@@ -69,9 +69,11 @@ void BM_SlabsGl(benchmark::State& state) {
   for (const auto& [stage, sec] : r.stats.stage_seconds) state.counters["s_" + stage] = sec;
   set_counters(state, r.stats, runtime::relative_l2(r.image, ref));
 }
+// The reference at 1e6 particles and 512² takes far longer than the GL run it is checked
+// against on this 2-core machine, so the error figures are taken at 1e5 and 256²; the 1e6 512²
+// timings come from `sphstream render --stats` (see the issue notes).
 BENCHMARK(BM_SlabsGl)
     ->ArgsProduct({{1, 2, 3}, {100000}, {256}, {32}})
-    ->Args({1, 1000000, 512, 32})->Args({2, 1000000, 512, 32})->Args({3, 1000000, 512, 32})
     ->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
 }  // namespace
