@@ -21,8 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "formats/atomic_file.h"
-#include "formats/snapshot_writer.h"
+#include "formats/multi_file_writer.h"
 
 namespace sphstream::formats {
 namespace {
@@ -52,17 +51,14 @@ static_assert(sizeof(Header) == 256, "GADGET-1 header must be 256 bytes");
 enum Block { kPos, kVel, kId, kMass, kU, kRho, kHsml, kBlocks };
 constexpr int kComponents[kBlocks] = {3, 3, 1, 1, 1, 1, 1};
 
-class Gadget1Writer final : public SnapshotWriter {
+class Gadget1Writer final : public MultiFileWriter {
  public:
   Gadget1Writer(const std::string& path, const SnapshotWriteOptions& options)
-      : options_(options), paths_(snapshot_file_paths(path, options.files)) {
+      : MultiFileWriter(path, options) {
     if (!options.has_density)
       throw std::invalid_argument(path +
                                   ": GADGET-1 needs a RHO block but the batches carry no "
                                   "density");
-    if (options.total_count < static_cast<std::uint64_t>(options.files))
-      throw std::invalid_argument(path + ": " + std::to_string(options.files) + " files for " +
-                                  std::to_string(options.total_count) + " particles");
     for (const auto& f : options.fields)  // the only extra columns GADGET-1 has room for
       if (f == "InternalEnergy" || f == "Velocities") extra_.push_back(f);
     real_size_ = options.double_precision ? 8 : 4;
@@ -73,35 +69,12 @@ class Gadget1Writer final : public SnapshotWriter {
     if (fd_ >= 0) ::close(fd_);
   }
 
-  void append(const ParticleBatch& b) override {
-    check_batch_columns(b, paths_[0], true, extra_);
-    if (written_ + b.size() > options_.total_count)
-      throw std::invalid_argument(paths_[0] + ": append() past the " +
-                                  std::to_string(options_.total_count) + " particles promised");
-    std::size_t done = 0;
-    while (done < b.size()) {
-      if (fd_ < 0) open_file(next_file_);
-      const std::size_t take = static_cast<std::size_t>(
-          std::min<std::uint64_t>(file_count_ - in_file_, b.size() - done));
-      write_slice(b, done, take);
-      done += take;
-      in_file_ += take;
-      written_ += take;
-      if (in_file_ == file_count_) finish_file();
-    }
-  }
-
-  void close() override {
-    if (written_ != options_.total_count)
-      throw std::invalid_argument(paths_[0] + ": close() after " + std::to_string(written_) +
-                                  " of " + std::to_string(options_.total_count) + " particles");
-    for (auto& a : atomic_) a->commit();
-  }
-
-  const std::vector<std::string>& paths() const override { return paths_; }
-
  private:
-  const std::string& temp() const { return atomic_.back()->temp_path(); }
+  void check_batch(const ParticleBatch& b) override {
+    check_batch_columns(b, paths()[0], true, extra_);
+  }
+
+  const std::string& temp() const { return current_temp(); }
 
   void pwrite_all(const void* data, std::size_t bytes, std::uint64_t offset) {
     const char* p = static_cast<const char*>(data);
@@ -124,22 +97,20 @@ class Gadget1Writer final : public SnapshotWriter {
     pwrite_all(&marker, 4, payload_offset + bytes);
   }
 
-  void open_file(int i) {
-    next_file_ = i + 1;
-    in_file_ = 0;
-    file_count_ = snapshot_file_count(options_.total_count, options_.files, i);
-    atomic_.push_back(std::make_unique<AtomicFile>(paths_[i]));
+  void begin_file(int) override {
+    const SnapshotWriteOptions& o = options();
+    const std::uint64_t count = file_count();
     fd_ = ::open(temp().c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd_ < 0) throw std::runtime_error(temp() + ": cannot create: " + std::strerror(errno));
 
     Header h{};
-    h.npart[0] = static_cast<std::int32_t>(file_count_);
-    h.time = options_.time;
-    h.redshift = options_.redshift;
-    h.npart_total[0] = static_cast<std::uint32_t>(options_.total_count & 0xffffffffu);
-    h.npart_total_high_word[0] = static_cast<std::uint32_t>(options_.total_count >> 32);
-    h.num_files = options_.files;
-    h.box_size = options_.box_size;
+    h.npart[0] = static_cast<std::int32_t>(count);
+    h.time = o.time;
+    h.redshift = o.redshift;
+    h.npart_total[0] = static_cast<std::uint32_t>(o.total_count & 0xffffffffu);
+    h.npart_total_high_word[0] = static_cast<std::uint32_t>(o.total_count >> 32);
+    h.num_files = o.files;
+    h.box_size = o.box_size;
     h.hubble_param = 1.0;
     std::uint64_t offset = 4;
     write_record_markers(offset, sizeof(Header));
@@ -147,15 +118,15 @@ class Gadget1Writer final : public SnapshotWriter {
     offset += sizeof(Header) + 4;
     for (int blk = 0; blk < kBlocks; ++blk) {
       const std::uint64_t elem = blk == kId ? id_size_ : real_size_;
-      const std::uint64_t bytes = file_count_ * kComponents[blk] * elem;
+      const std::uint64_t bytes = count * kComponents[blk] * elem;
       block_offset_[blk] = offset + 4;
       write_record_markers(block_offset_[blk], bytes);
       offset += bytes + 8;
     }
   }
 
-  // Particles [first, first + n) of `b` into rows [in_file_, in_file_ + n) of every block.
-  void write_slice(const ParticleBatch& b, std::size_t first, std::size_t n) {
+  // Particles [first, first + n) of `b` into rows [in_file(), in_file() + n) of every block.
+  void write_slice(const ParticleBatch& b, std::size_t first, std::size_t n) override {
     // Columns not promised in options.fields are written as zeros (checked in append()).
     auto listed = [&](const char* name) {
       return std::find(extra_.begin(), extra_.end(), name) != extra_.end();
@@ -176,7 +147,7 @@ class Gadget1Writer final : public SnapshotWriter {
     for (int blk = 0; blk < kBlocks; ++blk) {
       const int comps = kComponents[blk];
       const std::uint64_t elem = blk == kId ? id_size_ : real_size_;
-      const std::uint64_t offset = block_offset_[blk] + in_file_ * comps * elem;
+      const std::uint64_t offset = block_offset_[blk] + in_file() * comps * elem;
       if (blk == kId) {
         write_ids(n, offset);
         continue;
@@ -200,29 +171,25 @@ class Gadget1Writer final : public SnapshotWriter {
   void write_ids(std::size_t n, std::uint64_t offset) {
     if (id_size_ == 8) {
       std::vector<std::uint64_t> ids(n);
-      for (std::size_t i = 0; i < n; ++i) ids[i] = written_ + i + 1;
+      for (std::size_t i = 0; i < n; ++i) ids[i] = written() + i + 1;
       pwrite_all(ids.data(), n * 8, offset);
     } else {
       std::vector<std::uint32_t> ids(n);
-      for (std::size_t i = 0; i < n; ++i) ids[i] = static_cast<std::uint32_t>(written_ + i + 1);
+      for (std::size_t i = 0; i < n; ++i) ids[i] = static_cast<std::uint32_t>(written() + i + 1);
       pwrite_all(ids.data(), n * 4, offset);
     }
   }
 
-  void finish_file() {
+  void end_file() override {
     const int fd = fd_;
     fd_ = -1;
     if (::close(fd) != 0)
       throw std::runtime_error(temp() + ": close failed: " + std::strerror(errno));
   }
 
-  SnapshotWriteOptions options_;
-  std::vector<std::string> paths_;
   std::vector<std::string> extra_;  // "InternalEnergy" / "Velocities" when promised
-  std::vector<std::unique_ptr<AtomicFile>> atomic_;
-  int fd_ = -1, next_file_ = 0;
+  int fd_ = -1;
   std::uint64_t real_size_ = 4, id_size_ = 4;
-  std::uint64_t file_count_ = 0, in_file_ = 0, written_ = 0;
   std::array<std::uint64_t, kBlocks> block_offset_{};
 };
 

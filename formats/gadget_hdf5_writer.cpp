@@ -13,8 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "formats/atomic_file.h"
-#include "formats/snapshot_writer.h"
+#include "formats/multi_file_writer.h"
 
 namespace sphstream::formats {
 namespace {
@@ -76,13 +75,10 @@ struct Column {
   Hid dataset;  // of the file being written
 };
 
-class GadgetHdf5Writer final : public SnapshotWriter {
+class GadgetHdf5Writer final : public MultiFileWriter {
  public:
   GadgetHdf5Writer(const std::string& path, const SnapshotWriteOptions& options)
-      : options_(options), paths_(snapshot_file_paths(path, options.files)) {
-    if (options.total_count < static_cast<std::uint64_t>(options.files))
-      throw std::invalid_argument(path + ": " + std::to_string(options.files) + " files for " +
-                                  std::to_string(options.total_count) + " particles");
+      : MultiFileWriter(path, options) {
     const hid_t real = options.double_precision ? H5T_IEEE_F64LE : H5T_IEEE_F32LE;
     const bool wide_ids = options.total_count >= (std::uint64_t{1} << 32);
     using S = Column::Source;
@@ -103,49 +99,24 @@ class GadgetHdf5Writer final : public SnapshotWriter {
     }
   }
 
-  void append(const ParticleBatch& batch) override {
-    check_batch_columns(batch, paths_[0], options_.has_density, options_.fields);
-    if (written_ + batch.size() > options_.total_count)
-      throw std::invalid_argument(paths_[0] + ": append() past the " +
-                                  std::to_string(options_.total_count) + " particles promised");
-    resolve_field_components(batch);
-    std::size_t done = 0;
-    while (done < batch.size()) {
-      if (file_ < 0) open_file(next_file_);
-      const std::uint64_t room = file_count_ - in_file_;
-      const std::size_t take = static_cast<std::size_t>(
-          std::min<std::uint64_t>(room, static_cast<std::uint64_t>(batch.size() - done)));
-      for (auto& c : columns_) write_slice(c, batch, done, take);
-      done += take;
-      in_file_ += take;
-      written_ += take;
-      if (in_file_ == file_count_) finish_file();
-    }
-  }
-
-  void close() override {
-    if (written_ != options_.total_count)
-      throw std::invalid_argument(paths_[0] + ": close() after " + std::to_string(written_) +
-                                  " of " + std::to_string(options_.total_count) + " particles");
-    for (auto& a : atomic_) a->commit();
-  }
-
-  const std::vector<std::string>& paths() const override { return paths_; }
-
  private:
+  void check_batch(const ParticleBatch& batch) override {
+    check_batch_columns(batch, paths()[0], options().has_density, options().fields);
+    resolve_field_components(batch);
+  }
+
+  void write_slice(const ParticleBatch& batch, std::size_t first, std::size_t n) override {
+    for (auto& c : columns_) write_column(c, batch, first, n);
+  }
+
   void add(Column c) { columns_.push_back(std::move(c)); }
 
-  void open_file(int i) {
-    file_ = i;
-    next_file_ = i + 1;
-    in_file_ = 0;
-    file_count_ = snapshot_file_count(options_.total_count, options_.files, i);
-    if (file_count_ > static_cast<std::uint64_t>(std::numeric_limits<std::int32_t>::max()))
-      throw std::invalid_argument(paths_[i] +
+  void begin_file(int i) override {
+    if (file_count() > static_cast<std::uint64_t>(std::numeric_limits<std::int32_t>::max()))
+      throw std::invalid_argument(paths()[i] +
                                   ": more than 2^31-1 particles in one file; use "
                                   "more files");
-    atomic_.push_back(std::make_unique<AtomicFile>(paths_[i]));
-    const std::string& tmp = atomic_.back()->temp_path();
+    const std::string& tmp = current_temp();
     hid_t fid = -1;
     H5E_BEGIN_TRY {  // the HDF5 error stack would be printed; the exception says it in one line
       fid = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
@@ -157,7 +128,7 @@ class GadgetHdf5Writer final : public SnapshotWriter {
               H5Gclose, "create PartType0 in " + tmp);
     for (auto& c : columns_) {
       const int comps = c.components;
-      const std::array<hsize_t, 2> dims{file_count_, static_cast<hsize_t>(comps)};
+      const std::array<hsize_t, 2> dims{file_count(), static_cast<hsize_t>(comps)};
       Hid space(H5Screate_simple(comps == 1 ? 1 : 2, dims.data(), nullptr), H5Sclose,
                 "create dataspace");
       c.dataset = Hid(H5Dcreate2(group.get(), c.name.c_str(), c.file_type, space.get(), H5P_DEFAULT,
@@ -175,7 +146,7 @@ class GadgetHdf5Writer final : public SnapshotWriter {
       const int comps = b.fields.count(c.field) ? 1 : 3;
       if (c.components == 0) c.components = comps;
       if (c.components != comps)
-        throw std::invalid_argument(paths_[0] + ": field " + c.field +
+        throw std::invalid_argument(paths()[0] + ": field " + c.field +
                                     " changed between scalar and vector across batches");
     }
   }
@@ -183,21 +154,22 @@ class GadgetHdf5Writer final : public SnapshotWriter {
   void write_header() {
     Hid h(H5Gcreate2(file_id_.get(), "Header", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
           "create Header");
-    const std::uint64_t total = options_.total_count;
-    const std::array<std::int32_t, 6> this_file{static_cast<std::int32_t>(file_count_)};
+    const SnapshotWriteOptions& o = options();
+    const std::uint64_t total = o.total_count;
+    const std::array<std::int32_t, 6> this_file{static_cast<std::int32_t>(file_count())};
     const std::array<std::uint32_t, 6> low{static_cast<std::uint32_t>(total & 0xffffffffu)};
     const std::array<std::uint32_t, 6> high{static_cast<std::uint32_t>(total >> 32)};
     const std::array<double, 6> mass_table{};
     const std::array<std::uint32_t, 6> entropy_ics{};
-    const std::int32_t nfiles = options_.files, zero = 0, dp = options_.double_precision;
+    const std::int32_t nfiles = o.files, zero = 0, dp = o.double_precision;
     const double hubble = 1.0, omega = 0.0;
     write_attribute(h.get(), "NumPart_ThisFile", H5T_NATIVE_INT32, this_file.data(), 6);
     write_attribute(h.get(), "NumPart_Total", H5T_NATIVE_UINT32, low.data(), 6);
     write_attribute(h.get(), "NumPart_Total_HighWord", H5T_NATIVE_UINT32, high.data(), 6);
     write_attribute(h.get(), "MassTable", H5T_NATIVE_DOUBLE, mass_table.data(), 6);
-    write_attribute(h.get(), "Time", H5T_NATIVE_DOUBLE, &options_.time, 1);
-    write_attribute(h.get(), "Redshift", H5T_NATIVE_DOUBLE, &options_.redshift, 1);
-    write_attribute(h.get(), "BoxSize", H5T_NATIVE_DOUBLE, &options_.box_size, 1);
+    write_attribute(h.get(), "Time", H5T_NATIVE_DOUBLE, &o.time, 1);
+    write_attribute(h.get(), "Redshift", H5T_NATIVE_DOUBLE, &o.redshift, 1);
+    write_attribute(h.get(), "BoxSize", H5T_NATIVE_DOUBLE, &o.box_size, 1);
     write_attribute(h.get(), "NumFilesPerSnapshot", H5T_NATIVE_INT32, &nfiles, 1);
     write_attribute(h.get(), "Omega0", H5T_NATIVE_DOUBLE, &omega, 1);
     write_attribute(h.get(), "OmegaLambda", H5T_NATIVE_DOUBLE, &omega, 1);
@@ -209,15 +181,15 @@ class GadgetHdf5Writer final : public SnapshotWriter {
     write_attribute(h.get(), "Flag_DoublePrecision", H5T_NATIVE_INT32, &dp, 1);
   }
 
-  // Particles [first, first + n) of `batch` into rows [in_file_, in_file_ + n) of column c.
-  void write_slice(Column& c, const ParticleBatch& b, std::size_t first, std::size_t n) {
+  // Particles [first, first + n) of `batch` into rows [in_file(), in_file() + n) of column c.
+  void write_column(Column& c, const ParticleBatch& b, std::size_t first, std::size_t n) {
     using S = Column::Source;
     const int comps = c.components;
     const std::vector<double>* src[3] = {nullptr, nullptr, nullptr};
-    const std::string& file = atomic_.back()->temp_path();
+    const std::string& file = current_temp();
     if (c.source == S::ParticleIDs) {
       std::vector<std::uint64_t> ids(n);
-      for (std::size_t i = 0; i < n; ++i) ids[i] = written_ + i + 1;
+      for (std::size_t i = 0; i < n; ++i) ids[i] = written() + i + 1;
       write_rows(c, H5T_NATIVE_UINT64, ids.data(), n, file);
       return;
     }
@@ -260,7 +232,7 @@ class GadgetHdf5Writer final : public SnapshotWriter {
 
   void write_rows(Column& c, hid_t mem_type, const void* data, std::size_t n,
                   const std::string& file) {
-    const std::array<hsize_t, 2> start{in_file_, 0};
+    const std::array<hsize_t, 2> start{in_file(), 0};
     const std::array<hsize_t, 2> count{n, static_cast<hsize_t>(c.components)};
     const int rank = c.components == 1 ? 1 : 2;
     Hid mem(H5Screate_simple(rank, count.data(), nullptr), H5Sclose, "create dataspace");
@@ -272,23 +244,17 @@ class GadgetHdf5Writer final : public SnapshotWriter {
           "write PartType0/" + c.name + " in " + file);
   }
 
-  void finish_file() {
-    const std::string& tmp = atomic_.back()->temp_path();
+  void end_file() override {
+    const std::string& tmp = current_temp();
     for (auto& c : columns_) c.dataset.close_checked("PartType0/" + c.name + " in " + tmp);
     file_id_.close_checked(tmp);
-    file_ = -1;
   }
 
  private:
-  // Destruction order matters: datasets, then the file, then the AtomicFiles (which remove
-  // uncommitted temporaries).
-  SnapshotWriteOptions options_;
-  std::vector<std::string> paths_;
-  std::vector<std::unique_ptr<AtomicFile>> atomic_;
+  // Destruction order matters: datasets, then the file, then (in MultiFileWriter) the
+  // AtomicFiles, which remove uncommitted temporaries.
   Hid file_id_;
   std::vector<Column> columns_;
-  int file_ = -1, next_file_ = 0;
-  std::uint64_t file_count_ = 0, in_file_ = 0, written_ = 0;
 };
 
 }  // namespace
