@@ -36,6 +36,7 @@ struct PreprocessArgs {
   int merge_grid = 16;
   std::string kernel = "m4";
   int zstd_level = 3;
+  bool lossless = false;
 };
 
 // "snap.10.hdf5" after "snap.2.hdf5": digit runs compare as numbers.
@@ -113,6 +114,7 @@ void run_preprocess(const PreprocessArgs& a) {
   cfg.tree.merge.grid = a.merge_grid;
   cfg.kernel = a.kernel;
   cfg.zstd_level = a.zstd_level;
+  cfg.lossless = a.lossless;
   cfg.progress = stderr;
   cfg.provenance.inputs = inputs;
   cfg.provenance.command = command_line(a, inputs);
@@ -223,6 +225,9 @@ void add_preprocess_command(CLI::App& app) {
   c->add_option("--kernel", a->kernel, "SPH kernel of the data: m4 or wendland2")
       ->capture_default_str()
       ->check(CLI::IsMember({"m4", "wendland2"}));
+  c->add_flag("--lossless", a->lossless,
+              "Store every column as float64 (no position quantisation): renders from the store "
+              "at full detail then equal the in-core render");
   c->add_option("--zstd-level", a->zstd_level, "zstd compression level")
       ->capture_default_str()
       ->check(CLI::Range(1, 19));

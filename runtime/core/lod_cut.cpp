@@ -1,0 +1,127 @@
+#include "runtime/core/lod_cut.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <mutex>
+
+#include "formats/input_error.h"
+
+namespace sphstream::runtime {
+namespace {
+
+struct GrownCell {
+  glm::dvec3 corner[8];  // view space
+};
+
+GrownCell grown_cell(const formats::NodeRecord& n, const ViewTransform& view) {
+  const double pad = 2.0 * n.scale;
+  GrownCell c;
+  for (int k = 0; k < 8; ++k) {
+    const glm::dvec3 world((k & 1) ? n.hi[0] + pad : n.lo[0] - pad,
+                           (k & 2) ? n.hi[1] + pad : n.lo[1] - pad,
+                           (k & 4) ? n.hi[2] + pad : n.lo[2] - pad);
+    c.corner[k] = view.to_view(world);
+  }
+  return c;
+}
+
+// Conservative: outside when all eight corners lie beyond one of the frustum's side planes or
+// behind the camera.
+bool outside_frustum(const GrownCell& c, double tx, double ty) {
+  auto all = [&](auto beyond) {
+    for (const auto& p : c.corner)
+      if (!beyond(p)) return false;
+    return true;
+  };
+  return all([](const glm::dvec3& p) { return p.z <= 0.0; }) ||
+         all([&](const glm::dvec3& p) { return p.x > tx * p.z; }) ||
+         all([&](const glm::dvec3& p) { return -p.x > tx * p.z; }) ||
+         all([&](const glm::dvec3& p) { return p.y > ty * p.z; }) ||
+         all([&](const glm::dvec3& p) { return -p.y > ty * p.z; });
+}
+
+double min_depth(const GrownCell& c) {
+  double z = c.corner[0].z;
+  for (const auto& p : c.corner) z = std::min(z, p.z);
+  return z;
+}
+
+}  // namespace
+
+std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes,
+                                   const ViewTransform& view, double lambda, LodCutStats* stats) {
+  LodCutStats local;
+  LodCutStats& st = stats ? *stats : local;
+  std::vector<std::uint32_t> selected;
+  if (nodes.empty()) return selected;
+  const double ty = view.tan_half_fov_y(), tx = ty * view.aspect();
+  const double kappa = 2.0 * ty / view.camera().height;
+  std::vector<std::uint32_t> stack{0};
+  while (!stack.empty()) {
+    const std::uint32_t i = stack.back();
+    stack.pop_back();
+    const formats::NodeRecord& n = nodes[i];
+    ++st.nodes_visited;
+    const GrownCell cell = grown_cell(n, view);
+    if (outside_frustum(cell, tx, ty)) {
+      ++st.nodes_culled;
+      continue;
+    }
+    const double z_min = min_depth(cell);
+    const bool coarse_enough = z_min > 0.0 && n.scale <= lambda * kappa * z_min;
+    if (n.leaf() || n.first_child == formats::kNoNode || coarse_enough) {
+      selected.push_back(i);
+      ++st.nodes_selected;
+      st.leaves_selected += n.leaf() ? 1 : 0;
+      st.particles_selected += n.count;
+      continue;
+    }
+    for (int c = 0; c < n.child_count(); ++c) stack.push_back(n.first_child + std::uint32_t(c));
+  }
+  std::sort(selected.begin(), selected.end());
+  return selected;
+}
+
+formats::ParticleBatch load_lod_cut(const formats::StoreReader& store, const ViewTransform& view,
+                                    double lambda, const std::vector<std::string>& columns,
+                                    bool skip_bad, LodCutStats* stats) {
+  LodCutStats local;
+  LodCutStats& st = stats ? *stats : local;
+  const std::vector<std::uint32_t> cut = lod_cut(store.nodes(), view, lambda, &st);
+  std::vector<formats::ParticleBatch> parts(cut.size());
+  std::vector<char> bad(cut.size(), 0);
+  std::mutex error_mutex;
+  std::string first_error;
+  tbb::parallel_for(std::size_t(0), cut.size(), [&](std::size_t k) {
+    try {
+      parts[k] = store.read_node(cut[k], columns);
+    } catch (const formats::InputError& e) {
+      bad[k] = 1;
+      std::lock_guard lock(error_mutex);
+      if (first_error.empty()) first_error = e.what();
+    }
+  });
+  if (!first_error.empty() && !skip_bad) throw formats::InputError(first_error);
+  formats::ParticleBatch batch;
+  for (std::size_t k = 0; k < cut.size(); ++k) {
+    if (bad[k]) {
+      st.skipped_nodes.push_back(cut[k]);
+      continue;
+    }
+    batch.append(parts[k]);
+  }
+  return batch;
+}
+
+bool is_store_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char magic[sizeof formats::kStoreMagic] = {};
+  in.read(magic, sizeof magic);
+  return in && std::memcmp(magic, formats::kStoreMagic, sizeof magic) == 0;
+}
+
+}  // namespace sphstream::runtime

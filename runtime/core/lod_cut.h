@@ -1,0 +1,46 @@
+// LodCut: which nodes of a LOD store a frame needs (DESIGN.md, "Level of detail").
+//
+// Starting at the root, a node is dropped when its cell, grown by twice its scale (the scale
+// bounds every smoothing length of its subtree, so the grown cell holds every kernel support),
+// lies outside the view frustum; it is taken as it is when it is a leaf or when
+//     scale ≤ λ · κ · z_min(node),
+// κ the lateral cell size per unit depth of the frame (2 tan(θ/2)/height), z_min the smallest
+// view depth of the grown cell; otherwise its children are visited. Nodes straddling the camera
+// plane (z_min ≤ 0) are always refined, so the particles nearest the eye are the originals. The
+// selected nodes partition the tree's visible part: their masses add up to the mass in view.
+// λ → 0 selects the leaves in view, i.e. all original particles there.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "formats/particle_batch.h"
+#include "formats/store_reader.h"
+#include "runtime/core/camera.h"
+
+namespace sphstream::runtime {
+
+struct LodCutStats {
+  std::uint64_t nodes_visited = 0, nodes_selected = 0, nodes_culled = 0;
+  std::uint64_t leaves_selected = 0, particles_selected = 0;
+  std::vector<std::uint32_t> skipped_nodes;  // failed their checksum (load_lod_cut, skip_bad)
+};
+
+// Indices of the selected nodes, in table order.
+std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes,
+                                   const ViewTransform& view, double lambda,
+                                   LodCutStats* stats = nullptr);
+
+// The particles of the cut, decoded in parallel (only `columns`: store column names, e.g.
+// "position", "SmoothingLength", "Masses", "Density"; empty = all). A node whose payload fails
+// its checksum throws formats::InputError naming it, or with skip_bad is left out and listed in
+// stats->skipped_nodes.
+formats::ParticleBatch load_lod_cut(const formats::StoreReader& store, const ViewTransform& view,
+                                    double lambda, const std::vector<std::string>& columns,
+                                    bool skip_bad, LodCutStats* stats);
+
+// True when the file at `path` starts with the store magic.
+bool is_store_file(const std::string& path);
+
+}  // namespace sphstream::runtime

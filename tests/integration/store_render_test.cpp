@@ -1,0 +1,124 @@
+// Rendering from a LOD store (`sphstream render STORE --quality λ`): the cut at λ → 0 is the
+// in-core render of the same particles, a coarse cut conserves the mass in view, culled nodes
+// never leave the disk, and a corrupt payload is refused (or skipped on request) with the node
+// named.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <numeric>
+
+#include <nlohmann/json.hpp>
+
+#include "integration/cli_fixture.h"
+#include "runtime/core/image.h"
+
+namespace sphstream::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* kCamera =
+    " --mode column --width 128 --height 128 --eye 0,0,12 --look-at 0,0,0 --fov 50 ";
+
+class StoreRender : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir;
+    const std::string snap = dir_->file("p.hdf5");
+    ASSERT_EQ(run_sphstream("generate plummer --n 40000 --truncate 5 -o '" + snap + "'").exit_code,
+              0);
+    ASSERT_EQ(run_sphstream("preprocess '" + snap + "' -o '" + dir_->file("lossless.store") +
+                            "' --lossless --leaf-capacity 1024")
+                  .exit_code,
+              0);
+    ASSERT_EQ(run_sphstream("preprocess '" + snap + "' -o '" + dir_->file("q.store") +
+                            "' --leaf-capacity 1024")
+                  .exit_code,
+              0);
+    const auto r =
+        run_sphstream("render '" + snap + "'" + kCamera + "--raw '" + dir_->file("core.npy") + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+
+  // Renders `store` at quality λ; returns the image and the stats' "lod" object.
+  static runtime::Image render(const std::string& store, double lambda, nlohmann::json* lod,
+                               const std::string& camera = kCamera) {
+    const std::string npy = dir_->file("out.npy"), js = dir_->file("out.json");
+    const auto r =
+        run_sphstream("render '" + dir_->file(store) + "'" + camera + "--quality " +
+                      std::to_string(lambda) + " --raw '" + npy + "' --stats '" + js + "'");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    if (lod) *lod = nlohmann::json::parse(std::ifstream(js))["lod"];
+    return runtime::read_npy(npy);
+  }
+  static double sum(const runtime::Image& i) {
+    return std::accumulate(i.pixels.begin(), i.pixels.end(), 0.0);
+  }
+  static TempDir* dir_;
+};
+TempDir* StoreRender::dir_ = nullptr;
+
+TEST_F(StoreRender, FullDetailEqualsInCoreRender) {
+  const runtime::Image core = runtime::read_npy(dir_->file("core.npy"));
+  nlohmann::json lod;
+  const runtime::Image lossless = render("lossless.store", 0.0, &lod);
+  EXPECT_EQ(lod["particles_selected"].get<int>(), 40000);
+  EXPECT_EQ(lod["nodes_selected"], lod["leaves_selected"]);
+  // Same particles, summed in another order in float: ~1e-7 per pixel (measured 6e-7 in L2).
+  EXPECT_LT(runtime::relative_l2(lossless, core), 1e-5);
+  // Quantised positions move each particle by <= 1e-3 h, changing its kernel by <= 1e-3 h |∇W|,
+  // about 2e-3 of its peak; averaged over the many particles of a pixel (measured 4e-5).
+  EXPECT_LT(runtime::relative_l2(render("q.store", 0.0, nullptr), core), 1e-3);
+}
+
+TEST_F(StoreRender, CoarseCutConservesMassAndReadsLess) {
+  const runtime::Image core = runtime::read_npy(dir_->file("core.npy"));
+  nlohmann::json lod;
+  const runtime::Image coarse = render("q.store", 8.0, &lod);
+  EXPECT_LT(lod["particles_selected"].get<int>(), 40000);
+  EXPECT_LT(lod["leaves_selected"].get<int>(), lod["nodes_selected"].get<int>());
+  // Representatives conserve mass and the renderers conserve the mass of every kernel, so the
+  // image integral stays (mass in view: everything); only its distribution coarsens.
+  EXPECT_NEAR(sum(coarse) / sum(core), 1.0, 1e-4);
+  EXPECT_LT(runtime::relative_l2(coarse, core), 0.1);
+}
+
+TEST_F(StoreRender, NodesOutsideTheFrustumStayOnDisk) {
+  nlohmann::json lod;
+  const runtime::Image away =
+      render("q.store", 1.0, &lod,
+             " --mode column --width 128 --height 128 --eye 0,0,12 --look-at 0,0,24 --fov 50 ");
+  EXPECT_EQ(lod["nodes_selected"].get<int>(), 0);
+  EXPECT_GT(lod["nodes_culled"].get<int>(), 0);
+  EXPECT_EQ(sum(away), 0.0);
+}
+
+TEST_F(StoreRender, CorruptPayloadIsRefusedOrSkipped) {
+  const std::string bad = dir_->file("bad.store");
+  fs::copy_file(dir_->file("q.store"), bad, fs::copy_options::overwrite_existing);
+  {
+    std::fstream f(bad, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekg(2000);  // inside the payload, which follows the 96-byte preamble
+    char byte = 0;
+    f.read(&byte, 1);
+    byte ^= 0x21;
+    f.seekp(2000);
+    f.write(&byte, 1);
+  }
+  const std::string out = dir_->file("bad.npy");
+  const auto refused =
+      run_sphstream("render '" + bad + "'" + kCamera + "--quality 0 --raw '" + out + "'");
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_NE(refused.err.find("node"), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(out));
+  const auto skipped = run_sphstream("render '" + bad + "'" + kCamera +
+                                     "--quality 0 --skip-bad-nodes --raw '" + out + "'");
+  EXPECT_EQ(skipped.exit_code, 0) << skipped.err;
+  EXPECT_NE(skipped.err.find("rendered without it"), std::string::npos) << skipped.err;
+  EXPECT_TRUE(fs::exists(out));
+}
+
+}  // namespace
+}  // namespace sphstream::test
