@@ -60,6 +60,15 @@ std::unique_ptr<PreparedFrame> prepare(const formats::ParticleBatch& batch,
       new PreparedFrame{view, std::move(particles), depth, std::move(resolved)});
 }
 
+double rel_l2(const std::vector<double>& a, const std::vector<double>& b) {
+  double num = 0, den = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    num += (a[i] - b[i]) * (a[i] - b[i]);
+    den += b[i] * b[i];
+  }
+  return std::sqrt(num / den);
+}
+
 ImageDiff compare(const runtime::Image& a, const runtime::Image& b, double threshold) {
   if (a.width != b.width || a.height != b.height || a.channels != b.channels)
     throw std::invalid_argument("compare: image shapes differ");

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "formats/particle_batch.h"
 #include "runtime/core/image.h"
@@ -43,5 +44,8 @@ struct ImageDiff {
   double max_rel_peak = 0;  // max |a − b| / max |b|
 };
 ImageDiff compare(const runtime::Image& a, const runtime::Image& b, double threshold = 0.0);
+
+// ‖a − b‖₂ / ‖b‖₂ of two sample vectors (GridSamples columns) of equal length.
+double rel_l2(const std::vector<double>& a, const std::vector<double>& b);
 
 }  // namespace sphstream::test

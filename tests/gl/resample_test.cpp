@@ -11,15 +11,6 @@
 namespace sphstream::test {
 namespace {
 
-double rel_l2(const std::vector<double>& a, const std::vector<double>& b) {
-  double num = 0, den = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    num += (a[i] - b[i]) * (a[i] - b[i]);
-    den += b[i] * b[i];
-  }
-  return std::sqrt(num / den);
-}
-
 struct ResampleCase {
   runtime::KernelType kernel;
   bool normalize;
