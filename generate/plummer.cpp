@@ -36,34 +36,74 @@ double plummer_truncated_fraction(double truncation) {
   return plummer_enclosed_mass(1.0, 1.0, truncation);
 }
 
-formats::ParticleBatch make_plummer(const PlummerOptions& o) {
+namespace {
+
+void check_options(const PlummerOptions& o) {
   if (o.n == 0) throw std::invalid_argument("plummer: n must be > 0");
   if (!(o.scale > 0.0) || !(o.mass > 0.0) || !std::isfinite(o.scale) || !std::isfinite(o.mass))
     throw std::invalid_argument("plummer: scale and mass must be positive and finite");
-  const std::size_t n = o.n;
+}
+
+}  // namespace
+
+formats::ParticleBatch sample_plummer_range(const PlummerOptions& o, std::uint64_t first,
+                                            std::size_t count) {
+  check_options(o);
+  if (first > o.n || count > o.n - first)
+    throw std::invalid_argument("plummer: range [" + std::to_string(first) + ", +" +
+                                std::to_string(count) + ") outside the " + std::to_string(o.n) +
+                                " particles");
   const double ft = plummer_truncated_fraction(o.truncation);
-  const double m = o.mass / static_cast<double>(n);
+  const double m = o.mass / static_cast<double>(o.n);
   const CounterRng rng(o.seed, o.stream);
   formats::ParticleBatch b;
-  b.x.resize(n);
-  b.y.resize(n);
-  b.z.resize(n);
-  b.mass.assign(n, m);
+  b.x.resize(count);
+  b.y.resize(count);
+  b.z.resize(count);
+  b.mass.assign(count, m);
   auto& u = b.fields["InternalEnergy"];
-  u.resize(n);
-  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t i) {
+  u.resize(count);
+  tbb::parallel_for(std::size_t{0}, count, [&](std::size_t j) {
+    const std::uint64_t i = first + j;
     const double X = ft * rng.uniform(3 * i);  // enclosed-mass fraction, in (0, f_t)
     const double r = o.scale / std::sqrt(std::pow(X, -2.0 / 3.0) - 1.0);
     const double cos_t = 2.0 * rng.uniform(3 * i + 1) - 1.0;
     const double phi = 2.0 * std::numbers::pi * rng.uniform(3 * i + 2);
     const double sin_t = std::sqrt(std::max(0.0, 1.0 - cos_t * cos_t));
-    b.x[i] = o.center[0] + r * sin_t * std::cos(phi);
-    b.y[i] = o.center[1] + r * sin_t * std::sin(phi);
-    b.z[i] = o.center[2] + r * cos_t;
-    u[i] = plummer_internal_energy(o.mass, o.scale, r);
+    b.x[j] = o.center[0] + r * sin_t * std::cos(phi);
+    b.y[j] = o.center[1] + r * sin_t * std::sin(phi);
+    b.z[j] = o.center[2] + r * cos_t;
+    u[j] = plummer_internal_energy(o.mass, o.scale, r);
   });
+  return b;
+}
+
+formats::ParticleBatch make_plummer(const PlummerOptions& o) {
+  formats::ParticleBatch b = sample_plummer_range(o, 0, o.n);
   if (o.compute_sph) compute_knn_h_and_density(b, o.neighbours, o.kernel);
   return b;
+}
+
+double plummer_analytic_h(const PlummerOptions& o, double r) {
+  const double ft = plummer_truncated_fraction(o.truncation);
+  const double m = o.mass / static_cast<double>(o.n);
+  const double rho = plummer_density(o.mass, o.scale, r);
+  const double support =
+      std::cbrt(3.0 * (o.neighbours - 1) * ft * m / (4.0 * std::numbers::pi * rho));
+  return 0.5 * support;
+}
+
+void fill_analytic_h_and_density(formats::ParticleBatch& b, const PlummerOptions& o) {
+  if (o.neighbours < 2) throw std::invalid_argument("plummer: neighbours must be >= 2");
+  const double ft = plummer_truncated_fraction(o.truncation);
+  const std::size_t n = b.size();
+  b.h.resize(n);
+  b.density.resize(n);
+  tbb::parallel_for(std::size_t{0}, n, [&](std::size_t i) {
+    const double r = std::hypot(b.x[i] - o.center[0], b.y[i] - o.center[1], b.z[i] - o.center[2]);
+    b.h[i] = plummer_analytic_h(o, r);
+    b.density[i] = plummer_density(o.mass, o.scale, r) / ft;
+  });
 }
 
 }  // namespace sphstream::gen

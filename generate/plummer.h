@@ -18,6 +18,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 
 #include "formats/particle_batch.h"
@@ -40,6 +41,23 @@ struct PlummerOptions {
 
 // Positions, masses (M/N), InternalEnergy in fields, and (compute_sph) h and density.
 formats::ParticleBatch make_plummer(const PlummerOptions& options);
+
+// Particles [first, first + count) of the n = options.n that make_plummer(options) samples,
+// bit-identical to those indices of its output (counter RNG): positions, masses M/N and
+// InternalEnergy, no h or density. Memory is O(count), so any n can be produced in pieces.
+formats::ParticleBatch sample_plummer_range(const PlummerOptions& options, std::uint64_t first,
+                                            std::size_t count);
+
+// Smoothing lengths and densities without a neighbour search, for samples too large to hold:
+// h and density from the analytic profile at each particle's radius instead of from its sampled
+// neighbours. The sampled number density inside r_t is n(r) = rho(r) / (f_t m), and for a
+// Poisson process the ball reaching the (k-1)-th other particle (the kNN support 2h of
+// sph_density.h) has mean volume (k - 1) / n(r), so
+//   2h(r) = (3 (k - 1) f_t m / (4 pi rho(r)))^(1/3),   density = rho(r) / f_t,
+// i.e. the kNN h up to its sampling scatter (about 4% at k = 64) and the true sampled density
+// (unlike the kNN sum, without the self-contribution bias poisson_knn_density_bias()).
+void fill_analytic_h_and_density(formats::ParticleBatch& batch, const PlummerOptions& options);
+double plummer_analytic_h(const PlummerOptions& options, double r);
 
 double plummer_density(double mass, double scale, double r);
 double plummer_enclosed_mass(double mass, double scale, double r);

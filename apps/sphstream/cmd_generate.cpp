@@ -12,7 +12,9 @@
 #include "apps/sphstream/commands.h"
 #include "formats/snapshot_writer.h"
 #include "generate/plummer.h"
+#include "generate/plummer_stream.h"
 #include "generate/stiff_scene.h"
+#include "preprocess/progress.h"
 #include "runtime/core/kernel.h"
 
 namespace sphstream::app {
@@ -31,6 +33,7 @@ struct GenerateArgs {
   std::string kernel = "m4";
   // plummer only
   double truncation = 50.0;
+  std::string smoothing = "auto";
   // stiff only
   double offset = 1e9, scale_ratio = 5e-4, mass_ratio = 1e-2;
 };
@@ -72,14 +75,23 @@ void add_common_options(CLI::App* cmd, GenerateArgs& a) {
       ->check(CLI::IsMember({"m4", "wendland2"}));
 }
 
-void write_and_report(const char* scene, const formats::ParticleBatch& batch, const GenerateArgs& a,
-                      double generate_s) {
+// Above this many particles `--smoothing auto` streams with analytic h: the kNN search holds
+// the whole sample (about 150 bytes per particle with its kd-tree) and takes ~5 us per particle.
+constexpr std::uint64_t kMaxAutoKnn = 10000000;
+
+formats::SnapshotWriteOptions base_write_options(const GenerateArgs& a) {
   formats::SnapshotWriteOptions w;
   w.format = a.format.empty()     ? formats::snapshot_format_from_path(a.output)
              : a.format == "hdf5" ? formats::SnapshotFormat::GadgetHdf5
                                   : formats::SnapshotFormat::Gadget1;
   w.double_precision = a.double_precision;
   w.files = a.files;
+  return w;
+}
+
+void write_and_report(const char* scene, const formats::ParticleBatch& batch, const GenerateArgs& a,
+                      double generate_s) {
+  const formats::SnapshotWriteOptions w = base_write_options(a);
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<std::string> paths = formats::write_snapshot(a.output, batch, w);
   const double write_s =
@@ -95,6 +107,32 @@ void write_and_report(const char* scene, const formats::ParticleBatch& batch, co
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// --smoothing analytic: sample, fill h and density and write block by block (plummer_stream.h).
+void stream_and_report(const gen::PlummerOptions& o, const GenerateArgs& a) {
+  const formats::SnapshotWriteOptions w =
+      gen::plummer_stream_write_options(o, base_write_options(a));
+  const auto t0 = std::chrono::steady_clock::now();
+  auto writer = formats::open_snapshot_writer(a.output, w);
+  preprocess::Progress progress(stderr, "generate", o.n);
+  gen::PlummerStreamOptions s;
+  std::uint64_t reported = 0;
+  s.progress = [&](std::uint64_t written) {
+    progress.advance(written - reported);
+    reported = written;
+  };
+  gen::stream_plummer(o, *writer, s);
+  writer->close();
+  progress.finish();
+  const double total_s = seconds_since(t0);
+  std::printf(
+      "generate plummer: %llu particles (analytic h for k=%d, streamed) -> %s%s [%s, %s, %d "
+      "file%s]; generated and written in %.2f s (%.3g particles/s)\n",
+      static_cast<unsigned long long>(o.n), a.neighbours, writer->paths().front().c_str(),
+      writer->paths().size() > 1 ? " ..." : "", formats::snapshot_format_name(w.format),
+      a.double_precision ? "float64" : "float32", a.files, a.files == 1 ? "" : "s", total_s,
+      static_cast<double>(o.n) / total_s);
 }
 
 }  // namespace
@@ -117,6 +155,14 @@ void add_generate_command(CLI::App& app) {
                    "Truncation radius in units of a (0: none); 50 loses 6.0e-4 of the mass")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  plummer
+      ->add_option("--smoothing", pa->smoothing,
+                   "knn: h from the k nearest neighbours and SPH-summed densities (holds the "
+                   "whole sample in memory); analytic: h and density from the analytic profile, "
+                   "streamed block by block in constant memory (any --n); auto: knn up to 1e7 "
+                   "particles, analytic above")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "knn", "analytic"}));
   plummer->callback([pa] {
     gen::PlummerOptions o;
     o.n = pa->n;
@@ -127,6 +173,9 @@ void add_generate_command(CLI::App& app) {
     o.truncation = pa->truncation;
     o.neighbours = pa->neighbours;
     o.kernel = runtime::parse_kernel(pa->kernel);
+    const bool analytic =
+        pa->smoothing == "analytic" || (pa->smoothing == "auto" && pa->n > kMaxAutoKnn);
+    if (analytic) return stream_and_report(o, *pa);
     const auto t0 = std::chrono::steady_clock::now();
     const formats::ParticleBatch b = gen::make_plummer(o);
     write_and_report("plummer", b, *pa, seconds_since(t0));

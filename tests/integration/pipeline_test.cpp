@@ -18,13 +18,18 @@ TEST(Pipeline, MultiFileSnapshotRendersLikeOneFile) {
   TempDir dir;
   const std::string one = dir.file("one.hdf5"), parts = dir.file("parts.hdf5");
   ASSERT_EQ(run_sphstream("generate plummer --n 20000 --seed 3 -o '" + one + "'").exit_code, 0);
-  ASSERT_EQ(run_sphstream("generate plummer --n 20000 --seed 3 --files 3 -o '" + parts + "'").exit_code, 0);
-  const std::string cam = " --mode column --width 96 --height 96 --eye 0,0,6 --look-at 0,0,0 --fov 40 ";
+  ASSERT_EQ(
+      run_sphstream("generate plummer --n 20000 --seed 3 --files 3 -o '" + parts + "'").exit_code,
+      0);
+  const std::string cam =
+      " --mode column --width 96 --height 96 --eye 0,0,6 --look-at 0,0,0 --fov 40 ";
   const auto a = run_sphstream("render '" + one + "'" + cam + "--raw '" + dir.file("a.npy") + "'");
   ASSERT_EQ(a.exit_code, 0) << a.err;
   // All parts given explicitly, and part 0 alone (its siblings are found).
-  const std::string p0 = dir.file("parts.0.hdf5"), p1 = dir.file("parts.1.hdf5"), p2 = dir.file("parts.2.hdf5");
-  const auto b = run_sphstream("render '" + p0 + "' '" + p1 + "' '" + p2 + "'" + cam + "--raw '" + dir.file("b.npy") + "'");
+  const std::string p0 = dir.file("parts.0.hdf5"), p1 = dir.file("parts.1.hdf5"),
+                    p2 = dir.file("parts.2.hdf5");
+  const auto b = run_sphstream("render '" + p0 + "' '" + p1 + "' '" + p2 + "'" + cam + "--raw '" +
+                               dir.file("b.npy") + "'");
   ASSERT_EQ(b.exit_code, 0) << b.err;
   const auto c = run_sphstream("render '" + p0 + "'" + cam + "--raw '" + dir.file("c.npy") + "'");
   ASSERT_EQ(c.exit_code, 0) << c.err;
@@ -52,7 +57,9 @@ TEST(Pipeline, GlAgreesWithReferenceOnStiffScene) {
   // Float accumulation of up to ~1e3 overlapping splats per pixel and the float line-integral
   // table (linear interpolation, 4096 samples: ~1e-7 of f(0)) bound the difference near 1e-5;
   // 1e-3 would still catch a lost cluster (its mass is 1 % of the total, concentrated).
-  EXPECT_LT(runtime::relative_l2(runtime::read_npy(dir.file("g.npy")), runtime::read_npy(dir.file("r.npy"))), 1e-3);
+  EXPECT_LT(runtime::relative_l2(runtime::read_npy(dir.file("g.npy")),
+                                 runtime::read_npy(dir.file("r.npy"))),
+            1e-3);
 }
 
 TEST(Pipeline, PreprocessInfoVerifyAndCorruption) {
@@ -80,6 +87,26 @@ TEST(Pipeline, PreprocessInfoVerifyAndCorruption) {
   const auto bad = run_sphstream("verify '" + store + "'");
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_NE((bad.out + bad.err).find("node"), std::string::npos) << bad.out << bad.err;
+}
+
+// The out-of-core path end to end: a streamed multi-file snapshot (analytic h), a glob as the
+// preprocess input, and the store holds every particle and verifies.
+TEST(Pipeline, StreamedMultiFileGenerateThroughPreprocess) {
+  TempDir dir;
+  const auto gen = run_sphstream("generate plummer --n 50000 --smoothing analytic --files 3 -o '" +
+                                 dir.file("s.hdf5") + "'");
+  ASSERT_EQ(gen.exit_code, 0) << gen.err;
+  EXPECT_NE(gen.out.find("streamed"), std::string::npos) << gen.out;
+  for (const char* part : {"s.0.hdf5", "s.1.hdf5", "s.2.hdf5"})
+    ASSERT_TRUE(fs::exists(dir.file(part))) << part;
+  const std::string store = dir.file("s.sphstore");
+  const auto pre =
+      run_sphstream("preprocess '" + dir.file("s.*.hdf5") + "' -o '" + store + "' --memory 32M");
+  ASSERT_EQ(pre.exit_code, 0) << pre.err;
+  const auto info = run_sphstream("info '" + store + "'");
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_NE(info.out.find("50000"), std::string::npos) << info.out;
+  EXPECT_EQ(run_sphstream("verify '" + store + "'").exit_code, 0);
 }
 
 }  // namespace
