@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages sphstream needs, only those that are missing (run as root).
-# Usage: scripts/install_deps.sh [--bench]   (--bench adds SPLASH for the peer comparison)
+# Usage: scripts/install_deps.sh [--bench]   (--bench adds SPLASH and yt for the peer comparisons)
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config git
@@ -9,7 +9,7 @@ packages=(
   libepoxy-dev libegl-dev libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1
   libgtest-dev libgmock-dev libbenchmark-dev
 )
-if [[ "${1:-}" == "--bench" ]]; then packages+=(splash hyperfine); fi
+if [[ "${1:-}" == "--bench" ]]; then packages+=(splash python3-yt hyperfine); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

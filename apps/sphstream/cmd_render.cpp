@@ -2,6 +2,8 @@
 // The pipeline is: read → camera-relative ViewParticles → depth range → renderer → outputs, each
 // stage timed for --stats. Every output goes through a temporary name, so bad input (reported as
 // formats::InputError before anything is written) leaves nothing at the output paths.
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +19,7 @@
 #include "apps/sphstream/commands.h"
 #include "formats/atomic_file.h"
 #include "formats/snapshot_reader.h"
+#include "preprocess/memory_budget.h"
 #include "runtime/core/lod_cut.h"
 #include "runtime/core/renderer.h"
 #include "runtime/gl/gl_renderer.h"
@@ -37,11 +40,24 @@ struct RenderOptions {
   int width = 512, height = 512, particle_type = 0;
   std::vector<double> eye, look_at, up{0.0, 1.0, 0.0}, iso, range;
   double fov = 45.0, z_near = 0.0, z_far = 0.0, quality = 1.0;
+  std::string memory;  // LOD store input: budget for the frame's particles ("" = half the RAM)
   bool normalize = false, log_scale = false, skip_bad_nodes = false;
   runtime::RenderSettings settings;
 };
 
 glm::dvec3 to_vec3(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
+
+// Peak host bytes per particle handed to a renderer, measured (peak RSS over particles) on LOD
+// cuts of 5e6-7.5e7 particles: the decoded nodes are freed after the view transform, what stays
+// is ViewParticles (40-48 B) and the backend's per-particle staging (column: footprints and
+// splats ~90 B; volume modes: slab lists of similar size).
+constexpr std::uint64_t kRenderBytesPerParticle = 160;
+
+std::uint64_t physical_memory() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? std::uint64_t(pages) * std::uint64_t(page)
+                               : std::uint64_t(8) << 30;
+}
 
 // Bounds of the particles' supports.
 void support_bounds(const formats::ParticleBatch& b, glm::dvec3& lo, glm::dvec3& hi) {
@@ -112,7 +128,7 @@ void run_render(RenderOptions& o) {
   cam.z_far = o.z_far;
 
   formats::SnapshotInfo info;
-  formats::ParticleBatch batch;
+  std::vector<formats::ParticleBatch> parts;
   std::optional<runtime::ViewTransform> view_opt;
   if (o.inputs.size() == 1 && runtime::is_store_file(o.inputs[0])) {
     // A LOD store: only the nodes of the cut for this camera leave the disk.
@@ -126,8 +142,21 @@ void run_render(RenderOptions& o) {
     std::vector<std::string> columns{"position", "SmoothingLength", "Masses"};
     if (store.column_index("Density") >= 0) columns.push_back("Density");
     if (!is_density) columns.push_back(o.field);
+    const std::uint64_t budget =
+        o.memory.empty() ? physical_memory() / 2 : preprocess::parse_size(o.memory);
+    const std::uint64_t max_particles = budget / kRenderBytesPerParticle;
+    const double quality =
+        runtime::fit_lod_quality(store.nodes(), *view_opt, o.quality, max_particles);
     runtime::LodCutStats cut;
-    batch = runtime::load_lod_cut(store, *view_opt, o.quality, columns, o.skip_bad_nodes, &cut);
+    parts = runtime::load_lod_cut(store, *view_opt, quality, columns, o.skip_bad_nodes, &cut);
+    if (quality != o.quality)
+      std::fprintf(stderr,
+                   "sphstream: note: the cut at --quality %g needs more than the %s memory budget "
+                   "(about %llu bytes per particle); rendering at --quality %.3g: %llu "
+                   "particles\n",
+                   o.quality, o.memory.empty() ? "default (half the RAM)" : o.memory.c_str(),
+                   static_cast<unsigned long long>(kRenderBytesPerParticle), quality,
+                   static_cast<unsigned long long>(cut.particles_selected));
     for (std::uint32_t n : cut.skipped_nodes)
       std::fprintf(stderr,
                    "sphstream: warning: %s: node %u failed its checksum; rendered without it\n",
@@ -135,7 +164,9 @@ void run_render(RenderOptions& o) {
     info.files = o.inputs;
     info.format = "sphstream-store";
     info.hsml_convention = hd.smoothing_length;
-    stats["lod"] = {{"quality", o.quality},
+    stats["lod"] = {{"quality", quality},
+                    {"quality_asked", o.quality},
+                    {"memory_budget_bytes", budget},
                     {"nodes_total", store.nodes().size()},
                     {"nodes_visited", cut.nodes_visited},
                     {"nodes_selected", cut.nodes_selected},
@@ -147,7 +178,8 @@ void run_render(RenderOptions& o) {
     formats::ReadOptions read_options;
     read_options.particle_type = o.particle_type;
     if (!is_density) read_options.fields = {o.field};
-    batch = formats::read_snapshot(o.inputs, read_options, &info);
+    const formats::ParticleBatch& batch =
+        parts.emplace_back(formats::read_snapshot(o.inputs, read_options, &info));
     if (batch.size() > 0) {
       glm::dvec3 lo, hi;
       support_bounds(batch, lo, hi);
@@ -160,7 +192,10 @@ void run_render(RenderOptions& o) {
 
   const auto t_view = Clock::now();
   const runtime::ViewParticles particles =
-      runtime::make_view_particles(batch, view, s.field, o.inputs.front());
+      runtime::make_view_particles(parts, view, s.field, o.inputs.front());
+  std::uint64_t particles_read = 0;
+  for (const auto& p : parts) particles_read += p.size();
+  parts = {};  // the renderer needs the view-space copy only
   runtime::DepthRange depth = runtime::fit_depth_range(particles);
   if (o.z_near > 0.0) depth.z_near = o.z_near;
   if (o.z_far > 0.0) depth.z_far = o.z_far;
@@ -188,7 +223,7 @@ void run_render(RenderOptions& o) {
   stats["stage_seconds"]["read"] = read_seconds;
   stats["stage_seconds"]["view_transform"] = view_seconds;
   stats["stage_seconds"]["write"] = write_seconds;
-  stats["particles_read"] = batch.size();
+  stats["particles_read"] = particles_read;
   stats["input"] = {
       {"files", info.files}, {"format", info.format}, {"hsml_convention", info.hsml_convention}};
   stats["camera"] = {{"eye", {cam.eye.x, cam.eye.y, cam.eye.z}},
@@ -204,10 +239,11 @@ void run_render(RenderOptions& o) {
   if (!o.stats.empty()) write_json(o.stats, stats);
 
   const double total = seconds_since(t_start);
-  std::printf("rendered %s, %zu particles (%llu in view), %dx%d %s via %s in %.3f s%s%s\n",
+  std::printf("rendered %s, %llu particles (%llu in view), %dx%d %s via %s in %.3f s%s%s\n",
               info.files.empty() ? o.inputs.front().c_str() : info.files.front().c_str(),
-              batch.size(), (unsigned long long)particles.size(), o.width, o.height, o.mode.c_str(),
-              o.backend.c_str(), total, o.output.empty() ? "" : " -> ", o.output.c_str());
+              (unsigned long long)particles_read, (unsigned long long)particles.size(), o.width,
+              o.height, o.mode.c_str(), o.backend.c_str(), total, o.output.empty() ? "" : " -> ",
+              o.output.c_str());
 }
 
 }  // namespace
@@ -252,6 +288,11 @@ void add_render_command(CLI::App& app) {
                 "LOD store input: refine a node while its scale exceeds quality x the pixel size "
                 "at its nearest depth (smaller = finer; -> 0 renders every original particle)")
       ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  c->add_option("--memory", o->memory,
+                "LOD store input: host memory for the frame's particles (like 2G; default half "
+                "the RAM). A cut that needs more is rendered at the finest --quality that fits, "
+                "and says so")
       ->capture_default_str();
   c->add_flag("--skip-bad-nodes", o->skip_bad_nodes,
               "LOD store input: render without nodes whose payload fails its checksum (warned "

@@ -86,9 +86,33 @@ std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes
   return selected;
 }
 
-formats::ParticleBatch load_lod_cut(const formats::StoreReader& store, const ViewTransform& view,
-                                    double lambda, const std::vector<std::string>& columns,
-                                    bool skip_bad, LodCutStats* stats) {
+double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes, const ViewTransform& view,
+                       double lambda, std::uint64_t max_particles) {
+  auto count = [&](double l) {
+    LodCutStats st;
+    lod_cut(nodes, view, l, &st);
+    return st.particles_selected;
+  };
+  if (count(lambda) <= max_particles) return lambda;
+  // Bracket [fits_not, fits] by doublings, then bisect log λ to 1%.
+  double lo = lambda, hi = lambda;
+  for (int k = 0; k < 20; ++k) {
+    hi = (hi > 0.0 ? hi : 1e-3) * 2.0;
+    if (count(hi) <= max_particles) break;
+    lo = hi;
+  }
+  if (count(hi) > max_particles) return hi;
+  while (hi > lo * 1.01) {
+    const double mid = lo > 0.0 ? std::sqrt(lo * hi) : 0.5 * hi;
+    (count(mid) <= max_particles ? hi : lo) = mid;
+  }
+  return hi;
+}
+
+std::vector<formats::ParticleBatch> load_lod_cut(const formats::StoreReader& store,
+                                                 const ViewTransform& view, double lambda,
+                                                 const std::vector<std::string>& columns,
+                                                 bool skip_bad, LodCutStats* stats) {
   LodCutStats local;
   LodCutStats& st = stats ? *stats : local;
   const std::vector<std::uint32_t> cut = lod_cut(store.nodes(), view, lambda, &st);
@@ -106,15 +130,9 @@ formats::ParticleBatch load_lod_cut(const formats::StoreReader& store, const Vie
     }
   });
   if (!first_error.empty() && !skip_bad) throw formats::InputError(first_error);
-  formats::ParticleBatch batch;
-  for (std::size_t k = 0; k < cut.size(); ++k) {
-    if (bad[k]) {
-      st.skipped_nodes.push_back(cut[k]);
-      continue;
-    }
-    batch.append(parts[k]);
-  }
-  return batch;
+  for (std::size_t k = 0; k < cut.size(); ++k)
+    if (bad[k]) st.skipped_nodes.push_back(cut[k]);
+  return parts;
 }
 
 bool is_store_file(const std::string& path) {

@@ -32,13 +32,23 @@ std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes
                                    const ViewTransform& view, double lambda,
                                    LodCutStats* stats = nullptr);
 
-// The particles of the cut, decoded in parallel (only `columns`: store column names, e.g.
-// "position", "SmoothingLength", "Masses", "Density"; empty = all). A node whose payload fails
-// its checksum throws formats::InputError naming it, or with skip_bad is left out and listed in
-// stats->skipped_nodes.
-formats::ParticleBatch load_lod_cut(const formats::StoreReader& store, const ViewTransform& view,
-                                    double lambda, const std::vector<std::string>& columns,
-                                    bool skip_bad, LodCutStats* stats);
+// The smallest quality λ' >= lambda whose cut selects at most max_particles particles, found by
+// bisection on log λ' (a coarser cut never selects more: a node's representatives are at most
+// one per occupied merge cell of its subtree, and its children's cells nest in those). Returns
+// lambda when its cut fits; when no λ' up to 2^20·lambda fits (the camera inside the root cell
+// always refines it), the coarsest one tried. A renderer's memory is linear in the particles it
+// is handed, so this keeps a frame of any store inside a memory budget.
+double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes, const ViewTransform& view,
+                       double lambda, std::uint64_t max_particles);
+
+// The particles of the cut, one batch per selected node in table order, decoded in parallel
+// (only `columns`: store column names, e.g. "position", "SmoothingLength", "Masses",
+// "Density"; empty = all). A node whose payload fails its checksum throws formats::InputError
+// naming it, or with skip_bad is left out (an empty batch) and listed in stats->skipped_nodes.
+std::vector<formats::ParticleBatch> load_lod_cut(const formats::StoreReader& store,
+                                                 const ViewTransform& view, double lambda,
+                                                 const std::vector<std::string>& columns,
+                                                 bool skip_bad, LodCutStats* stats);
 
 // True when the file at `path` starts with the store magic.
 bool is_store_file(const std::string& path);

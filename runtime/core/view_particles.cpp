@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "formats/input_error.h"
 
@@ -33,48 +34,82 @@ bool sphere_in_frustum(const glm::dvec3& p, double radius, double tx, double ty)
 
 ViewParticles make_view_particles(const formats::ParticleBatch& batch, const ViewTransform& view,
                                   const FieldSpec& field, const std::string& source) {
-  const std::size_t n = batch.size();
+  return make_view_particles(std::span<const formats::ParticleBatch>(&batch, 1), view, field,
+                             source);
+}
+
+ViewParticles make_view_particles(std::span<const formats::ParticleBatch> parts,
+                                  const ViewTransform& view, const FieldSpec& field,
+                                  const std::string& source) {
   const bool is_density = field.name == "density" || field.name == "Density";
-  const std::vector<double>* values = nullptr;
-  if (!is_density) {
-    values = batch.column(field.name);
-    if (!values) throw formats::InputError(source, field.name, -1, "no such field in the input");
-  }
   const bool need_rho = field.normalize || !is_density;
-  if (need_rho && !batch.has_density())
-    throw formats::InputError(source, "Density", -1,
-                              "missing; needed for the volume weights m/rho");
+  // Blocks of at most kBlock particles of one part: the unit of both passes.
+  constexpr std::size_t kBlock = 1 << 16;
+  struct Block {
+    const formats::ParticleBatch* part;
+    std::size_t begin, end;
+    std::size_t kept = 0, offset = 0;
+    double value_min = 0.0, value_max = 0.0;
+  };
+  std::vector<Block> blocks;
+  for (const formats::ParticleBatch& b : parts) {
+    if (b.size() == 0) continue;
+    if (!is_density && !b.column(field.name))
+      throw formats::InputError(source, field.name, -1, "no such field in the input");
+    if (need_rho && !b.has_density())
+      throw formats::InputError(source, "Density", -1,
+                                "missing; needed for the volume weights m/rho");
+    for (std::size_t i = 0; i < b.size(); i += kBlock)
+      blocks.push_back({&b, i, std::min(b.size(), i + kBlock)});
+  }
 
   const double ty = view.tan_half_fov_y(), tx = ty * view.aspect();
-  std::vector<char> keep(n, 0);
-  std::vector<glm::dvec3> pv(n);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const auto& r) {
-    for (std::size_t i = r.begin(); i != r.end(); ++i) {
-      pv[i] = view.to_view({batch.x[i], batch.y[i], batch.z[i]});
-      keep[i] = sphere_in_frustum(pv[i], 2.0 * batch.h[i], tx, ty);
-    }
+  auto kept_at = [&](const formats::ParticleBatch& b, std::size_t i, glm::dvec3& pv) {
+    pv = view.to_view({b.x[i], b.y[i], b.z[i]});
+    return sphere_in_frustum(pv, 2.0 * b.h[i], tx, ty);
+  };
+  tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t k) {
+    Block& blk = blocks[k];
+    glm::dvec3 pv;
+    for (std::size_t i = blk.begin; i < blk.end; ++i) blk.kept += kept_at(*blk.part, i, pv);
   });
+  std::size_t total = 0;
+  for (Block& blk : blocks) blk.offset = std::exchange(total, total + blk.kept);
 
   ViewParticles out;
-  const std::size_t kept = std::count(keep.begin(), keep.end(), 1);
-  out.reserve(kept);
-  if (field.normalize) out.w.reserve(kept);
+  for (auto* v : {&out.x, &out.y, &out.z, &out.h, &out.q}) v->resize(total);
+  if (field.normalize) out.w.resize(total);
+  tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t k) {
+    Block& blk = blocks[k];
+    const formats::ParticleBatch& b = *blk.part;
+    const std::vector<double>* values = is_density ? nullptr : b.column(field.name);
+    const std::vector<double>& range_values = is_density ? b.density : *values;
+    blk.value_min = std::numeric_limits<double>::infinity();
+    blk.value_max = -blk.value_min;
+    std::size_t o = blk.offset;
+    glm::dvec3 pv;
+    for (std::size_t i = blk.begin; i < blk.end; ++i) {
+      if (!kept_at(b, i, pv)) continue;
+      if (!range_values.empty()) {
+        blk.value_min = std::min(blk.value_min, range_values[i]);
+        blk.value_max = std::max(blk.value_max, range_values[i]);
+      }
+      out.x[o] = pv.x;
+      out.y[o] = pv.y;
+      out.z[o] = pv.z;
+      out.h[o] = b.h[i];
+      const double vol = need_rho ? b.mass[i] / b.density[i] : 0.0;
+      out.q[o] = is_density ? b.mass[i] : vol * (*values)[i];
+      if (field.normalize) out.w[o] = vol;
+      ++o;
+    }
+  });
   out.value_min = std::numeric_limits<double>::infinity();
   out.value_max = -out.value_min;
-  const std::vector<double>* range_values = is_density ? &batch.density : values;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!keep[i]) continue;
-    if (!range_values->empty()) {
-      out.value_min = std::min(out.value_min, (*range_values)[i]);
-      out.value_max = std::max(out.value_max, (*range_values)[i]);
-    }
-    out.x.push_back(pv[i].x);
-    out.y.push_back(pv[i].y);
-    out.z.push_back(pv[i].z);
-    out.h.push_back(batch.h[i]);
-    const double vol = need_rho ? batch.mass[i] / batch.density[i] : 0.0;
-    out.q.push_back(is_density ? batch.mass[i] : vol * (*values)[i]);
-    if (field.normalize) out.w.push_back(vol);
+  for (const Block& blk : blocks) {
+    if (blk.kept == 0) continue;
+    out.value_min = std::min(out.value_min, blk.value_min);
+    out.value_max = std::max(out.value_max, blk.value_max);
   }
   if (!(out.value_min <= out.value_max))
     out.value_min = out.value_max = std::numeric_limits<double>::quiet_NaN();
@@ -95,7 +130,9 @@ DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio) {
         }
         return acc;
       },
-      [](Pair a, Pair b) { return Pair{std::min(a.first, b.first), std::max(a.second, b.second)}; });
+      [](Pair a, Pair b) {
+        return Pair{std::min(a.first, b.first), std::max(a.second, b.second)};
+      });
   range.z_far = mm.second;
   range.z_near = std::max(mm.first, mm.second * near_floor_ratio);
   range.empty = !(range.z_far > 0.0);

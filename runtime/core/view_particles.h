@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,12 @@ struct ViewParticles {
 // needed for m/ρ is absent.
 ViewParticles make_view_particles(const formats::ParticleBatch& batch, const ViewTransform& view,
                                   const FieldSpec& field, const std::string& source);
+// The same for particles held in several batches (the nodes of a LOD cut), in their order,
+// without concatenating them first: two parallel passes over blocks (count the kept particles,
+// then write them at their prefix offsets), so the peak is the inputs plus the output.
+ViewParticles make_view_particles(std::span<const formats::ParticleBatch> parts,
+                                  const ViewTransform& view, const FieldSpec& field,
+                                  const std::string& source);
 
 // Particles smaller than the local cell are widened to it without losing mass: the kernel stays
 // normalised, so Σ q_j W_j integrates to Σ q_j whatever h is. `cell` is the lateral cell (or

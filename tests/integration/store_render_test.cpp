@@ -120,5 +120,33 @@ TEST_F(StoreRender, CorruptPayloadIsRefusedOrSkipped) {
   EXPECT_TRUE(fs::exists(out));
 }
 
+// --memory: a cut that needs more than the budget is rendered at the finest quality that fits
+// (fit_lod_quality: bisection to 1% in λ), says so on stderr and in the stats, and conserves
+// the mass in view like any cut.
+TEST_F(StoreRender, MemoryBudgetCoarsensTheCut) {
+  nlohmann::json fine;
+  const runtime::Image full = render("q.store", 0.5, &fine);
+  const int fine_count = fine["particles_selected"].get<int>();
+  // 160 bytes per particle (kRenderBytesPerParticle): room for about a quarter of the fine cut.
+  const std::uint64_t budget = std::uint64_t(fine_count / 4) * 160;
+  const std::string camera = std::string(kCamera) + "--memory " + std::to_string(budget) + " ";
+  const std::string npy = dir_->file("budget.npy"), js = dir_->file("budget.json");
+  const auto r = run_sphstream("render '" + dir_->file("q.store") + "'" + camera +
+                               "--quality 0.5 --raw '" + npy + "' --stats '" + js + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("rendering at --quality"), std::string::npos) << r.err;
+  const nlohmann::json lod = nlohmann::json::parse(std::ifstream(js))["lod"];
+  const double lambda = lod["quality"].get<double>();
+  EXPECT_GT(lambda, 0.5);
+  EXPECT_EQ(lod["quality_asked"].get<double>(), 0.5);
+  EXPECT_LE(lod["particles_selected"].get<int>(), fine_count / 4);
+  // The finest that fits: 1% finer no longer does (bisection resolution).
+  nlohmann::json finer;
+  render("q.store", lambda / 1.011, &finer);
+  EXPECT_GT(finer["particles_selected"].get<int>(), fine_count / 4);
+  // Mass in view: the image integral of the coarse cut is the fine one's (measured 1e-4 for λ=8).
+  EXPECT_NEAR(sum(runtime::read_npy(npy)) / sum(full), 1.0, 1e-3);
+}
+
 }  // namespace
 }  // namespace sphstream::test
