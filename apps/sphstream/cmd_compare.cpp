@@ -32,8 +32,10 @@ void run_compare(const CompareOptions& o) {
   }
   const double mean_abs = sum_abs / double(a.pixels.size());
   if (o.json)
-    std::printf("{\"rel_l2\": %.9g, \"max_abs\": %.9g, \"mean_abs\": %.9g, \"sum_a\": %.9g, "
-                "\"sum_b\": %.9g}\n", rel_l2, max_abs, mean_abs, sum_a, sum_b);
+    std::printf(
+        "{\"rel_l2\": %.9g, \"max_abs\": %.9g, \"mean_abs\": %.9g, \"sum_a\": %.9g, "
+        "\"sum_b\": %.9g}\n",
+        rel_l2, max_abs, mean_abs, sum_a, sum_b);
   else
     std::printf("rel_l2 %.6g  max_abs %.6g  mean_abs %.6g  sum ratio %.9g\n", rel_l2, max_abs,
                 mean_abs, sum_b != 0 ? sum_a / sum_b : 0.0);

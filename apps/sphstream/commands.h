@@ -10,5 +10,6 @@ namespace sphstream::app {
 void add_render_command(CLI::App& app);
 void add_generate_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
+void add_fly_command(CLI::App& app);
 
 }  // namespace sphstream::app

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
       "(Fraedrich, Auer and Westermann 2010)"};
   app.require_subcommand(1);
   sphstream::app::add_render_command(app);
+  sphstream::app::add_fly_command(app);
   sphstream::app::add_generate_command(app);
   sphstream::app::add_compare_command(app);
   sphstream::app::add_preprocess_command(app);

@@ -1,14 +1,9 @@
 #include "runtime/core/lod_cut.h"
 
-#include <tbb/parallel_for.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <fstream>
-#include <mutex>
-
-#include "formats/input_error.h"
 
 namespace sphstream::runtime {
 namespace {
@@ -107,32 +102,6 @@ double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes, const View
     (count(mid) <= max_particles ? hi : lo) = mid;
   }
   return hi;
-}
-
-std::vector<formats::ParticleBatch> load_lod_cut(const formats::StoreReader& store,
-                                                 const ViewTransform& view, double lambda,
-                                                 const std::vector<std::string>& columns,
-                                                 bool skip_bad, LodCutStats* stats) {
-  LodCutStats local;
-  LodCutStats& st = stats ? *stats : local;
-  const std::vector<std::uint32_t> cut = lod_cut(store.nodes(), view, lambda, &st);
-  std::vector<formats::ParticleBatch> parts(cut.size());
-  std::vector<char> bad(cut.size(), 0);
-  std::mutex error_mutex;
-  std::string first_error;
-  tbb::parallel_for(std::size_t(0), cut.size(), [&](std::size_t k) {
-    try {
-      parts[k] = store.read_node(cut[k], columns);
-    } catch (const formats::InputError& e) {
-      bad[k] = 1;
-      std::lock_guard lock(error_mutex);
-      if (first_error.empty()) first_error = e.what();
-    }
-  });
-  if (!first_error.empty() && !skip_bad) throw formats::InputError(first_error);
-  for (std::size_t k = 0; k < cut.size(); ++k)
-    if (bad[k]) st.skipped_nodes.push_back(cut[k]);
-  return parts;
 }
 
 bool is_store_file(const std::string& path) {

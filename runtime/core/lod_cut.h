@@ -24,7 +24,6 @@ namespace sphstream::runtime {
 struct LodCutStats {
   std::uint64_t nodes_visited = 0, nodes_selected = 0, nodes_culled = 0;
   std::uint64_t leaves_selected = 0, particles_selected = 0;
-  std::vector<std::uint32_t> skipped_nodes;  // failed their checksum (load_lod_cut, skip_bad)
 };
 
 // Indices of the selected nodes, in table order.
@@ -40,15 +39,6 @@ std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes
 // is handed, so this keeps a frame of any store inside a memory budget.
 double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes, const ViewTransform& view,
                        double lambda, std::uint64_t max_particles);
-
-// The particles of the cut, one batch per selected node in table order, decoded in parallel
-// (only `columns`: store column names, e.g. "position", "SmoothingLength", "Masses",
-// "Density"; empty = all). A node whose payload fails its checksum throws formats::InputError
-// naming it, or with skip_bad is left out (an empty batch) and listed in stats->skipped_nodes.
-std::vector<formats::ParticleBatch> load_lod_cut(const formats::StoreReader& store,
-                                                 const ViewTransform& view, double lambda,
-                                                 const std::vector<std::string>& columns,
-                                                 bool skip_bad, LodCutStats* stats);
 
 // True when the file at `path` starts with the store magic.
 bool is_store_file(const std::string& path);

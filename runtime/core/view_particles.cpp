@@ -34,11 +34,12 @@ bool sphere_in_frustum(const glm::dvec3& p, double radius, double tx, double ty)
 
 ViewParticles make_view_particles(const formats::ParticleBatch& batch, const ViewTransform& view,
                                   const FieldSpec& field, const std::string& source) {
-  return make_view_particles(std::span<const formats::ParticleBatch>(&batch, 1), view, field,
+  const formats::ParticleBatch* one = &batch;
+  return make_view_particles(std::span<const formats::ParticleBatch* const>(&one, 1), view, field,
                              source);
 }
 
-ViewParticles make_view_particles(std::span<const formats::ParticleBatch> parts,
+ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const> parts,
                                   const ViewTransform& view, const FieldSpec& field,
                                   const std::string& source) {
   const bool is_density = field.name == "density" || field.name == "Density";
@@ -52,7 +53,8 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch> parts,
     double value_min = 0.0, value_max = 0.0;
   };
   std::vector<Block> blocks;
-  for (const formats::ParticleBatch& b : parts) {
+  for (const formats::ParticleBatch* part : parts) {
+    const formats::ParticleBatch& b = *part;
     if (b.size() == 0) continue;
     if (!is_density && !b.column(field.name))
       throw formats::InputError(source, field.name, -1, "no such field in the input");

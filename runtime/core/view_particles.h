@@ -41,7 +41,7 @@ ViewParticles make_view_particles(const formats::ParticleBatch& batch, const Vie
 // The same for particles held in several batches (the nodes of a LOD cut), in their order,
 // without concatenating them first: two parallel passes over blocks (count the kept particles,
 // then write them at their prefix offsets), so the peak is the inputs plus the output.
-ViewParticles make_view_particles(std::span<const formats::ParticleBatch> parts,
+ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const> parts,
                                   const ViewTransform& view, const FieldSpec& field,
                                   const std::string& source);
 

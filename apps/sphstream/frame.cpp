@@ -1,0 +1,50 @@
+#include "apps/sphstream/frame.h"
+
+namespace sphstream::app {
+
+FrameOutput render_frame(runtime::Renderer& renderer, const runtime::ViewTransform& view,
+                         const SourceFrame& source, const RenderOptions& o,
+                         const std::string& source_name) {
+  FrameOutput f;
+  const auto t0 = Clock::now();
+  std::vector<const formats::ParticleBatch*> parts;
+  for (const auto& b : source.batches) parts.push_back(b.get());
+  const runtime::ViewParticles particles =
+      runtime::make_view_particles(parts, view, o.settings.field, source_name);
+  runtime::DepthRange depth = runtime::fit_depth_range(particles);
+  if (o.z_near > 0.0) depth.z_near = o.z_near;
+  if (o.z_far > 0.0) depth.z_far = o.z_far;
+  if ((o.z_near > 0.0 || o.z_far > 0.0) && !(depth.z_far > depth.z_near))
+    throw std::invalid_argument("--near must be smaller than --far");
+  if (o.z_near > 0.0 && o.z_far > 0.0) depth.empty = particles.size() == 0;
+  f.view_seconds = seconds_since(t0);
+  f.depth = depth;
+  f.particles_in_view = particles.size();
+  f.resolved = runtime::resolve_settings(o.settings, particles, depth);
+  f.result = renderer.render({view, particles, depth, f.resolved});
+  return f;
+}
+
+nlohmann::json frame_stats(const FrameOutput& f, const SourceFrame& source,
+                           const runtime::ViewTransform& view) {
+  nlohmann::json stats = f.result.stats.to_json();
+  if (!source.lod.is_null()) stats["lod"] = source.lod;
+  stats["stage_seconds"]["read"] = source.seconds;
+  stats["stage_seconds"]["view_transform"] = f.view_seconds;
+  stats["particles_read"] = source.particles;
+  const runtime::Camera& cam = view.camera();
+  stats["camera"] = {{"eye", {cam.eye.x, cam.eye.y, cam.eye.z}},
+                     {"look_at", {cam.look_at.x, cam.look_at.y, cam.look_at.z}},
+                     {"up", {cam.up.x, cam.up.y, cam.up.z}},
+                     {"fov_y_deg", cam.fov_y_deg},
+                     {"width", cam.width},
+                     {"height", cam.height},
+                     {"near", f.depth.z_near},
+                     {"far", f.depth.z_far}};
+  stats["mode"] = runtime::mode_name(f.resolved.mode);
+  stats["kernel"] = runtime::kernel_name(f.resolved.kernel);
+  stats["tf_range"] = {f.resolved.range_min, f.resolved.range_max};
+  return stats;
+}
+
+}  // namespace sphstream::app

@@ -1,0 +1,134 @@
+#include "apps/sphstream/frame_source.h"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "apps/sphstream/render_options.h"
+#include "runtime/core/lod_cut.h"
+
+namespace sphstream::app {
+namespace {
+
+bool is_density(const std::string& field) { return field == "density" || field == "Density"; }
+
+}  // namespace
+
+FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOptions& o)
+    : options_(o) {
+  if (inputs.size() == 1 && runtime::is_store_file(inputs[0])) {
+    store_ = std::make_unique<formats::StoreReader>(inputs[0]);
+    runtime::PagerOptions po;
+    po.columns = {"position", "SmoothingLength", "Masses"};
+    if (store_->column_index("Density") >= 0) po.columns.push_back("Density");
+    if (!is_density(o.field)) po.columns.push_back(o.field);
+    po.cache_bytes = o.cache_bytes;
+    po.resident_bytes = o.resident_bytes;
+    po.skip_bad = o.skip_bad;
+    pager_ = std::make_unique<runtime::Pager>(*store_, po);
+    info_.files = inputs;
+    info_.format = "sphstream-store";
+    info_.hsml_convention = store_->header().smoothing_length;
+    info_.count = store_->header().particle_count;
+    return;
+  }
+  formats::ReadOptions read_options;
+  read_options.particle_type = o.particle_type;
+  if (!is_density(o.field)) read_options.fields = {o.field};
+  snapshot_ = std::make_shared<const formats::ParticleBatch>(
+      formats::read_snapshot(inputs, read_options, &info_));
+}
+
+FrameSource::~FrameSource() = default;
+
+void FrameSource::support_bounds(glm::dvec3& lo, glm::dvec3& hi) const {
+  if (store_) {
+    const auto& hd = store_->header();
+    const double pad = store_->nodes().empty() ? 0.0 : 2.0 * store_->nodes()[0].scale;
+    lo = glm::dvec3(hd.data_lo[0], hd.data_lo[1], hd.data_lo[2]) - pad;
+    hi = glm::dvec3(hd.data_hi[0], hd.data_hi[1], hd.data_hi[2]) + pad;
+    return;
+  }
+  const formats::ParticleBatch& b = *snapshot_;
+  lo = hi = glm::dvec3(0.0);
+  if (b.size() == 0) return;
+  lo = hi = glm::dvec3(b.x[0], b.y[0], b.z[0]);
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const glm::dvec3 p(b.x[i], b.y[i], b.z[i]);
+    lo = glm::min(lo, p - 2.0 * b.h[i]);
+    hi = glm::max(hi, p + 2.0 * b.h[i]);
+  }
+}
+
+std::vector<std::uint32_t> FrameSource::cut(const runtime::ViewTransform& view, double* quality,
+                                            nlohmann::json* lod) const {
+  const std::uint64_t max_particles = options_.frame_bytes / kRenderBytesPerParticle;
+  *quality = runtime::fit_lod_quality(store_->nodes(), view, options_.quality, max_particles);
+  runtime::LodCutStats st;
+  std::vector<std::uint32_t> nodes = runtime::lod_cut(store_->nodes(), view, *quality, &st);
+  if (lod)
+    *lod = {{"quality", *quality},
+            {"quality_asked", options_.quality},
+            {"memory_budget_bytes", options_.frame_bytes},
+            {"nodes_total", store_->nodes().size()},
+            {"nodes_visited", st.nodes_visited},
+            {"nodes_selected", st.nodes_selected},
+            {"nodes_culled", st.nodes_culled},
+            {"leaves_selected", st.leaves_selected},
+            {"particles_selected", st.particles_selected}};
+  return nodes;
+}
+
+SourceFrame FrameSource::acquire(const runtime::ViewTransform& view, bool exact) {
+  const auto t0 = Clock::now();
+  SourceFrame f;
+  if (!store_) {
+    f.batches = {snapshot_};
+    f.particles = snapshot_->size();
+    f.seconds = seconds_since(t0);
+    return f;
+  }
+  const std::vector<std::uint32_t> nodes = cut(view, &f.quality, &f.lod);
+  const runtime::FrameNodes got = exact ? pager_->acquire(nodes) : pager_->acquire_resident(nodes);
+  for (std::uint32_t n : got.skipped)
+    std::fprintf(stderr,
+                 "sphstream: warning: %s: node %u failed its checksum; rendered without it\n",
+                 info_.files.front().c_str(), n);
+  f.batches = got.batches;
+  f.particles = got.particles();
+  f.lod["nodes_skipped"] = got.skipped;
+  f.lod["pager"] = {{"hits", got.hits},
+                    {"loaded", got.loaded},
+                    {"missing", got.missing},
+                    {"stand_ins", got.stand_ins},
+                    {"dropped", got.dropped},
+                    {"wait_seconds", got.wait_seconds},
+                    {"nodes_served", got.nodes.size()}};
+  f.seconds = seconds_since(t0);
+  return f;
+}
+
+void FrameSource::prefetch(const runtime::ViewTransform& view) {
+  if (!store_) return;
+  double quality;
+  const std::vector<std::uint32_t> nodes = cut(view, &quality, nullptr);
+  pager_->request(nodes);
+}
+
+void FrameSource::wait_idle() {
+  if (pager_) pager_->wait_idle();
+}
+
+nlohmann::json FrameSource::pager_json() const {
+  if (!pager_) return nullptr;
+  const runtime::PagerStats s = pager_->stats();
+  return {{"nodes_read", s.nodes_read},
+          {"bytes_decoded", s.bytes_decoded},
+          {"evictions", s.evictions},
+          {"cache_bytes", s.cache_bytes},
+          {"cache_capacity_bytes", options_.cache_bytes},
+          {"cache_nodes", s.cache_nodes},
+          {"resident_nodes", s.resident_nodes},
+          {"resident_bytes", s.resident_bytes_used}};
+}
+
+}  // namespace sphstream::app

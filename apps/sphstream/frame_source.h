@@ -1,0 +1,68 @@
+// FrameSource: the particles each frame of `render` or `fly` gets. A snapshot is read once and
+// every frame gets all of it; a LOD store is paged: per frame the LOD cut for that camera
+// (lod_cut.h, coarsened to the frame's memory budget with fit_lod_quality), served by a Pager
+// (runtime/pager) whose node cache carries nodes from frame to frame.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "formats/snapshot_reader.h"
+#include "formats/store_reader.h"
+#include "runtime/core/camera.h"
+#include "runtime/pager/pager.h"
+
+namespace sphstream::app {
+
+struct SourceOptions {
+  int particle_type = 0;
+  std::string field = "density";     // the field rendered: its column is read too
+  double quality = 1.0;              // λ asked for (stores)
+  std::uint64_t frame_bytes = 0;     // budget for one frame's particles (stores)
+  std::uint64_t cache_bytes = 0;     // node cache kept between frames (stores)
+  std::uint64_t resident_bytes = 0;  // pinned top levels: the stand-ins of acquire_resident
+  bool skip_bad = false;
+};
+
+struct SourceFrame {
+  std::vector<runtime::NodeBatch> batches;
+  std::uint64_t particles = 0;
+  double quality = 0.0;  // the λ used (stores); quality asked if it fit
+  nlohmann::json lod;    // cut and pager figures of this frame (stores); null for snapshots
+  double seconds = 0.0;  // time to get the particles (cut, reads, decoding, waiting)
+};
+
+class FrameSource {
+ public:
+  FrameSource(const std::vector<std::string>& inputs, const SourceOptions& options);
+  ~FrameSource();
+
+  bool is_store() const { return store_ != nullptr; }
+  const formats::SnapshotInfo& info() const { return info_; }
+  // Bounds of the data's kernel supports, for fitting a camera to the data.
+  void support_bounds(glm::dvec3& lo, glm::dvec3& hi) const;
+
+  // exact: the cut itself (waits for loads); otherwise resident nodes and stand-ins only.
+  SourceFrame acquire(const runtime::ViewTransform& view, bool exact);
+  // Starts loading what `view`'s cut needs (stores; a no-op for snapshots).
+  void prefetch(const runtime::ViewTransform& view);
+  void wait_idle();
+  nlohmann::json pager_json() const;  // totals over all frames (stores)
+
+ private:
+  std::vector<std::uint32_t> cut(const runtime::ViewTransform& view, double* quality,
+                                 nlohmann::json* lod) const;
+
+  SourceOptions options_;
+  formats::SnapshotInfo info_;
+  runtime::NodeBatch snapshot_;  // snapshot input
+  std::unique_ptr<formats::StoreReader> store_;
+  std::unique_ptr<runtime::Pager> pager_;
+};
+
+}  // namespace sphstream::app

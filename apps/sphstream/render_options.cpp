@@ -1,0 +1,147 @@
+#include "apps/sphstream/render_options.h"
+
+#include <unistd.h>
+
+#include <fstream>
+#include <stdexcept>
+
+#include "formats/atomic_file.h"
+#include "preprocess/memory_budget.h"
+#include "runtime/gl/gl_renderer.h"
+#include "runtime/reference/reference_renderer.h"
+
+namespace sphstream::app {
+
+void add_input_options(CLI::App* c, RenderOptions& o) {
+  c->add_option("inputs", o.inputs,
+                "Snapshot file, or all parts of a multi-file snapshot (GADGET/SWIFT/EAGLE HDF5, "
+                "GADGET binary 1/2, sphstream raw), or a LOD store made by `sphstream preprocess`")
+      ->required();
+  c->add_option("--type", o.particle_type, "GADGET particle type to read")->capture_default_str();
+  c->add_option("--quality", o.quality,
+                "LOD store input: refine a node while its scale exceeds quality x the pixel size "
+                "at its nearest depth (smaller = finer; -> 0 renders every original particle)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  c->add_option("--memory", o.memory,
+                "LOD store input: host memory for the frame's particles (like 2G; default half "
+                "the RAM). A cut that needs more is rendered at the finest --quality that fits, "
+                "and says so")
+      ->capture_default_str();
+  c->add_flag("--skip-bad-nodes", o.skip_bad_nodes,
+              "LOD store input: render without nodes whose payload fails its checksum (warned "
+              "on stderr) instead of refusing");
+}
+
+void add_look_options(CLI::App* c, RenderOptions& o) {
+  c->add_option("--stats", o.stats,
+                "Write JSON statistics (time per stage, counts, grid, GPU bytes)");
+  c->add_option("--mode", o.mode, "column | dvr | iso | mixed")
+      ->check(CLI::IsMember({"column", "dvr", "iso", "mixed"}))
+      ->capture_default_str();
+  c->add_option("--width", o.width, "Image width in pixels")
+      ->check(CLI::Range(1, 16384))
+      ->capture_default_str();
+  c->add_option("--height", o.height, "Image height in pixels")
+      ->check(CLI::Range(1, 16384))
+      ->capture_default_str();
+  c->add_option("--up", o.up, "Camera up vector X,Y,Z")
+      ->delimiter(',')
+      ->expected(3)
+      ->capture_default_str();
+  c->add_option("--fov", o.fov, "Vertical field of view in degrees")->capture_default_str();
+  c->add_option("--near", o.z_near,
+                "Near depth (default: fitted so nothing in front of the camera is lost)");
+  c->add_option("--far", o.z_far, "Far depth (default: fitted to the data in view)");
+  c->add_option("--field", o.field,
+                "Field to render: density, or a dataset name such as InternalEnergy")
+      ->capture_default_str();
+  c->add_flag("--normalize", o.normalize,
+              "Shepard-normalised interpolation (default: raw SPH sum)");
+  c->add_option("--kernel", o.kernel, "m4 | wendland2")->capture_default_str();
+  c->add_option("--tf", o.tf,
+                "Transfer function: a colormap name (viridis, magma, inferno, plasma, "
+                "cividis, gray, hot, coolwarm) or a JSON file")
+      ->capture_default_str();
+  c->add_flag("--log", o.log_scale, "Map the field to the transfer function logarithmically");
+  c->add_option("--range", o.range,
+                "Field range LO,HI mapped onto the transfer function "
+                "(default: the particles' values in view)")
+      ->delimiter(',');
+  c->add_option("--emission", o.settings.emission,
+                "Emission per unit length at opacity 1 (default: equal to the absorption)");
+  c->add_option("--absorption", o.settings.absorption,
+                "Absorption per unit length at opacity 1 (default 4/(far-near))");
+  c->add_option("--iso", o.iso, "Iso-values V1,V2,... (iso, mixed)")->delimiter(',');
+  c->add_option("--iso-opacity", o.settings.iso_opacity, "Opacity of each iso-surface")
+      ->capture_default_str();
+  c->add_option("--min-h-cells", o.settings.min_h_cells,
+                "Widen smoothing lengths to at least this many cells (mass-conserving; 0 = off)")
+      ->capture_default_str();
+  c->add_option("--slab", o.settings.slab_slices, "Perspective-grid slices per slab")
+      ->check(CLI::Range(2, 2048))
+      ->capture_default_str();
+  c->add_option("--splat-max-radius", o.settings.splat_max_radius_px,
+                "Column mode: particles wider than this many pixels are splatted into a coarser "
+                "image level and upsampled (0 = off)")
+      ->capture_default_str();
+  c->add_option("--resample-max-radius", o.settings.resample_max_radius_cells,
+                "dvr/iso/mixed: particles wider than this many grid cells are resampled into a "
+                "coarser level of the perspective grid and interpolated (0 = off, exact)")
+      ->capture_default_str();
+  c->add_option("--min-transmittance", o.settings.min_transmittance,
+                "Early ray termination threshold")
+      ->capture_default_str();
+  c->add_option("--backend", o.backend, "gl | reference (the exact double-precision CPU renderer)")
+      ->check(CLI::IsMember({"gl", "reference"}))
+      ->capture_default_str();
+}
+
+void resolve_look(RenderOptions& o) {
+  auto& s = o.settings;
+  s.mode = runtime::parse_mode(o.mode);
+  s.kernel = runtime::parse_kernel(o.kernel);
+  s.field = {o.field, o.normalize};
+  s.tf = o.tf;
+  s.log_scale = o.log_scale;
+  s.iso_values = o.iso;
+  if (!o.range.empty()) {
+    if (o.range.size() != 2) throw std::invalid_argument("--range takes LO,HI");
+    s.range_min = o.range[0];
+    s.range_max = o.range[1];
+  }
+  if ((s.mode == runtime::RenderMode::Iso || s.mode == runtime::RenderMode::Mixed) &&
+      s.iso_values.empty())
+    throw std::invalid_argument("--mode " + o.mode + " needs --iso V1[,V2...]");
+  if (o.backend != "gl" && o.backend != "reference")
+    throw std::invalid_argument("--backend must be gl or reference");
+  if (o.z_near > 0.0 && o.z_far > 0.0 && !(o.z_far > o.z_near))
+    throw std::invalid_argument("--near must be smaller than --far");
+}
+
+std::unique_ptr<runtime::Renderer> make_renderer(const RenderOptions& o) {
+  if (o.backend == "gl") return std::make_unique<runtime::gl::GlRenderer>();
+  return std::make_unique<runtime::ReferenceRenderer>();
+}
+
+std::uint64_t physical_memory() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page > 0 ? std::uint64_t(pages) * std::uint64_t(page)
+                               : std::uint64_t(8) << 30;
+}
+
+std::uint64_t frame_memory_budget(const RenderOptions& o) {
+  return o.memory.empty() ? physical_memory() / 2 : preprocess::parse_size(o.memory);
+}
+
+void write_json(const std::string& path, const nlohmann::json& j) {
+  formats::AtomicFile file(path);
+  {
+    std::ofstream out(file.temp_path());
+    out << j.dump(2) << "\n";
+    if (!out) throw std::runtime_error(path + ": write failed");
+  }
+  file.commit();
+}
+
+}  // namespace sphstream::app

@@ -1,0 +1,57 @@
+// The options `render` and `fly` share (input, store, camera lens, mode and look), their
+// validation into runtime::RenderSettings, and small helpers of both commands.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <glm/glm.hpp>
+#include <nlohmann/json.hpp>
+
+#include "runtime/core/renderer.h"
+
+namespace sphstream::app {
+
+struct RenderOptions {
+  std::vector<std::string> inputs;
+  std::string stats;
+  std::string mode = "column", kernel = "m4", backend = "gl", field = "density", tf = "viridis";
+  int width = 512, height = 512, particle_type = 0;
+  std::vector<double> up{0.0, 1.0, 0.0}, iso, range;
+  double fov = 45.0, z_near = 0.0, z_far = 0.0, quality = 1.0;
+  std::string memory;  // LOD store input: budget for a frame's particles ("" = half the RAM)
+  bool normalize = false, log_scale = false, skip_bad_nodes = false;
+  runtime::RenderSettings settings;
+};
+
+// Positional inputs, --type, and the LOD store options (--quality, --memory, --skip-bad-nodes).
+void add_input_options(CLI::App* c, RenderOptions& o);
+// --width/--height, --up, --fov, --near/--far, --stats and every option of the look (mode,
+// field, transfer function, iso-values, levels of detail, backend).
+void add_look_options(CLI::App* c, RenderOptions& o);
+
+// Parses and checks the look options into o.settings (throws std::invalid_argument).
+void resolve_look(RenderOptions& o);
+std::unique_ptr<runtime::Renderer> make_renderer(const RenderOptions& o);
+
+// Peak host bytes per particle handed to a renderer, measured (peak RSS over particles) on LOD
+// cuts of 5e6-7.5e7 particles: column 137 B, dvr 120 B. The decoded nodes are freed after the
+// view transform; what stays is ViewParticles (40-48 B) and the backend's per-particle staging.
+constexpr std::uint64_t kRenderBytesPerParticle = 160;
+std::uint64_t physical_memory();
+// --memory (or half the RAM) as bytes.
+std::uint64_t frame_memory_budget(const RenderOptions& o);
+
+using Clock = std::chrono::steady_clock;
+inline double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+inline glm::dvec3 to_vec3(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
+// Through a temporary name, so a failed write leaves nothing at `path`.
+void write_json(const std::string& path, const nlohmann::json& j);
+
+}  // namespace sphstream::app

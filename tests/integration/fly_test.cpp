@@ -1,0 +1,126 @@
+// `sphstream fly`: every frame of a path equals `render` with that frame's camera (the pager
+// serves the exact cut), nodes stay cached between frames (and are read again without a
+// cache), and a bad frame pattern or path file is refused with the option or key named.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "integration/cli_fixture.h"
+#include "runtime/core/image.h"
+
+namespace sphstream::test {
+namespace {
+
+class Fly : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir;
+    const std::string snap = dir_->file("p.hdf5");
+    ASSERT_EQ(run_sphstream("generate plummer --n 20000 --truncate 5 -o '" + snap + "'").exit_code,
+              0);
+    ASSERT_EQ(run_sphstream("preprocess '" + snap + "' -o '" + dir_->file("p.store") +
+                            "' --leaf-capacity 512")
+                  .exit_code,
+              0);
+    std::ofstream(dir_->file("path.json")) << R"({"keyframes": [
+        {"time": 0, "eye": [0, 0, 12], "look_at": [0, 0, 0], "fov": 50},
+        {"time": 1, "eye": [6, 3, 9]},
+        {"time": 3, "eye": [10, -2, 2], "look_at": [0.5, 0, 0], "fov": 40}]})";
+    std::ofstream(dir_->file("still.json")) << R"({"keyframes": [
+        {"time": 0, "eye": [0, 0, 12], "fov": 50}, {"time": 1, "eye": [0, 0, 12]}]})";
+  }
+  static void TearDownTestSuite() { delete dir_; }
+
+  static nlohmann::json fly(const std::string& args) {
+    const std::string js = dir_->file("fly.json");
+    const auto r = run_sphstream("fly '" + dir_->file("p.store") + "' --width 96 --height 96 " +
+                                 args + " --stats '" + js + "'");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return nlohmann::json::parse(std::ifstream(js));
+  }
+  static std::string vec(const nlohmann::json& v) {
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g", v[0].get<double>(), v[1].get<double>(),
+                  v[2].get<double>());
+    return buf;
+  }
+  static TempDir* dir_;
+};
+TempDir* Fly::dir_ = nullptr;
+
+TEST_F(Fly, EveryFrameEqualsRenderOfItsCamera) {
+  const nlohmann::json s = fly("--path '" + dir_->file("path.json") + "' --frames 4 --raw '" +
+                               dir_->file("f%02d.npy") + "' --quality 2");
+  ASSERT_EQ(s["frames"].size(), 4u);
+  for (int k = 0; k < 4; ++k) {
+    const nlohmann::json& cam = s["frames"][k]["camera"];
+    const std::string npy = dir_->file("r.npy");
+    char fov[64];
+    std::snprintf(fov, sizeof fov, "%.17g", cam["fov_y_deg"].get<double>());
+    const auto r = run_sphstream("render '" + dir_->file("p.store") +
+                                 "' --width 96 --height 96 --quality 2 --eye " + vec(cam["eye"]) +
+                                 " --look-at " + vec(cam["look_at"]) + " --up " + vec(cam["up"]) +
+                                 " --fov " + fov + " --raw '" + npy + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    char name[32];
+    std::snprintf(name, sizeof name, "f%02d.npy", k);
+    const runtime::Image frame = runtime::read_npy(dir_->file(name));
+    // The same cut, the same particles in the same order through the same GL path.
+    EXPECT_LT(runtime::relative_l2(frame, runtime::read_npy(npy)), 1e-6) << "frame " << k;
+  }
+  // The path's keyframes: frame 0 is the first, the last frame the last (both ends included).
+  EXPECT_EQ(vec(s["frames"][0]["camera"]["eye"]), vec(nlohmann::json{0, 0, 12}));
+  EXPECT_EQ(vec(s["frames"][3]["camera"]["eye"]), vec(nlohmann::json{10, -2, 2}));
+}
+
+TEST_F(Fly, NodesStayCachedBetweenFrames) {
+  const std::string path = " --path '" + dir_->file("still.json") + "' --frames 3 --raw '" +
+                           dir_->file("s%d.npy") + "' --quality 0.5 --resident 0";
+  const nlohmann::json cached = fly(path);
+  const auto& f = cached["frames"];
+  EXPECT_GT(f[0]["lod"]["pager"]["loaded"].get<int>(), 0);
+  for (int k = 1; k < 3; ++k) {
+    EXPECT_EQ(f[k]["lod"]["pager"]["loaded"].get<int>(), 0) << k;
+    EXPECT_EQ(f[k]["lod"]["pager"]["hits"], f[k]["lod"]["nodes_selected"]) << k;
+  }
+  const std::uint64_t read = cached["summary"]["pager"]["nodes_read"].get<std::uint64_t>();
+  EXPECT_EQ(read, f[0]["lod"]["pager"]["loaded"].get<std::uint64_t>());
+
+  const nlohmann::json uncached = fly(path + " --cache 0");
+  for (int k = 1; k < 3; ++k)
+    EXPECT_GT(uncached["frames"][k]["lod"]["pager"]["loaded"].get<int>(), 0) << k;
+  EXPECT_GT(uncached["summary"]["pager"]["nodes_read"].get<std::uint64_t>(), 2 * read);
+}
+
+TEST_F(Fly, StandInFramesNeverWait) {
+  const nlohmann::json s =
+      fly("--orbit --frames 3 --orbit-radius 12 --stand-ins --resident 0 "
+          "--quality 0.5 --raw '" +
+          dir_->file("o%d.npy") + "'");
+  // A cold start: the first frame is drawn from the root alone while its nodes load.
+  const auto& p0 = s["frames"][0]["lod"]["pager"];
+  EXPECT_EQ(p0["loaded"].get<int>(), 0);
+  EXPECT_GT(p0["stand_ins"].get<int>(), 0);
+  EXPECT_EQ(p0["nodes_served"].get<int>(), 1);
+}
+
+TEST_F(Fly, BadPatternOrPathIsRefused) {
+  auto run = [](const std::string& args) {
+    return run_sphstream("fly '" + dir_->file("p.store") + "' --width 32 --height 32 " + args);
+  };
+  auto r = run("--orbit --frames 2 -o '" + dir_->file("frame.png") + "'");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("%04d"), std::string::npos) << r.err;
+  std::ofstream(dir_->file("bad.json")) << R"({"keyframes": [{"time": 0, "eye": [0, 0]}]})";
+  r = run("--path '" + dir_->file("bad.json") + "' -o '" + dir_->file("b%d.png") + "'");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("bad.json"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("keyframes.eye[0]"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::ifstream(dir_->file("b0.png")).good());
+}
+
+}  // namespace
+}  // namespace sphstream::test
