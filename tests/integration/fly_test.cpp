@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
@@ -105,6 +106,24 @@ TEST_F(Fly, StandInFramesNeverWait) {
   EXPECT_EQ(p0["loaded"].get<int>(), 0);
   EXPECT_GT(p0["stand_ins"].get<int>(), 0);
   EXPECT_EQ(p0["nodes_served"].get<int>(), 1);
+}
+
+TEST_F(Fly, VideoHoldsEveryFrame) {
+  if (std::system("command -v ffmpeg > /dev/null 2>&1 && command -v ffprobe > /dev/null 2>&1"))
+    GTEST_SKIP() << "ffmpeg is not installed (optional: apt-get install ffmpeg)";
+  const std::string video = dir_->file("orbit.mp4");
+  fly("--orbit --frames 5 --quality 4 -o '" + dir_->file("v%03d.png") + "' --video '" + video +
+      "'");
+  FILE* probe = ::popen(("ffprobe -v error -count_frames -show_entries stream=nb_read_frames,width "
+                         "-of csv=p=0 '" +
+                         video + "'")
+                            .c_str(),
+                        "r");
+  ASSERT_NE(probe, nullptr);
+  char line[128] = {};
+  ASSERT_NE(std::fgets(line, sizeof line, probe), nullptr);
+  ::pclose(probe);
+  EXPECT_EQ(std::string(line).substr(0, 5), "96,5\n") << line;
 }
 
 TEST_F(Fly, BadPatternOrPathIsRefused) {
