@@ -98,14 +98,9 @@ void run_fly(FlyCommand& c) {
   if (!c.raw.empty()) check_pattern(c.raw, "--raw");
 
   const auto t_start = Clock::now();
-  SourceOptions so;
-  so.particle_type = o.particle_type;
-  so.field = o.field;
-  so.quality = o.quality;
-  so.frame_bytes = frame_memory_budget(o);
+  SourceOptions so = source_options(o);
   so.cache_bytes = c.cache.empty() ? physical_memory() / 4 : size_or_zero(c.cache);
   so.resident_bytes = size_or_zero(c.resident);
-  so.skip_bad = o.skip_bad_nodes;
   FrameSource source(o.inputs, so);
   const runtime::CameraPath path = make_path(c, source);
   const std::vector<double> times = path.frame_times(c.frames);

@@ -42,13 +42,7 @@ void run_render(RenderCommand& c) {
   RenderOptions& o = c.look;
   resolve_look(o);
   const auto t_start = Clock::now();
-  SourceOptions so;
-  so.particle_type = o.particle_type;
-  so.field = o.field;
-  so.quality = o.quality;
-  so.frame_bytes = frame_memory_budget(o);
-  so.skip_bad = o.skip_bad_nodes;  // one frame: no cache, only the root resident
-  FrameSource source(o.inputs, so);
+  FrameSource source(o.inputs, source_options(o));  // one frame: no cache, only the root resident
 
   runtime::Camera cam;
   cam.width = o.width;

@@ -119,6 +119,16 @@ void resolve_look(RenderOptions& o) {
     throw std::invalid_argument("--near must be smaller than --far");
 }
 
+SourceOptions source_options(const RenderOptions& o) {
+  SourceOptions so;
+  so.particle_type = o.particle_type;
+  so.field = o.field;
+  so.quality = o.quality;
+  so.frame_bytes = frame_memory_budget(o);
+  so.skip_bad = o.skip_bad_nodes;
+  return so;
+}
+
 std::unique_ptr<runtime::Renderer> make_renderer(const RenderOptions& o) {
   if (o.backend == "gl") return std::make_unique<runtime::gl::GlRenderer>();
   return std::make_unique<runtime::ReferenceRenderer>();

@@ -12,6 +12,7 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
+#include "apps/sphstream/frame_source.h"
 #include "runtime/core/renderer.h"
 
 namespace sphstream::app {
@@ -33,6 +34,9 @@ void add_input_options(CLI::App* c, RenderOptions& o);
 // --width/--height, --up, --fov, --near/--far, --stats and every option of the look (mode,
 // field, transfer function, iso-values, levels of detail, backend).
 void add_look_options(CLI::App* c, RenderOptions& o);
+
+// What a FrameSource needs from the options (cache and resident sizes are the caller's).
+SourceOptions source_options(const RenderOptions& o);
 
 // Parses and checks the look options into o.settings (throws std::invalid_argument).
 void resolve_look(RenderOptions& o);
