@@ -7,6 +7,7 @@ packages=(
   libhdf5-dev libtbb-dev libglm-dev libzstd-dev libpng-dev
   libcli11-dev nlohmann-json3-dev libfmt-dev
   libepoxy-dev libegl-dev libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1
+  libglfw3-dev xvfb xauth  # `sphstream view`, and its test under a virtual X server
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 if [[ "${1:-}" == "--bench" ]]; then packages+=(splash python3-yt hyperfine); fi

@@ -17,7 +17,6 @@
 #include "apps/sphstream/frame.h"
 #include "apps/sphstream/frame_source.h"
 #include "apps/sphstream/render_options.h"
-#include "preprocess/memory_budget.h"
 #include "runtime/core/camera_path.h"
 #include "runtime/core/image.h"
 
@@ -50,11 +49,6 @@ std::string frame_name(const std::string& pattern, int k) {
 void make_parent(const std::string& file) {
   const auto parent = std::filesystem::path(file).parent_path();
   if (!parent.empty()) std::filesystem::create_directories(parent);
-}
-
-// SIZE as for --memory, or 0 (none).
-std::uint64_t size_or_zero(const std::string& text) {
-  return text == "0" ? 0 : preprocess::parse_size(text);
 }
 
 double median(std::vector<double> v) {
@@ -99,8 +93,8 @@ void run_fly(FlyCommand& c) {
 
   const auto t_start = Clock::now();
   SourceOptions so = source_options(o);
-  so.cache_bytes = c.cache.empty() ? physical_memory() / 4 : size_or_zero(c.cache);
-  so.resident_bytes = size_or_zero(c.resident);
+  so.cache_bytes = c.cache.empty() ? physical_memory() / 4 : size_option(c.cache);
+  so.resident_bytes = size_option(c.resident);
   FrameSource source(o.inputs, so);
   const runtime::CameraPath path = make_path(c, source);
   const std::vector<double> times = path.frame_times(c.frames);

@@ -11,5 +11,6 @@ void add_render_command(CLI::App& app);
 void add_generate_command(CLI::App& app);
 void add_compare_command(CLI::App& app);
 void add_fly_command(CLI::App& app);
+void add_view_command(CLI::App& app);
 
 }  // namespace sphstream::app

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   sphstream::app::add_render_command(app);
   sphstream::app::add_fly_command(app);
+  sphstream::app::add_view_command(app);
   sphstream::app::add_generate_command(app);
   sphstream::app::add_compare_command(app);
   sphstream::app::add_preprocess_command(app);

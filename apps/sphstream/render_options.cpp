@@ -140,6 +140,10 @@ std::uint64_t physical_memory() {
                                : std::uint64_t(8) << 30;
 }
 
+std::uint64_t size_option(const std::string& text) {
+  return text == "0" ? 0 : preprocess::parse_size(text);
+}
+
 std::uint64_t frame_memory_budget(const RenderOptions& o) {
   return o.memory.empty() ? physical_memory() / 2 : preprocess::parse_size(o.memory);
 }

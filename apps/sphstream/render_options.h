@@ -47,6 +47,8 @@ std::unique_ptr<runtime::Renderer> make_renderer(const RenderOptions& o);
 // view transform; what stays is ViewParticles (40-48 B) and the backend's per-particle staging.
 constexpr std::uint64_t kRenderBytesPerParticle = 160;
 std::uint64_t physical_memory();
+// A size option (like 512M, 2G, or bytes), where 0 means none.
+std::uint64_t size_option(const std::string& text);
 // --memory (or half the RAM) as bytes.
 std::uint64_t frame_memory_budget(const RenderOptions& o);
 

@@ -31,8 +31,10 @@ Image read_npy(const std::string& path);  // the inverse, for tests and tools
 // error figure tests, benchmarks and `sphstream compare` quote. Shapes must match.
 double relative_l2(const Image& a, const Image& reference);
 
-// PNG for people: a 1-channel image is mapped through log10 over [max·1e-4, max] (or
-// [lo, hi] when given) and the viridis colormap; RGBA is composited over black.
+// The image as people see it, 8-bit RGB rows from the top: a 1-channel image is mapped through
+// log10 over [max·1e-4, max] (or [lo, hi] when given) and the viridis colormap; RGBA is
+// composited over black. write_png writes this; `sphstream view` displays it.
+std::vector<unsigned char> to_rgb8(const Image& image, double lo = 0.0, double hi = 0.0);
 void write_png(const std::string& path, const Image& image, double lo = 0.0, double hi = 0.0);
 
 }  // namespace sphstream::runtime

@@ -110,7 +110,7 @@ unsigned char to_byte(double v) { return (unsigned char)std::lround(std::clamp(v
 
 }  // namespace
 
-void write_png(const std::string& path, const Image& image, double lo, double hi) {
+std::vector<unsigned char> to_rgb8(const Image& image, double lo, double hi) {
   const int w = image.width, h = image.height;
   std::vector<unsigned char> rgb(std::size_t(w) * h * 3);
   if (image.channels == 1) {
@@ -128,7 +128,11 @@ void write_png(const std::string& path, const Image& image, double lo, double hi
     for (std::size_t p = 0; p < std::size_t(w) * h; ++p)
       for (int k = 0; k < 3; ++k) rgb[p * 3 + k] = to_byte(image.pixels[p * image.channels + k]);
   }
-  write_rgb_png(path, w, h, rgb);
+  return rgb;
+}
+
+void write_png(const std::string& path, const Image& image, double lo, double hi) {
+  write_rgb_png(path, image.width, image.height, to_rgb8(image, lo, hi));
 }
 
 }  // namespace sphstream::runtime

@@ -1,0 +1,52 @@
+// `sphstream view` under a virtual X server (xvfb-run): the window shows exactly what
+// `render -o` would write for the same camera. Skipped where xvfb-run is missing or the program
+// was built without GLFW.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "integration/cli_fixture.h"
+#include "runtime/core/image.h"
+
+namespace sphstream::test {
+namespace {
+
+TEST(View, WindowShowsWhatRenderWrites) {
+  if (std::system("command -v xvfb-run > /dev/null 2>&1"))
+    GTEST_SKIP() << "xvfb-run is not installed (apt-get install xvfb)";
+  if (run_sphstream("view --help").out.find("no GLFW") != std::string::npos)
+    GTEST_SKIP() << "built without GLFW";
+  TempDir dir;
+  const std::string snap = dir.file("p.hdf5");
+  ASSERT_EQ(run_sphstream("generate plummer --n 5000 --truncate 5 -o '" + snap + "'").exit_code, 0);
+  const std::string camera = " --width 96 --height 80 --eye 0.5,1,9 --look-at 0,0.2,0 --fov 45 ";
+  ASSERT_EQ(run_sphstream("render '" + snap + "'" + camera + "--raw '" + dir.file("r.npy") + "'")
+                .exit_code,
+            0);
+  const std::string cmd = "xvfb-run -a -s '-screen 0 640x480x24' " SPHSTREAM_BINARY " view '" +
+                          snap + "'" + camera + "--frames 1 --grab '" + dir.file("g.npy") +
+                          "' > '" + dir.file("log") + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const runtime::Image shown = runtime::read_npy(dir.file("g.npy"));
+  const runtime::Image rendered = runtime::read_npy(dir.file("r.npy"));
+  ASSERT_EQ(shown.width, 96);
+  ASSERT_EQ(shown.height, 80);
+  ASSERT_EQ(shown.channels, 3);
+  const std::vector<unsigned char> want = runtime::to_rgb8(rendered);
+  // The orbit camera rebuilds the eye from distance and angles (rounding ~1e-15 of the
+  // distance), which can move a colour across an 8-bit step in a few pixels: at most one level.
+  int worst = 0;
+  std::size_t off = 0;
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    const int d = std::abs(int(std::lround(shown.pixels[i])) - int(want[i]));
+    worst = std::max(worst, d);
+    off += d > 0;
+  }
+  EXPECT_LE(worst, 1);
+  EXPECT_LT(double(off) / want.size(), 0.01);
+}
+
+}  // namespace
+}  // namespace sphstream::test
