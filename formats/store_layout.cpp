@@ -142,6 +142,7 @@ std::string header_to_json(const StoreHeader& h) {
   j["version"] = h.version;
   j["root_bounds"] = {{"lo", h.root_lo}, {"hi", h.root_hi}};
   j["data_bounds"] = {{"lo", h.data_lo}, {"hi", h.data_hi}};
+  j["box_size"] = h.box_size;
   j["particle_count"] = h.particle_count;
   j["total_mass"] = h.total_mass;
   j["kernel"] = h.kernel;
@@ -186,6 +187,9 @@ StoreHeader header_from_json(const std::string& text, const std::string& path) {
     h.root_hi = at("root_bounds").at("hi").get<std::array<double, 3>>();
     h.data_lo = at("data_bounds").at("lo").get<std::array<double, 3>>();
     h.data_hi = at("data_bounds").at("hi").get<std::array<double, 3>>();
+    // Optional (absent in stores written before it existed): 0 = not periodic.
+    key = "box_size";
+    h.box_size = j.value("box_size", 0.0);
     h.particle_count = at("particle_count").get<std::uint64_t>();
     h.total_mass = at("total_mass").get<double>();
     h.kernel = at("kernel").get<std::string>();

@@ -58,6 +58,7 @@ struct StoreHeader {
   std::uint32_t version = kStoreVersion;
   std::array<double, 3> root_lo{}, root_hi{};  // the root cube: octree node bounds derive from it
   std::array<double, 3> data_lo{}, data_hi{};  // tight bounds of the particle positions
+  double box_size = 0.0;  // side of the input's periodic box [0, L)^3; 0 when not periodic
   std::uint64_t particle_count = 0;
   double total_mass = 0.0;
   std::string kernel = "m4";  // "m4" | "wendland2"

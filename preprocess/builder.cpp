@@ -276,6 +276,7 @@ PreprocessStats build_store(formats::SnapshotReader& input, const std::string& s
   header.data_hi = summary.hi;
   header.particle_count = count;
   header.total_mass = summary.total_mass;
+  header.box_size = input.info().box_size;
   header.kernel = config.kernel;
   header.kernel_variance = config.tree.merge.kernel_variance;
   header.leaf_capacity = config.tree.leaf_capacity;

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The demo: installs what is missing, builds, generates a Plummer sphere and renders it in every
-# mode with the GL renderer (Mesa llvmpipe when there is no GPU), then prints where the images are.
+# mode with the GL renderer (Mesa llvmpipe when there is no GPU), converts it into a LOD store
+# and flies once around it from the store, then prints where the images and frames are.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
@@ -21,6 +22,12 @@ vol=("${cam[@]}" --width 512 --height 512)
   --iso-opacity 0.5 -o "$out/iso.png" --stats "$out/iso.json"
 ./build/sphstream render "$out/plummer.hdf5" "${vol[@]}" --mode mixed --log --tf viridis \
   --iso 0.2 --iso-opacity 0.6 -o "$out/mixed.png" --stats "$out/mixed.json"
+# The out-of-core path: a LOD store, and an orbit from it through the pager (16 frames).
+./build/sphstream preprocess "$out/plummer.hdf5" -o "$out/plummer.sphstore" --memory 256M
+./build/sphstream fly "$out/plummer.sphstore" --orbit --frames 16 --orbit-radius 12 \
+  --look-at 0,0,0 --fov 50 --width 256 --height 256 --quality 1 -o "$out/orbit/f%02d.png" \
+  --stats "$out/orbit.json"
 echo
 echo "demo images (with .json statistics beside them):"
 for f in column dvr iso mixed; do echo "  $(pwd)/$out/$f.png"; done
+echo "  $(pwd)/$out/orbit/f00.png … f15.png (a fly-around from the LOD store)"

@@ -27,6 +27,7 @@ uniform float u_iso[8];
 uniform float u_iso_opacity;
 
 float field(int i, int j, int k) {
+  if (outside_box(i, j, k)) return 0.0;
   const int idx = ((k - u_k0) * u_grid.y + j) * u_grid.x + i;
 #if NORMALIZE
   const float d = den[idx];

@@ -4,7 +4,8 @@
 //   full ray:   q · f(R/h) / h²,    clipped:  q · (g(R/h, u_far) − g(R/h, u_near)) / h²
 // with R the perpendicular distance from the particle to the ray and u the ray coordinate (s = 0
 // at the closest approach) of the near/far planes in units of h. Additive blending sums particles.
-// CLIPPED (0/1): the variant for supports reaching outside [near, far].
+// CLIPPED (0/1): the variant for supports reaching outside [near, far] or, with a periodic box
+// (u_box), outside the box: the segment is then [near, far] ∩ the ray's part inside the box.
 
 uniform float u_scale;     // 2^level: base pixels per level pixel
 uniform vec2 u_base_size;  // W, H of the final image
@@ -14,6 +15,10 @@ uniform sampler1D u_full;     // f(b_i), b_i = 2i/(n-1), linear filtering
 uniform sampler2D u_partial;  // g(b_r, u_c): x = u in [-2, 2] (cols), y = b in [0, 2] (rows)
 uniform vec2 u_partial_size;  // cols, rows
 uniform float u_full_size;    // n
+uniform int u_box;             // 1: clip to the periodic box (runtime/core/periodic.h)
+uniform vec3 u_box_origin;     // view-space position of the box's lower corner
+uniform mat3 u_box_axes;       // columns: view-space directions of the world axes
+uniform float u_box_size;      // L
 
 flat in vec4 v_pos_h;
 flat in float v_q;
@@ -50,8 +55,23 @@ void main() {
   const float b = length(p - t * dir) / h;  // R / h
   if (b >= 2.0) discard;
 #if CLIPPED
-  const float u_near = (u_depth.x * len - t) / h;
-  const float u_far = (u_depth.y * len - t) / h;
+  float s_lo = u_depth.x * len, s_hi = u_depth.y * len;  // arc length along the ray
+  if (u_box != 0) {
+    // Slab test in box coordinates: o + s·e, o = −origin in box axes, e = dir in box axes.
+    const vec3 o = -u_box_origin * u_box_axes, e = dir * u_box_axes;
+    for (int a = 0; a < 3; ++a) {
+      if (e[a] == 0.0) {
+        if (o[a] < 0.0 || o[a] > u_box_size) discard;
+        continue;
+      }
+      float ta = -o[a] / e[a], tb = (u_box_size - o[a]) / e[a];
+      s_lo = max(s_lo, min(ta, tb));
+      s_hi = min(s_hi, max(ta, tb));
+    }
+    if (s_hi <= s_lo) discard;
+  }
+  const float u_near = (s_lo - t) / h;
+  const float u_far = (s_hi - t) / h;
   const float f = partial_integral(b, u_far) - partial_integral(b, u_near);
 #else  // the whole support lies inside [near, far] (checked on the host)
   const float f = full_integral(b);

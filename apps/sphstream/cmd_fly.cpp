@@ -159,10 +159,11 @@ void run_fly(FlyCommand& c) {
   if (source.is_store()) {
     const nlohmann::json p = source.pager_json();
     std::printf(
-        "  pager: %llu nodes read, %.1f MB decoded, cache %.1f of %.1f MB, %llu evictions%s\n",
-        p["nodes_read"].get<unsigned long long>(), p["bytes_decoded"].get<double>() / 1e6,
-        p["cache_bytes"].get<double>() / 1e6, p["cache_capacity_bytes"].get<double>() / 1e6,
-        p["evictions"].get<unsigned long long>(),
+        "  pager: %llu nodes resident (top levels), %llu read, %.1f MB decoded, cache %.1f of "
+        "%.1f MB, %llu evictions%s\n",
+        p["resident_nodes"].get<unsigned long long>(), p["nodes_read"].get<unsigned long long>(),
+        p["bytes_decoded"].get<double>() / 1e6, p["cache_bytes"].get<double>() / 1e6,
+        p["cache_capacity_bytes"].get<double>() / 1e6, p["evictions"].get<unsigned long long>(),
         coarsened ? "; some frames coarsened to the --memory budget" : "");
   }
 }

@@ -155,6 +155,7 @@ void run_info(const std::string& path) {
               h.kernel_variance, h.smoothing_length.c_str());
   std::printf("data bounds [%.9g %.9g %.9g] - [%.9g %.9g %.9g]\n", h.data_lo[0], h.data_lo[1],
               h.data_lo[2], h.data_hi[0], h.data_hi[1], h.data_hi[2]);
+  if (h.box_size > 0.0) std::printf("periodic box side %.9g\n", h.box_size);
   std::printf("root cube   [%.9g %.9g %.9g] side %.9g\n", h.root_lo[0], h.root_lo[1], h.root_lo[2],
               h.root_hi[0] - h.root_lo[0]);
   std::printf("provenance: %s\n  created %s by %s; input format %s (%s)\n",

@@ -9,8 +9,8 @@ FrameOutput render_frame(runtime::Renderer& renderer, const runtime::ViewTransfo
   const auto t0 = Clock::now();
   std::vector<const formats::ParticleBatch*> parts;
   for (const auto& b : source.batches) parts.push_back(b.get());
-  const runtime::ViewParticles particles =
-      runtime::make_view_particles(parts, view, o.settings.field, source_name);
+  const runtime::ViewParticles particles = runtime::make_view_particles(
+      parts, view, o.settings.field, source_name, runtime::clip_box(source.box, view));
   runtime::DepthRange depth = runtime::fit_depth_range(particles);
   if (o.z_near > 0.0) depth.z_near = o.z_near;
   if (o.z_far > 0.0) depth.z_far = o.z_far;
@@ -32,6 +32,10 @@ nlohmann::json frame_stats(const FrameOutput& f, const SourceFrame& source,
   stats["stage_seconds"]["read"] = source.seconds;
   stats["stage_seconds"]["view_transform"] = f.view_seconds;
   stats["particles_read"] = source.particles;
+  if (source.box.enabled())
+    stats["periodic"] = {{"box_size", source.box.size},
+                         {"box_lo", {source.box.lo.x, source.box.lo.y, source.box.lo.z}},
+                         {"images", source.periodic_images}};
   const runtime::Camera& cam = view.camera();
   stats["camera"] = {{"eye", {cam.eye.x, cam.eye.y, cam.eye.z}},
                      {"look_at", {cam.look_at.x, cam.look_at.y, cam.look_at.z}},

@@ -29,6 +29,12 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
     info_.format = "sphstream-store";
     info_.hsml_convention = store_->header().smoothing_length;
     info_.count = store_->header().particle_count;
+    info_.box_size = store_->header().box_size;
+    const auto& hd = store_->header();
+    if (o.periodic)
+      box_ = runtime::locate_periodic_box(hd.box_size,
+                                          glm::dvec3(hd.data_lo[0], hd.data_lo[1], hd.data_lo[2]),
+                                          glm::dvec3(hd.data_hi[0], hd.data_hi[1], hd.data_hi[2]));
     return;
   }
   formats::ReadOptions read_options;
@@ -36,6 +42,19 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
   if (!is_density(o.field)) read_options.fields = {o.field};
   snapshot_ = std::make_shared<const formats::ParticleBatch>(
       formats::read_snapshot(inputs, read_options, &info_));
+  const formats::ParticleBatch& b = *snapshot_;
+  if (o.periodic && info_.box_size > 0.0 && b.size() > 0) {
+    glm::dvec3 lo(b.x[0], b.y[0], b.z[0]), hi = lo;
+    for (std::size_t i = 0; i < b.size(); ++i) {
+      lo = glm::min(lo, glm::dvec3(b.x[i], b.y[i], b.z[i]));
+      hi = glm::max(hi, glm::dvec3(b.x[i], b.y[i], b.z[i]));
+    }
+    box_ = runtime::locate_periodic_box(info_.box_size, lo, hi);
+    const formats::ParticleBatch* one = &b;
+    if (box_.enabled())
+      snapshot_images_ =
+          std::make_shared<const formats::ParticleBatch>(runtime::periodic_images({&one, 1}, box_));
+  }
 }
 
 FrameSource::~FrameSource() = default;
@@ -81,8 +100,13 @@ std::vector<std::uint32_t> FrameSource::cut(const runtime::ViewTransform& view, 
 SourceFrame FrameSource::acquire(const runtime::ViewTransform& view, bool exact) {
   const auto t0 = Clock::now();
   SourceFrame f;
+  f.box = box_;
   if (!store_) {
     f.batches = {snapshot_};
+    if (snapshot_images_) {
+      f.batches.push_back(snapshot_images_);
+      f.periodic_images = snapshot_images_->size();
+    }
     f.particles = snapshot_->size();
     f.seconds = seconds_since(t0);
     return f;
@@ -95,6 +119,14 @@ SourceFrame FrameSource::acquire(const runtime::ViewTransform& view, bool exact)
                  info_.files.front().c_str(), n);
   f.batches = got.batches;
   f.particles = got.particles();
+  if (box_.enabled()) {
+    std::vector<const formats::ParticleBatch*> parts;
+    for (const auto& b : f.batches) parts.push_back(b.get());
+    auto images =
+        std::make_shared<const formats::ParticleBatch>(runtime::periodic_images(parts, box_));
+    f.periodic_images = images->size();
+    f.batches.push_back(std::move(images));
+  }
   f.lod["nodes_skipped"] = got.skipped;
   f.lod["pager"] = {{"hits", got.hits},
                     {"loaded", got.loaded},

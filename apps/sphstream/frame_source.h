@@ -15,6 +15,7 @@
 #include "formats/snapshot_reader.h"
 #include "formats/store_reader.h"
 #include "runtime/core/camera.h"
+#include "runtime/core/periodic.h"
 #include "runtime/pager/pager.h"
 
 namespace sphstream::app {
@@ -27,14 +28,17 @@ struct SourceOptions {
   std::uint64_t cache_bytes = 0;     // node cache kept between frames (stores)
   std::uint64_t resident_bytes = 0;  // pinned top levels: the stand-ins of acquire_resident
   bool skip_bad = false;
+  bool periodic = true;  // wrap and clip to the input's periodic box when it has one
 };
 
 struct SourceFrame {
   std::vector<runtime::NodeBatch> batches;
   std::uint64_t particles = 0;
-  double quality = 0.0;  // the λ used (stores); quality asked if it fit
-  nlohmann::json lod;    // cut and pager figures of this frame (stores); null for snapshots
-  double seconds = 0.0;  // time to get the particles (cut, reads, decoding, waiting)
+  double quality = 0.0;      // the λ used (stores); quality asked if it fit
+  nlohmann::json lod;        // cut and pager figures of this frame (stores); null for snapshots
+  double seconds = 0.0;      // time to get the particles (cut, reads, decoding, waiting)
+  runtime::PeriodicBox box;  // enabled: the batches include the periodic images
+  std::uint64_t periodic_images = 0;
 };
 
 class FrameSource {
@@ -44,6 +48,8 @@ class FrameSource {
 
   bool is_store() const { return store_ != nullptr; }
   const formats::SnapshotInfo& info() const { return info_; }
+  // The periodic box the field is wrapped into and clipped to (size 0: none).
+  const runtime::PeriodicBox& periodic_box() const { return box_; }
   // Bounds of the data's kernel supports, for fitting a camera to the data.
   void support_bounds(glm::dvec3& lo, glm::dvec3& hi) const;
 
@@ -60,7 +66,9 @@ class FrameSource {
 
   SourceOptions options_;
   formats::SnapshotInfo info_;
-  runtime::NodeBatch snapshot_;  // snapshot input
+  runtime::NodeBatch snapshot_;         // snapshot input
+  runtime::NodeBatch snapshot_images_;  // its periodic images, made once
+  runtime::PeriodicBox box_;
   std::unique_ptr<formats::StoreReader> store_;
   std::unique_ptr<runtime::Pager> pager_;
 };

@@ -17,6 +17,12 @@ void add_input_options(CLI::App* c, RenderOptions& o) {
                 "Snapshot file, or all parts of a multi-file snapshot (GADGET/SWIFT/EAGLE HDF5, "
                 "GADGET binary 1/2, sphstream raw), or a LOD store made by `sphstream preprocess`")
       ->required();
+  c->add_option("--periodic", o.periodic,
+                "auto: when the input's BoxSize describes a periodic box holding the particles "
+                "([0,L)^3 or [-L/2,L/2)^3), kernels wrap around its faces and nothing outside "
+                "it is drawn; off: positions as they are")
+      ->check(CLI::IsMember({"auto", "off"}))
+      ->capture_default_str();
   c->add_option("--type", o.particle_type, "GADGET particle type to read")->capture_default_str();
   c->add_option("--quality", o.quality,
                 "LOD store input: refine a node while its scale exceeds quality x the pixel size "
@@ -126,6 +132,7 @@ SourceOptions source_options(const RenderOptions& o) {
   so.quality = o.quality;
   so.frame_bytes = frame_memory_budget(o);
   so.skip_bad = o.skip_bad_nodes;
+  so.periodic = o.periodic == "auto";
   return so;
 }
 

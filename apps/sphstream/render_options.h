@@ -26,6 +26,7 @@ struct RenderOptions {
   double fov = 45.0, z_near = 0.0, z_far = 0.0, quality = 1.0;
   std::string memory;  // LOD store input: budget for a frame's particles ("" = half the RAM)
   bool normalize = false, log_scale = false, skip_bad_nodes = false;
+  std::string periodic = "auto";
   runtime::RenderSettings settings;
 };
 

@@ -33,15 +33,16 @@ bool sphere_in_frustum(const glm::dvec3& p, double radius, double tx, double ty)
 }  // namespace
 
 ViewParticles make_view_particles(const formats::ParticleBatch& batch, const ViewTransform& view,
-                                  const FieldSpec& field, const std::string& source) {
+                                  const FieldSpec& field, const std::string& source,
+                                  const ClipBox& clip) {
   const formats::ParticleBatch* one = &batch;
   return make_view_particles(std::span<const formats::ParticleBatch* const>(&one, 1), view, field,
-                             source);
+                             source, clip);
 }
 
 ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const> parts,
                                   const ViewTransform& view, const FieldSpec& field,
-                                  const std::string& source) {
+                                  const std::string& source, const ClipBox& clip) {
   const bool is_density = field.name == "density" || field.name == "Density";
   const bool need_rho = field.normalize || !is_density;
   // Blocks of at most kBlock particles of one part: the unit of both passes.
@@ -68,7 +69,8 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
   const double ty = view.tan_half_fov_y(), tx = ty * view.aspect();
   auto kept_at = [&](const formats::ParticleBatch& b, std::size_t i, glm::dvec3& pv) {
     pv = view.to_view({b.x[i], b.y[i], b.z[i]});
-    return sphere_in_frustum(pv, 2.0 * b.h[i], tx, ty);
+    return sphere_in_frustum(pv, 2.0 * b.h[i], tx, ty) &&
+           !(clip.enabled && clip.outside(pv, 2.0 * b.h[i]));
   };
   tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t k) {
     Block& blk = blocks[k];
@@ -79,6 +81,7 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
   for (Block& blk : blocks) blk.offset = std::exchange(total, total + blk.kept);
 
   ViewParticles out;
+  out.clip = clip;
   for (auto* v : {&out.x, &out.y, &out.z, &out.h, &out.q}) v->resize(total);
   if (field.normalize) out.w.resize(total);
   tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t k) {

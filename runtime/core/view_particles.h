@@ -14,6 +14,7 @@
 
 #include "formats/particle_batch.h"
 #include "runtime/core/camera.h"
+#include "runtime/core/periodic.h"
 
 namespace sphstream::runtime {
 
@@ -30,20 +31,25 @@ struct ViewParticles {
   // Range of the field's particle values A_j over the kept particles (for the density field
   // ρ_j when the input has it, else NaN): the default transfer-function range.
   double value_min = 0.0, value_max = 0.0;
+  // A periodic box: the field is zero outside it (periodic.h); disabled otherwise.
+  ClipBox clip;
   std::size_t size() const { return x.size(); }
   void reserve(std::size_t n);
 };
 
 // Throws formats::InputError (naming `source`) when the field is missing, or when the density
 // needed for m/ρ is absent.
+// With `clip` enabled, particles whose support lies wholly outside the box are dropped too and
+// the box is carried in the result.
 ViewParticles make_view_particles(const formats::ParticleBatch& batch, const ViewTransform& view,
-                                  const FieldSpec& field, const std::string& source);
+                                  const FieldSpec& field, const std::string& source,
+                                  const ClipBox& clip = {});
 // The same for particles held in several batches (the nodes of a LOD cut), in their order,
 // without concatenating them first: two parallel passes over blocks (count the kept particles,
 // then write them at their prefix offsets), so the peak is the inputs plus the output.
 ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const> parts,
                                   const ViewTransform& view, const FieldSpec& field,
-                                  const std::string& source);
+                                  const std::string& source, const ClipBox& clip = {});
 
 // Particles smaller than the local cell are widened to it without losing mass: the kernel stays
 // normalised, so Σ q_j W_j integrates to Σ q_j whatever h is. `cell` is the lateral cell (or

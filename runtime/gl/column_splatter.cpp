@@ -30,7 +30,7 @@ void tangent_slopes(double a, double z, double rho, double& lo, double& hi) {
 
 struct Footprint {
   bool visible = false;
-  bool clipped = false;  // support reaches outside [near, far]
+  bool clipped = false;  // support reaches outside [near, far] or outside the periodic box
   int level = 0;
   double x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // base pixels, clipped to the image
 };
@@ -41,6 +41,10 @@ Footprint footprint(double x, double y, double z, double rho, const Frame& f, in
   const double W = cam.width, H = cam.height;
   if (z + rho <= f.depth.z_near || z - rho >= f.depth.z_far) return fp;  // outside [near, far]
   fp.clipped = z - rho < f.depth.z_near || z + rho > f.depth.z_far;
+  // A support crossing a face of a periodic box is cut there: a sharp edge in the image, so it
+  // is splatted at full resolution (a coarse level would blur the box's outline).
+  const bool box_cut = f.particles.clip.enabled && f.particles.clip.crosses({x, y, z}, rho);
+  fp.clipped = fp.clipped || box_cut;
   const double ty = f.view.tan_half_fov_y(), tx = ty * f.view.aspect();
   double r_px = 0.0;
   if (z > rho * (1.0 + 1e-9)) {
@@ -53,7 +57,7 @@ Footprint footprint(double x, double y, double z, double rho, const Frame& f, in
     fp.y1 = (1.0 - my0 / ty) * 0.5 * H;
     r_px = 0.5 * std::max(fp.x1 - fp.x0, fp.y1 - fp.y0);
     const double r_max = f.settings.splat_max_radius_px;
-    if (r_max > 0.0 && r_px > r_max)
+    if (r_max > 0.0 && r_px > r_max && !box_cut)
       fp.level = std::min(max_level, int(std::ceil(std::log2(r_px / r_max) - 1e-12)));
   } else {  // support contains the eye or crosses z = 0: whole image, exact at level 0
     fp.x0 = 0.0, fp.y0 = 0.0, fp.x1 = W, fp.y1 = H;
@@ -173,6 +177,15 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
                 float(LineIntegralTable::kPartialRows));
     glUniform1i(prog->uniform("u_full"), 0);
     glUniform1i(prog->uniform("u_partial"), 1);
+    const ClipBox& box = frame.particles.clip;
+    glUniform1i(prog->uniform("u_box"), box.enabled ? 1 : 0);
+    glUniform3f(prog->uniform("u_box_origin"), float(box.origin.x), float(box.origin.y),
+                float(box.origin.z));
+    const float axes[9] = {float(box.axis[0].x), float(box.axis[0].y), float(box.axis[0].z),
+                           float(box.axis[1].x), float(box.axis[1].y), float(box.axis[1].z),
+                           float(box.axis[2].x), float(box.axis[2].y), float(box.axis[2].z)};
+    glUniformMatrix3fv(prog->uniform("u_box_axes"), 1, GL_FALSE, axes);
+    glUniform1f(prog->uniform("u_box_size"), float(box.size));
   }
   glBindTextureUnit(0, tables.full.id());
   glBindTextureUnit(1, tables.partial.id());

@@ -137,7 +137,9 @@ class SlabResampler {
  public:
   SlabResampler(RenderContext& rc, const Frame& frame, const PerspectiveGrid& grid,
                 const std::vector<SlabParticles>& classes, int max_held)
-      : grid_(grid), normalize_(frame.settings.field.normalize && !frame.particles.w.empty()) {
+      : grid_(grid),
+        normalize_(frame.settings.field.normalize && !frame.particles.w.empty()),
+        clip_(frame.particles.clip) {
     // Depths of the grid's slices and, for the coarse lattices' extra layer, 2^kMaxLevel beyond.
     const int depth_count = grid.slices() + (1 << kMaxLevel);
     std::vector<float> depths(2 * std::size_t(depth_count));
@@ -257,6 +259,14 @@ class SlabResampler {
     const double tx = grid_.u(grid_.columns() - 0.5), ty = grid_.v(-0.5);
     glUniform2f(prog.uniform("u_tan"), float(tx), float(ty));
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, depths_.id());
+    glUniform1i(prog.uniform("u_box"), clip_.enabled ? 1 : 0);
+    glUniform3f(prog.uniform("u_box_origin"), float(clip_.origin.x), float(clip_.origin.y),
+                float(clip_.origin.z));
+    const float axes[9] = {float(clip_.axis[0].x), float(clip_.axis[0].y), float(clip_.axis[0].z),
+                           float(clip_.axis[1].x), float(clip_.axis[1].y), float(clip_.axis[1].z),
+                           float(clip_.axis[2].x), float(clip_.axis[2].y), float(clip_.axis[2].z)};
+    glUniformMatrix3fv(prog.uniform("u_box_axes"), 1, GL_FALSE, axes);
+    glUniform1f(prog.uniform("u_box_size"), float(clip_.size));
   }
 
  private:
@@ -276,6 +286,7 @@ class SlabResampler {
 
   const PerspectiveGrid& grid_;
   bool normalize_;
+  ClipBox clip_;
   std::vector<Class> classes_;
   int levels_ = 0;  // coarsest level with particles
   Buffer depths_, num_, den_;

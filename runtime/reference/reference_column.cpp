@@ -5,7 +5,8 @@
 // A particle at c with smoothing length h (widened) passes the ray at distance R with closest
 // approach at s0 = c·d̂, so the segment contributes
 //     q · [g(R/h, (s_far − s0)/h) − g(R/h, (s_near − s0)/h)] / h²,
-// which is q·f(R/h)/h² when the whole support lies inside [s_near, s_far].
+// which is q·f(R/h)/h² when the whole support lies inside [s_near, s_far]. A periodic box
+// (ViewParticles::clip) narrows each ray's segment to its part inside the box.
 #include <tbb/parallel_for.h>
 
 #include <atomic>
@@ -36,13 +37,25 @@ RenderResult render_column_reference(const Frame& frame) {
   const double z_near = frame.depth.z_near, z_far = frame.depth.z_far;
   std::atomic<std::uint64_t> pairs{0};
 
-  // Unit direction and |d| of every pixel ray.
-  std::vector<glm::dvec4> rays_dir(std::size_t(width) * height);
+  // Unit direction of every pixel ray and its segment [s_lo, s_hi] in arc length: between the
+  // near and far planes and, for a periodic box, inside the box.
+  struct Ray {
+    glm::dvec3 dir;
+    double s_lo, s_hi;
+  };
+  std::vector<Ray> rays_dir(std::size_t(width) * height);
   for (int j = 0; j < height; ++j)
     for (int i = 0; i < width; ++i) {
       const glm::dvec3 d = view.pixel_ray(i, j);
       const double len = glm::length(d);
-      rays_dir[std::size_t(j) * width + i] = glm::dvec4(d / len, len);
+      Ray r{d / len, z_near * len, z_far * len};
+      if (p.clip.enabled) {
+        double t0, t1;
+        p.clip.ray_interval(r.dir, t0, t1);
+        r.s_lo = std::max(r.s_lo, t0);
+        r.s_hi = std::min(r.s_hi, t1);
+      }
+      rays_dir[std::size_t(j) * width + i] = r;
     }
 
   const auto t_splat = std::chrono::steady_clock::now();
@@ -57,18 +70,18 @@ RenderResult render_column_reference(const Frame& frame) {
       const glm::dvec3 c{p.x[n], p.y[n], p.z[n]};
       const double hn = h[n], r2 = 4.0 * hn * hn, inv_h = 1.0 / hn;
       const double weight = p.q[n] * inv_h * inv_h;
-      const double zn = z_near * inv_h, zf = z_far * inv_h;
       for (int j = std::max(rc.j0, tile.j0); j <= std::min(rc.j1, tile.j1); ++j)
         for (int i = std::max(rc.i0, tile.i0); i <= std::min(rc.i1, tile.i1); ++i) {
-          const glm::dvec4& ray = rays_dir[std::size_t(j) * width + i];
-          const glm::dvec3 dir(ray);
+          const Ray& ray = rays_dir[std::size_t(j) * width + i];
+          if (!(ray.s_hi > ray.s_lo)) continue;
+          const glm::dvec3& dir = ray.dir;
           const double s0 = glm::dot(c, dir);
           const glm::dvec3 off = c - s0 * dir;
           const double R2 = glm::dot(off, off);
           if (R2 >= r2) continue;
           ++tile_pairs;
           const double b = std::sqrt(R2) * inv_h, u0 = s0 * inv_h;
-          const double u_near = zn * ray.w - u0, u_far = zf * ray.w - u0;
+          const double u_near = ray.s_lo * inv_h - u0, u_far = ray.s_hi * inv_h - u0;
           const double F = (u_near <= -2.0 && u_far >= 2.0)
                                ? table.full(b)
                                : table.partial(b, u_far) - table.partial(b, u_near);

@@ -29,6 +29,11 @@ struct VolumeContext {
   const ScreenBins& bins;
   const RenderSettings& s;
   const std::vector<float>& baked;
+  const ClipBox& clip;  // periodic box: the field is zero at vertices outside it
+
+  bool outside(int i, int j, int k) const {
+    return clip.enabled && !clip.contains(field.grid.vertex(i, j, k));
+  }
 };
 
 double field_value(double num, double den, bool normalize) {
@@ -70,7 +75,8 @@ class LazyColumn {
     std::fill(den_.begin() + a, den_.begin() + b, 0.0);
     c_.field.sum(i_, j_, a, b, hits_.data(), hits_.data() + hits_.size(), num_.data() + a,
                  den_.data() + a);
-    for (int k = a; k < b; ++k) col_[k] = field_value(num_[k], den_[k], c_.field.normalize);
+    for (int k = a; k < b; ++k)
+      col_[k] = c_.outside(i_, j_, k) ? 0.0 : field_value(num_[k], den_[k], c_.field.normalize);
     filled_ = b;
   }
   const VolumeContext& c_;
@@ -83,6 +89,7 @@ class LazyColumn {
 // The field at vertex (i, j, k) of another column, from the candidate list of tile t (which
 // holds every particle whose support meets the rays of the tile's pixels and their neighbours).
 double vertex_value(const VolumeContext& c, int t, int i, int j, int k) {
+  if (c.outside(i, j, k)) return 0.0;
   double num = 0.0, den = 0.0;
   c.field.accumulate(i, j, k, k + 1, c.bins.begin(t), c.bins.end(t), &num, &den);
   return field_value(num, den, c.field.normalize);
@@ -184,7 +191,7 @@ struct VolumeSetup {
         bins(grid_rays(grid), frame.particles, support_radii(h), 1),
         field(frame.particles, h, grid, s.kernel, check_weights(frame)),
         baked(TransferFunction::from_spec(s.tf).bake()),
-        ctx{field, bins, s, baked} {}
+        ctx{field, bins, s, baked, frame.particles.clip} {}
   int tile_of(int i, int j) const {
     return (j / ScreenBins::kTile) * bins.tiles_x() + i / ScreenBins::kTile;
   }

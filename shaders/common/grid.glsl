@@ -10,3 +10,16 @@ layout(std430, binding = 4) readonly buffer SliceDepths { vec2 slice_depth[]; };
 
 float grid_u(float i) { return (2.0 * (i + 0.5) / float(u_grid.x) - 1.0) * u_tan.x; }
 float grid_v(float j) { return (1.0 - 2.0 * (j + 0.5) / float(u_grid.y)) * u_tan.y; }
+
+// A periodic box (runtime/core/periodic.h): the field is zero at vertices outside it.
+uniform int u_box;          // 1: clip to the box
+uniform vec3 u_box_origin;  // view-space position of its lower corner
+uniform mat3 u_box_axes;    // columns: view-space directions of the world axes
+uniform float u_box_size;   // L
+
+bool outside_box(int i, int j, int k) {
+  if (u_box == 0) return false;
+  const float z = slice_depth[k].x;
+  const vec3 c = (vec3(grid_u(float(i)) * z, grid_v(float(j)) * z, z) - u_box_origin) * u_box_axes;
+  return any(lessThan(c, vec3(0.0))) || any(greaterThan(c, vec3(u_box_size)));
+}

@@ -150,3 +150,43 @@ TEST_F(StoreRender, MemoryBudgetCoarsensTheCut) {
 
 }  // namespace
 }  // namespace sphstream::test
+
+namespace sphstream::test {
+namespace {
+
+// The GADGET cosmological box (shared/data): its BoxSize reaches the store, and a full-detail
+// render from the store wraps and clips like the in-core render of the snapshot.
+TEST(PeriodicStore, CosmologicalBoxRendersLikeTheSnapshot) {
+  const std::string snap = std::string(SPHSTREAM_SHARED_DATA) + "/gadget2-lcdm-gas-z0.hdf5";
+  TempDir dir;
+  const std::string store = dir.file("box.store");
+  ASSERT_EQ(run_sphstream("preprocess '" + snap + "' -o '" + store + "'").exit_code, 0);
+  const auto info = run_sphstream("info '" + store + "'");
+  EXPECT_NE(info.out.find("periodic box side 50000"), std::string::npos) << info.out;
+  const std::string cam =
+      " --width 96 --height 96 --eye 60000,70000,90000 --look-at 25000,25000,25000 "
+      "--fov 40 --stats '" +
+      dir.file("s.json") + "' --raw ";
+  ASSERT_EQ(run_sphstream("render '" + snap + "'" + cam + "'" + dir.file("a.npy") + "'").exit_code,
+            0);
+  const nlohmann::json periodic =
+      nlohmann::json::parse(std::ifstream(dir.file("s.json")))["periodic"];
+  ASSERT_FALSE(periodic.is_null());
+  EXPECT_GT(periodic["images"].get<int>(), 0);
+  ASSERT_EQ(
+      run_sphstream("render '" + store + "' --quality 0" + cam + "'" + dir.file("b.npy") + "'")
+          .exit_code,
+      0);
+  // Quantised store positions (<= 1e-3 h): as FullDetailEqualsInCoreRender.
+  EXPECT_LT(runtime::relative_l2(runtime::read_npy(dir.file("b.npy")),
+                                 runtime::read_npy(dir.file("a.npy"))),
+            1e-3);
+  ASSERT_EQ(
+      run_sphstream("render '" + snap + "' --periodic off" + cam + "'" + dir.file("c.npy") + "'")
+          .exit_code,
+      0);
+  EXPECT_TRUE(nlohmann::json::parse(std::ifstream(dir.file("s.json")))["periodic"].is_null());
+}
+
+}  // namespace
+}  // namespace sphstream::test
