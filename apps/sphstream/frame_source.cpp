@@ -81,9 +81,9 @@ void FrameSource::support_bounds(glm::dvec3& lo, glm::dvec3& hi) const {
 std::vector<std::uint32_t> FrameSource::cut(const runtime::ViewTransform& view, double* quality,
                                             nlohmann::json* lod) const {
   const std::uint64_t max_particles = options_.frame_bytes / kRenderBytesPerParticle;
-  *quality = runtime::fit_lod_quality(store_->nodes(), view, options_.quality, max_particles);
+  *quality = runtime::fit_lod_quality(store_->nodes(), view, options_.quality, max_particles, box_);
   runtime::LodCutStats st;
-  std::vector<std::uint32_t> nodes = runtime::lod_cut(store_->nodes(), view, *quality, &st);
+  std::vector<std::uint32_t> nodes = runtime::lod_cut(store_->nodes(), view, *quality, &st, box_);
   if (lod)
     *lod = {{"quality", *quality},
             {"quality_asked", options_.quality},

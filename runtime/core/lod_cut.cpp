@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 
 namespace sphstream::runtime {
 namespace {
@@ -12,14 +13,15 @@ struct GrownCell {
   glm::dvec3 corner[8];  // view space
 };
 
-GrownCell grown_cell(const formats::NodeRecord& n, const ViewTransform& view) {
+GrownCell grown_cell(const formats::NodeRecord& n, const ViewTransform& view,
+                     const glm::dvec3& shift = glm::dvec3(0.0)) {
   const double pad = 2.0 * n.scale;
   GrownCell c;
   for (int k = 0; k < 8; ++k) {
     const glm::dvec3 world((k & 1) ? n.hi[0] + pad : n.lo[0] - pad,
                            (k & 2) ? n.hi[1] + pad : n.lo[1] - pad,
                            (k & 4) ? n.hi[2] + pad : n.lo[2] - pad);
-    c.corner[k] = view.to_view(world);
+    c.corner[k] = view.to_view(world + shift);
   }
   return c;
 }
@@ -48,7 +50,8 @@ double min_depth(const GrownCell& c) {
 }  // namespace
 
 std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes,
-                                   const ViewTransform& view, double lambda, LodCutStats* stats) {
+                                   const ViewTransform& view, double lambda, LodCutStats* stats,
+                                   const PeriodicBox& box) {
   LodCutStats local;
   LodCutStats& st = stats ? *stats : local;
   std::vector<std::uint32_t> selected;
@@ -61,12 +64,33 @@ std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes
     stack.pop_back();
     const formats::NodeRecord& n = nodes[i];
     ++st.nodes_visited;
-    const GrownCell cell = grown_cell(n, view);
-    if (outside_frustum(cell, tx, ty)) {
+    // The node as it is and, in a periodic box, its images across the faces its grown cell
+    // crosses (their particles reach into the box from the other side): visible if any is.
+    bool visible = false;
+    double z_min = std::numeric_limits<double>::infinity();
+    const double pad = 2.0 * n.scale;
+    double shifts[3][2];
+    int count[3];
+    for (int a = 0; a < 3; ++a) {
+      count[a] = 0;
+      shifts[a][count[a]++] = 0.0;
+      if (!box.enabled()) continue;
+      if (n.lo[a] - pad < box.lo[a]) shifts[a][count[a]++] = box.size;
+      if (n.hi[a] + pad > box.lo[a] + box.size) shifts[a][count[a]++] = -box.size;
+    }
+    for (int sx = 0; sx < count[0]; ++sx)
+      for (int sy = 0; sy < count[1]; ++sy)
+        for (int sz = 0; sz < count[2]; ++sz) {
+          const GrownCell cell =
+              grown_cell(n, view, glm::dvec3(shifts[0][sx], shifts[1][sy], shifts[2][sz]));
+          if (outside_frustum(cell, tx, ty)) continue;
+          visible = true;
+          z_min = std::min(z_min, min_depth(cell));
+        }
+    if (!visible) {
       ++st.nodes_culled;
       continue;
     }
-    const double z_min = min_depth(cell);
     const bool coarse_enough = z_min > 0.0 && n.scale <= lambda * kappa * z_min;
     if (n.leaf() || n.first_child == formats::kNoNode || coarse_enough) {
       selected.push_back(i);
@@ -82,10 +106,10 @@ std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes
 }
 
 double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes, const ViewTransform& view,
-                       double lambda, std::uint64_t max_particles) {
+                       double lambda, std::uint64_t max_particles, const PeriodicBox& box) {
   auto count = [&](double l) {
     LodCutStats st;
-    lod_cut(nodes, view, l, &st);
+    lod_cut(nodes, view, l, &st, box);
     return st.particles_selected;
   };
   if (count(lambda) <= max_particles) return lambda;

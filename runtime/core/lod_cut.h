@@ -18,6 +18,7 @@
 #include "formats/particle_batch.h"
 #include "formats/store_reader.h"
 #include "runtime/core/camera.h"
+#include "runtime/core/periodic.h"
 
 namespace sphstream::runtime {
 
@@ -27,9 +28,11 @@ struct LodCutStats {
 };
 
 // Indices of the selected nodes, in table order.
+// In a periodic box (enabled `box`) a node also counts as visible when an image of it across a
+// face its grown cell crosses is, since its particles' images reach into the view from there.
 std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes,
                                    const ViewTransform& view, double lambda,
-                                   LodCutStats* stats = nullptr);
+                                   LodCutStats* stats = nullptr, const PeriodicBox& box = {});
 
 // The smallest quality λ' >= lambda whose cut selects at most max_particles particles, found by
 // bisection on log λ' (a coarser cut never selects more: a node's representatives are at most
@@ -38,7 +41,7 @@ std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes
 // always refines it), the coarsest one tried. A renderer's memory is linear in the particles it
 // is handed, so this keeps a frame of any store inside a memory budget.
 double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes, const ViewTransform& view,
-                       double lambda, std::uint64_t max_particles);
+                       double lambda, std::uint64_t max_particles, const PeriodicBox& box = {});
 
 // True when the file at `path` starts with the store magic.
 bool is_store_file(const std::string& path);

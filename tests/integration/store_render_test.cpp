@@ -181,6 +181,19 @@ TEST(PeriodicStore, CosmologicalBoxRendersLikeTheSnapshot) {
   EXPECT_LT(runtime::relative_l2(runtime::read_npy(dir.file("b.npy")),
                                  runtime::read_npy(dir.file("a.npy"))),
             1e-3);
+  // A narrow view of the face x = 0: the particles near x = L are outside the frustum, their
+  // images inside it, so the cut must keep their nodes (lod_cut tests a node's images too;
+  // without that the store's image is 6% off here).
+  const std::string face =
+      " --width 64 --height 64 --eye 3000,25000,90000 --look-at 3000,25000,25000 --fov 10 --raw ";
+  auto render = [&](const std::string& input, const std::string& npy) {
+    return run_sphstream("render '" + input + "'" + face + "'" + dir.file(npy) + "'").exit_code;
+  };
+  ASSERT_EQ(render(snap, "fa.npy"), 0);
+  ASSERT_EQ(render(store + "' --quality '0", "fb.npy"), 0);
+  EXPECT_LT(runtime::relative_l2(runtime::read_npy(dir.file("fb.npy")),
+                                 runtime::read_npy(dir.file("fa.npy"))),
+            1e-3);
   ASSERT_EQ(
       run_sphstream("render '" + snap + "' --periodic off" + cam + "'" + dir.file("c.npy") + "'")
           .exit_code,
