@@ -9,8 +9,7 @@ bash scripts/build.sh
 out=out/demo
 mkdir -p "$out"
 # Truncated at 5 scale radii so the camera, 12 scale radii away, is outside the data and the
-# fitted depth range is tight (a camera inside the data makes the perspective grid reach down to
-# near = far·1e-6, thousands of slices).
+# fitted depth range is tight.
 ./build/sphstream generate plummer --n 100000 --seed 1 --truncate 5 -o "$out/plummer.hdf5"
 cam=(--eye 0,0,12 --look-at 0,0,0 --fov 50)
 ./build/sphstream render "$out/plummer.hdf5" "${cam[@]}" --width 768 --height 768 --mode column \

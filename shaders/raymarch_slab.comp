@@ -20,7 +20,9 @@ layout(binding = 0, offset = 0) uniform atomic_uint active_rays;
 
 uniform int u_k0, u_k1;     // slab slices [k0, k1); held slices start at k0
 uniform int u_slices;       // slices of the whole grid
-uniform float u_log_ratio;  // ln ρ: ∂z/∂k = z ln ρ
+uniform float u_log_ratio;  // ln ρ: ∂z/∂k = z ln ρ in the geometric part
+uniform float u_z_uniform;  // slices evenly spaced by u_delta up to this depth (u_delta 0: none)
+uniform float u_delta;
 uniform float u_emission, u_absorption, u_min_transmittance;
 uniform int u_iso_count;
 uniform float u_iso[8];
@@ -57,7 +59,8 @@ vec3 gradient(int i, int j, int k, float centre, float prev) {
   else if (k == u_slices - 1) gk = centre - below;
   else gk = 0.5 * (field(i, j, k + 1) - below);
   // J columns: (du z, 0, 0), (0, dv z, 0), (u dz, v dz, dz); solve J^T x = g.
-  const float z = slice_depth[k].x, dzk = z * u_log_ratio;
+  const float z = slice_depth[k].x;
+  const float dzk = (u_delta > 0.0 && z <= u_z_uniform) ? u_delta : z * u_log_ratio;
   const float du = 2.0 * u_tan.x / float(u_grid.x), dv = -2.0 * u_tan.y / float(u_grid.y);
   const float x0 = gi / (du * z), x1 = gj / (dv * z);
   const float x2 = (gk - grid_u(float(i)) * dzk * x0 - grid_v(float(j)) * dzk * x1) / dzk;

@@ -106,7 +106,9 @@ void write_rgb_png(const std::string& path, int w, int h, const std::vector<unsi
   file.commit();
 }
 
-unsigned char to_byte(double v) { return (unsigned char)std::lround(std::clamp(v, 0.0, 1.0) * 255); }
+unsigned char to_byte(double v) {
+  return (unsigned char)std::lround(std::clamp(v, 0.0, 1.0) * 255);
+}
 
 }  // namespace
 

@@ -21,8 +21,8 @@ class LineIntegralTable {
   // Built on first use, thread-safe.
   static const LineIntegralTable& get(KernelType kernel);
 
-  double full(double b) const;              // f(b); 0 for b >= 2
-  double partial(double b, double u) const; // g(b, u); 0 for u <= −2, f(b) for u >= 2
+  double full(double b) const;               // f(b); 0 for b >= 2
+  double partial(double b, double u) const;  // g(b, u); 0 for u <= −2, f(b) for u >= 2
 
   // GPU layout. full_samples: f(b_i), b_i = 2 i/(full_size−1). partial_samples: row-major
   // [partial_rows][partial_cols], g(b_r, u_c) with b_r = 2 r/(rows−1), u_c = −2 + 4 c/(cols−1).

@@ -10,6 +10,15 @@
 //     z_{k+1} = z_k · (2 + κ)/(2 − κ)  ⇒  z_k = z_near · ρ^k,   ρ = (2 + κ)/(2 − κ).
 // Slices run k = 0 … slices()−1 with z_0 = z_near and z_{slices−1} >= z_far.
 //
+// A camera inside the data (supports around the eye) makes z_near tiny, and a geometric grid
+// would spend ln(z_far/z_near)/ln ρ slices on the first units of depth, far finer in depth than
+// the smoothing lengths there. With z_uniform > z_near, slices are evenly spaced by
+// δ = z_uniform·ln ρ from z_near up to z_uniform and geometric beyond (the spacing is continuous
+// at z_uniform):
+//     z(k) = z_near + δ k  (k <= k_u = (z_uniform − z_near)/δ),   z(k) = z_uniform ρ^(k − k_u)
+// fit_depth_range() chooses z_uniform so that δ is a quarter of the smallest smoothing length
+// in that zone; the uniform part then has fewer than 1/ln ρ slices, whatever z_near is.
+//
 // The grid is never held whole: it is processed in slabs of `slab_slices` slices, front to back.
 // Slab s covers slices [s·S, min((s+1)·S, slices)) — consecutive slabs share no slice; the
 // compositing segment between the last slice of one slab and the first of the next belongs to the
@@ -26,7 +35,7 @@ class PerspectiveGrid {
  public:
   // z_near > 0, z_far > z_near. columns/rows default to the camera's image size.
   PerspectiveGrid(const ViewTransform& view, double z_near, double z_far, int columns = 0,
-                  int rows = 0);
+                  int rows = 0, double z_uniform = 0.0);
 
   int columns() const { return columns_; }
   int rows() const { return rows_; }
@@ -34,12 +43,15 @@ class PerspectiveGrid {
   double z_near() const { return z_near_; }
   double z_far() const { return z_far_; }
   double kappa() const { return kappa_; }
-  double ratio() const { return ratio_; }  // ρ = z_{k+1}/z_k
+  double ratio() const { return ratio_; }            // ρ = z_{k+1}/z_k in the geometric part
+  double z_uniform() const { return z_uniform_; }    // end of the evenly spaced part (z_near: none)
+  double uniform_spacing() const { return delta_; }  // δ
 
   double u(double i) const;  // column centre direction, continuous in i
   double v(double j) const;
-  double slice_depth(double k) const;  // z_near · ρ^k, continuous in k
-  double slice_of_depth(double z) const;  // inverse: ln(z/z_near)/ln ρ
+  double slice_depth(double k) const;       // z(k) above, continuous in k
+  double slice_of_depth(double z) const;    // its inverse
+  double depth_derivative(double k) const;  // ∂z/∂k: δ, or z ln ρ in the geometric part
 
   // View-space position of vertex (i, j, k); continuous indices allowed.
   glm::dvec3 vertex(double i, double j, double k) const;
@@ -59,6 +71,7 @@ class PerspectiveGrid {
  private:
   int columns_, rows_, slices_;
   double z_near_, z_far_, kappa_, ratio_, log_ratio_;
+  double z_uniform_, delta_ = 0.0, k_uniform_ = 0.0;
   double tan_x_, tan_y_;
 };
 

@@ -14,10 +14,14 @@ RenderMode parse_mode(const std::string& name) {
 
 const char* mode_name(RenderMode m) {
   switch (m) {
-    case RenderMode::Column: return "column";
-    case RenderMode::Dvr: return "dvr";
-    case RenderMode::Iso: return "iso";
-    case RenderMode::Mixed: return "mixed";
+    case RenderMode::Column:
+      return "column";
+    case RenderMode::Dvr:
+      return "dvr";
+    case RenderMode::Iso:
+      return "iso";
+    case RenderMode::Mixed:
+      return "mixed";
   }
   return "?";
 }

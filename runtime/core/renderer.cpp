@@ -29,7 +29,10 @@ RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,
     // One value: put it a third of the way up the map (its colour is then neither end's).
     r.range_min = *lo < *hi ? *lo : *lo - 0.5 * std::fabs(*lo);
     r.range_max = *lo < *hi ? *hi : *hi + std::fabs(*hi);
-    if (r.log_scale && *lo == *hi) { r.range_min = *lo / 2.0; r.range_max = *hi * 2.0; }
+    if (r.log_scale && *lo == *hi) {
+      r.range_min = *lo / 2.0;
+      r.range_max = *hi * 2.0;
+    }
   }
   if (std::isnan(r.range_max)) r.range_max = std::isnan(p.value_max) ? 1.0 : p.value_max;
   if (std::isnan(r.range_min)) {
@@ -40,7 +43,8 @@ RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,
     if (r.log_scale) r.range_min = std::max(r.range_min, r.range_max * 1e-4);
   }
   if (r.log_scale && !(r.range_min > 0.0)) r.range_min = r.range_max * 1e-6;
-  if (!(r.range_max > r.range_min)) r.range_max = r.range_min + (r.range_min != 0 ? std::fabs(r.range_min) : 1.0);
+  if (!(r.range_max > r.range_min))
+    r.range_max = r.range_min + (r.range_min != 0 ? std::fabs(r.range_min) : 1.0);
   if (std::isnan(r.absorption))
     r.absorption = depth.empty ? 1.0 : 4.0 / (depth.z_far - depth.z_near);
   if (std::isnan(r.emission)) r.emission = r.absorption;

@@ -17,12 +17,12 @@
 namespace sphstream::runtime {
 
 struct RenderStats {
-  std::string backend;  // "reference" | "gl"
-  std::string device;   // GL_RENDERER string, or "cpu (N threads)"
+  std::string backend;                          // "reference" | "gl"
+  std::string device;                           // GL_RENDERER string, or "cpu (N threads)"
   std::map<std::string, double> stage_seconds;  // wall time per stage, e.g. "resample", "raycast"
   std::uint64_t particles_in_view = 0;
-  std::uint64_t particles_resampled = 0;  // (particle, slab) assignments processed
-  std::uint64_t particle_pixel_pairs = 0; // column mode: kernel evaluations
+  std::uint64_t particles_resampled = 0;   // (particle, slab) assignments processed
+  std::uint64_t particle_pixel_pairs = 0;  // column mode: kernel evaluations
   int grid_columns = 0, grid_rows = 0, grid_slices = 0;
   int slabs_total = 0, slabs_processed = 0, slabs_skipped = 0;
   std::uint64_t gpu_bytes = 0;  // peak GPU memory the renderer allocated

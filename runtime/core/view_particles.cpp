@@ -121,7 +121,7 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
   return out;
 }
 
-DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio) {
+DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio, double kappa) {
   DepthRange range;
   if (p.size() == 0) return range;
   using Pair = std::pair<double, double>;
@@ -141,6 +141,27 @@ DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio) {
   range.z_far = mm.second;
   range.z_near = std::max(mm.first, mm.second * near_floor_ratio);
   range.empty = !(range.z_far > 0.0);
+  if (kappa > 0.0 && !range.empty && mm.first <= 0.0) {
+    // Smallest h of the supports reaching in front of z_c, for a shrinking z_c.
+    auto h_min_before = [&](double z_c) {
+      return tbb::parallel_reduce(
+          tbb::blocked_range<std::size_t>(0, p.size()), std::numeric_limits<double>::infinity(),
+          [&](const auto& r, double acc) {
+            for (std::size_t i = r.begin(); i != r.end(); ++i)
+              if (p.z[i] - 2.0 * p.h[i] < z_c) acc = std::min(acc, p.h[i]);
+            return acc;
+          },
+          [](double a, double b) { return std::min(a, b); });
+    };
+    const double log_ratio = std::log((2.0 + kappa) / (2.0 - kappa));
+    double z_c = range.z_far;
+    for (int it = 0; it < 16; ++it) {
+      const double next = std::min(z_c, 0.25 * h_min_before(z_c) / log_ratio);
+      if (!(next < z_c * (1.0 - 1e-9))) break;
+      z_c = next;
+    }
+    if (z_c > range.z_near) range.z_uniform = z_c;
+  }
   return range;
 }
 

@@ -62,10 +62,20 @@ inline double widened_h(double h, double z, double kappa, double min_h_cells) {
 struct DepthRange {
   double z_near = 0.0, z_far = 0.0;
   bool empty = true;  // no particle in view
+  // Volume modes: the perspective grid's slices are evenly spaced up to this depth (0: none;
+  // perspective_grid.h).
+  double z_uniform = 0.0;
 };
 
 // Fits [near, far] to the supports of the particles in view, so that nothing in front of the
 // camera is lost: near = min(z − 2h) (floored at far·near_floor_ratio, > 0), far = max(z + 2h).
-DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio = 1e-6);
+//
+// With kappa > 0 (the grid's lateral cell size per unit depth) and supports reaching behind the
+// eye, it also sets z_uniform so that the evenly spaced slices near the eye are δ = h_min/4 apart,
+// h_min the smallest smoothing length among the particles whose supports reach into
+// [0, z_uniform] (found by fixed-point iteration: z_uniform only shrinks); supports wider than
+// four such slices are then sampled at least as finely as by the geometric slices further out.
+DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio = 1e-6,
+                           double kappa = 0.0);
 
 }  // namespace sphstream::runtime

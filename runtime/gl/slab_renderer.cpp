@@ -353,7 +353,8 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   const RenderSettings s = resolve_settings(frame.settings, frame.particles, frame.depth);
   const RenderMode mode = s.mode;
   const bool gradients = mode == RenderMode::Iso || mode == RenderMode::Mixed;
-  const PerspectiveGrid grid(frame.view, frame.depth.z_near, frame.depth.z_far);
+  const PerspectiveGrid grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0,
+                             frame.depth.z_uniform);
   stats.grid_columns = grid.columns();
   stats.grid_rows = grid.rows();
   stats.grid_slices = grid.slices();
@@ -413,6 +414,8 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     glUniform1i(cast.uniform("u_k1"), k1);
     glUniform1i(cast.uniform("u_slices"), grid.slices());
     glUniform1f(cast.uniform("u_log_ratio"), float(std::log(grid.ratio())));
+    glUniform1f(cast.uniform("u_z_uniform"), float(grid.z_uniform()));
+    glUniform1f(cast.uniform("u_delta"), float(grid.uniform_spacing()));
     glUniform1f(cast.uniform("u_emission"), float(s.emission));
     glUniform1f(cast.uniform("u_absorption"), float(s.absorption));
     glUniform1f(cast.uniform("u_min_transmittance"), float(s.min_transmittance));

@@ -186,7 +186,7 @@ bool check_weights(const Frame& frame) {
 struct VolumeSetup {
   explicit VolumeSetup(const Frame& frame)
       : s(frame.settings),
-        grid(frame.view, frame.depth.z_near, frame.depth.z_far),
+        grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0, frame.depth.z_uniform),
         h(widened_smoothing(frame.particles, grid.kappa(), s.min_h_cells)),
         bins(grid_rays(grid), frame.particles, support_radii(h), 1),
         field(frame.particles, h, grid, s.kernel, check_weights(frame)),

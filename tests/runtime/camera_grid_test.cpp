@@ -121,3 +121,47 @@ TEST(PerspectiveGrid, JacobianMatchesFiniteDifferences) {
 
 }  // namespace
 }  // namespace sphstream::runtime
+
+namespace sphstream::runtime {
+namespace {
+
+// The evenly spaced zone near the eye (perspective_grid.h): spacing δ = z_u ln ρ up to z_u, the
+// geometric law beyond, continuous in depth and in ∂z/∂k at z_u, inverse and Jacobian exact.
+TEST(PerspectiveGrid, EvenlySpacedZoneNearTheEye) {
+  Camera c;
+  c.eye = {0, 0, 0};
+  c.look_at = {0, 0, -1};
+  c.width = 64;
+  c.height = 48;
+  const ViewTransform view(c);
+  const double near = 1e-5, far = 30.0, zu = 2.0;
+  const PerspectiveGrid grid(view, near, far, 0, 0, zu);
+  const double lr = std::log(grid.ratio()), delta = zu * lr;
+  EXPECT_DOUBLE_EQ(grid.uniform_spacing(), delta);
+  const double ku = (zu - near) / delta;
+  for (int k = 0; k + 1 < int(ku); ++k)
+    EXPECT_NEAR(grid.slice_depth(k + 1) - grid.slice_depth(k), delta, 1e-12 * zu);
+  EXPECT_NEAR(grid.slice_depth(ku), zu, 1e-12 * zu);
+  EXPECT_NEAR(grid.depth_derivative(ku - 1e-9), grid.depth_derivative(ku + 1e-9), 1e-7 * delta);
+  EXPECT_NEAR(grid.slice_depth(ku + 3.0) / grid.slice_depth(ku + 2.0), grid.ratio(), 1e-12);
+  // Slices: the zone's (z_u − near)/δ plus the geometric ln(far/z_u)/ln ρ.
+  EXPECT_EQ(grid.slices(), int(std::ceil(ku + std::log(far / zu) / lr - 1e-9)) + 1);
+  EXPECT_GE(grid.slice_depth(grid.slices() - 1), far * (1 - 1e-12));
+  for (double k : {0.0, 0.5 * ku, ku, ku + 7.25, double(grid.slices() - 1)}) {
+    EXPECT_NEAR(grid.slice_of_depth(grid.slice_depth(k)), k, 1e-9);
+    // ∂vertex/∂k against a central difference.
+    const double e = 1e-5;
+    const glm::dvec3 fd = (grid.vertex(10, 20, k + e) - grid.vertex(10, 20, k - e)) / (2 * e);
+    const glm::dvec3 jk = grid.jacobian(10, 20, k)[2];
+    if (std::abs(k - ku) > 2 * e) {
+      EXPECT_NEAR(glm::length(fd - jk), 0.0, 1e-6 * glm::length(jk));
+    }
+  }
+  // Without a zone (z_u <= near) the grid is the geometric one.
+  const PerspectiveGrid plain(view, near, far), none(view, near, far, 0, 0, near / 2);
+  EXPECT_EQ(plain.slices(), none.slices());
+  EXPECT_DOUBLE_EQ(plain.slice_depth(17.5), none.slice_depth(17.5));
+}
+
+}  // namespace
+}  // namespace sphstream::runtime
