@@ -23,7 +23,10 @@ const Scene& plummer_scene(std::uint64_t n, int width) {
     slot->camera.width = slot->camera.height = width;
     slot->view = std::make_unique<runtime::ViewTransform>(slot->camera);
     slot->particles = runtime::make_view_particles(batch, *slot->view, {}, "plummer");
-    slot->depth = runtime::fit_depth_range(slot->particles);
+    // As the program fits it: the camera sits inside the 50a-truncated sphere, so the grid's
+    // evenly spaced zone near the eye applies (perspective_grid.h).
+    const double kappa = 2.0 * slot->view->tan_half_fov_y() / width;
+    slot->depth = runtime::fit_depth_range(slot->particles, 1e-6, kappa);
   }
   return *slot;
 }

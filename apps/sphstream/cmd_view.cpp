@@ -19,13 +19,16 @@
 #include <GLFW/glfw3.h>
 
 #include <atomic>
+#include <cctype>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -34,6 +37,7 @@
 #include "apps/sphstream/frame.h"
 #include "apps/sphstream/frame_source.h"
 #include "apps/sphstream/render_options.h"
+#include "formats/input_error.h"
 #include "runtime/core/image.h"
 
 namespace sphstream::app {
@@ -42,7 +46,7 @@ namespace {
 struct ViewCommand {
   RenderOptions look;
   std::vector<double> eye, look_at;
-  std::string cache, resident = "64M", grab;
+  std::string cache, resident = "64M", grab, script;
   int frames = 0;  // > 0: quit after this many exact frames (scripts, tests)
 };
 
@@ -288,9 +292,30 @@ struct Input {
   std::string message;
 };
 
-void on_key(GLFWwindow* w, int key, int, int action, int) {
-  if (action == GLFW_RELEASE) return;
-  auto& in = *static_cast<Input*>(glfwGetWindowUserPointer(w));
+void moved(Input& in) {
+  in.changed = true;
+  in.last_motion = Clock::now();
+}
+
+// Drags, as fractions of the window: what mouse buttons (and --script) do to the camera.
+void orbit(Input& in, double dx, double dy) {
+  in.camera.yaw -= 3.0 * dx;
+  in.camera.pitch = std::clamp(in.camera.pitch + 3.0 * dy, -1.55, 1.55);
+  moved(in);
+}
+void dolly(Input& in, double dy) {
+  in.camera.distance *= std::exp(2.0 * dy);
+  moved(in);
+}
+void pan(Input& in, double dx, double dy) {
+  OrbitCamera& c = in.camera;
+  const glm::dvec3 up = glm::cross(c.right(), c.forward());
+  c.target += c.distance * (-dx * c.right() + dy * up);
+  moved(in);
+}
+
+// A key press (GLFW key code); Esc asks `w` to close.
+void press_key(Input& in, int key, GLFWwindow* w) {
   OrbitCamera& c = in.camera;
   const double step = 0.05 * c.distance;
   auto move = [&](const glm::dvec3& d) { c.target += d; };
@@ -351,8 +376,12 @@ void on_key(GLFWwindow* w, int key, int, int action, int) {
     default:
       return;
   }
-  in.changed = true;
-  in.last_motion = Clock::now();
+  moved(in);
+}
+
+void on_key(GLFWwindow* w, int key, int, int action, int) {
+  if (action == GLFW_RELEASE) return;
+  press_key(*static_cast<Input*>(glfwGetWindowUserPointer(w)), key, w);
 }
 
 void on_button(GLFWwindow* w, int button, int action, int mods) {
@@ -372,25 +401,61 @@ void on_cursor(GLFWwindow* w, double x, double y) {
   const double dx = (x - in.last_x) / std::max(width, 1),
                dy = (y - in.last_y) / std::max(height, 1);
   in.last_x = x, in.last_y = y;
-  OrbitCamera& c = in.camera;
-  if (in.button == GLFW_MOUSE_BUTTON_LEFT) {
-    c.yaw -= 3.0 * dx;
-    c.pitch = std::clamp(c.pitch + 3.0 * dy, -1.55, 1.55);
-  } else if (in.button == GLFW_MOUSE_BUTTON_RIGHT) {
-    c.distance *= std::exp(2.0 * dy);
-  } else {
-    const glm::dvec3 up = glm::cross(c.right(), c.forward());
-    c.target += c.distance * (-dx * c.right() + dy * up);
-  }
-  in.changed = true;
-  in.last_motion = Clock::now();
+  if (in.button == GLFW_MOUSE_BUTTON_LEFT)
+    orbit(in, dx, dy);
+  else if (in.button == GLFW_MOUSE_BUTTON_RIGHT)
+    dolly(in, dy);
+  else
+    pan(in, dx, dy);
 }
 
 void on_scroll(GLFWwindow* w, double, double dy) {
   auto& in = *static_cast<Input*>(glfwGetWindowUserPointer(w));
-  in.camera.distance *= std::exp(-0.1 * dy);
-  in.changed = true;
-  in.last_motion = Clock::now();
+  dolly(in, -0.05 * dy);
+}
+
+// --script: one step per line, run in order as if typed or dragged:
+//   orbit DX DY | dolly DY | pan DX DY   (drags, fractions of the window)
+//   key C                                (a key: one of 1234wasdqerl+-)
+//   wait                                 (until the exact frame of the current camera is shown)
+//   grab FILE.npy                        (what the window shows, as --grab)
+// The window closes after the last step.
+struct ScriptStep {
+  std::string verb, arg;
+  double a = 0, b = 0;
+};
+
+std::vector<ScriptStep> load_script(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw formats::InputError(path, "", -1, "cannot open");
+  std::vector<ScriptStep> steps;
+  std::string line;
+  for (int n = 0; std::getline(in, line); ++n) {
+    std::istringstream ls(line);
+    ScriptStep s;
+    if (!(ls >> s.verb) || s.verb[0] == '#') continue;
+    bool ok = true;
+    if (s.verb == "orbit" || s.verb == "pan")
+      ok = bool(ls >> s.a >> s.b);
+    else if (s.verb == "dolly")
+      ok = bool(ls >> s.a);
+    else if (s.verb == "key" || s.verb == "grab")
+      ok = bool(ls >> s.arg);
+    else if (s.verb != "wait")
+      ok = false;
+    if (!ok) throw formats::InputError(path, "line", n + 1, "cannot read `" + line + "`");
+    steps.push_back(s);
+  }
+  return steps;
+}
+
+int glfw_key(const std::string& k) {
+  const char c = k.size() == 1 ? char(std::toupper(static_cast<unsigned char>(k[0]))) : 0;
+  if (c >= '1' && c <= '4') return GLFW_KEY_1 + (c - '1');
+  if (c >= 'A' && c <= 'Z') return GLFW_KEY_A + (c - 'A');
+  if (c == '+') return GLFW_KEY_EQUAL;
+  if (c == '-') return GLFW_KEY_MINUS;
+  throw std::invalid_argument("view --script: unknown key `" + k + "`");
 }
 
 void run_view(ViewCommand& c) {
@@ -454,9 +519,36 @@ void run_view(ViewCommand& c) {
     };
     request(false);  // the first frame is exact: nothing moved yet
     in.changed = false;
+    const std::vector<ScriptStep> script =
+        c.script.empty() ? std::vector<ScriptStep>{} : load_script(c.script);
+    std::size_t step = 0;
+    std::uint64_t shown_exact = 0;  // id of the last exact frame shown
+    runtime::Image last_grab;
+    bool waiting = false;
     while (!glfwWindowShouldClose(window)) {
       glfwWaitEventsTimeout(0.05);
       if (auto e = worker.error()) std::rethrow_exception(e);
+      // Script steps up to the next `wait`, which holds until the current camera's exact frame.
+      if (!script.empty()) {
+        if (waiting && !in.changed && shown_exact == exact_posted && exact_posted == next_id - 1)
+          waiting = false;
+        while (!waiting && step < script.size()) {
+          const ScriptStep& st = script[step++];
+          if (st.verb == "orbit")
+            orbit(in, st.a, st.b);
+          else if (st.verb == "dolly")
+            dolly(in, st.a);
+          else if (st.verb == "pan")
+            pan(in, st.a, st.b);
+          else if (st.verb == "key")
+            press_key(in, glfw_key(st.arg), window);
+          else if (st.verb == "grab")
+            runtime::write_npy(st.arg, last_grab);
+          else
+            waiting = true;
+        }
+        if (!waiting && step == script.size()) break;
+      }
       const bool resting = seconds_since(in.last_motion) > 0.3;
       if (in.changed) {
         request(!resting);
@@ -472,7 +564,9 @@ void run_view(ViewCommand& c) {
         blit.draw(fw, fh);
         if (!s->preview && s->id == exact_posted) {
           ++exact_frames;
-          if (!c.grab.empty()) runtime::write_npy(c.grab, grab_window(fw, fh));
+          shown_exact = s->id;
+          last_grab = grab_window(fw, fh);
+          if (!c.grab.empty()) runtime::write_npy(c.grab, last_grab);
         }
         glfwSwapBuffers(window);
         glfwSetWindowTitle(
@@ -524,6 +618,9 @@ void add_view_command(CLI::App& app) {
   cmd->add_option("--frames", c->frames,
                   "Quit after this many full-resolution frames (0: when the window closes)")
       ->capture_default_str();
+  cmd->add_option("--script", c->script,
+                  "Drive the window from a file: lines `orbit DX DY`, `dolly DY`, `pan DX DY`, "
+                  "`key C`, `wait`, `grab FILE.npy`; it closes after the last");
   cmd->add_option("--grab", c->grab,
                   "Write what the window shows after each full-resolution frame as (H,W,3) "
                   "0-255 .npy");

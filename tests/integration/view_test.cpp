@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 
 #include "integration/cli_fixture.h"
 #include "runtime/core/image.h"
@@ -46,6 +47,45 @@ TEST(View, WindowShowsWhatRenderWrites) {
   }
   EXPECT_LE(worst, 1);
   EXPECT_LT(double(off) / want.size(), 0.01);
+}
+
+// --script drives the window as a user would (drags and keys through the same handlers): a full
+// orbit turn (yaw 3·dx = 2π) comes back to the first image, moving shows previews from the
+// store's resident nodes first, and key 2 switches to dvr, shown as `render --mode dvr` writes it.
+TEST(View, ScriptedOrbitAndModeSwitch) {
+  if (std::system("command -v xvfb-run > /dev/null 2>&1"))
+    GTEST_SKIP() << "xvfb-run is not installed (apt-get install xvfb)";
+  if (run_sphstream("view --help").out.find("no GLFW") != std::string::npos)
+    GTEST_SKIP() << "built without GLFW";
+  TempDir dir;
+  const std::string snap = dir.file("p.hdf5"), store = dir.file("p.store");
+  ASSERT_EQ(run_sphstream("generate plummer --n 5000 --truncate 5 -o '" + snap + "'").exit_code, 0);
+  ASSERT_EQ(run_sphstream("preprocess '" + snap + "' -o '" + store + "'").exit_code, 0);
+  std::ofstream(dir.file("script"))
+      << "wait\ngrab " << dir.file("s0.npy") << "\norbit 2.0943951023931953 0\nwait\ngrab "
+      << dir.file("s1.npy") << "\nkey 2\nwait\ngrab " << dir.file("s2.npy") << "\n";
+  const std::string look = " --width 80 --height 64 --eye 0,1,11 --look-at 0,0,0 --fov 50 --log ";
+  const std::string cmd = "xvfb-run -a -s '-screen 0 640x480x24' " SPHSTREAM_BINARY " view '" +
+                          store + "'" + look + "--script '" + dir.file("script") + "' > '" +
+                          dir.file("log") + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  ASSERT_EQ(run_sphstream("render '" + store + "'" + look + "--mode dvr --raw '" +
+                          dir.file("r.npy") + "'")
+                .exit_code,
+            0);
+  auto worst_level = [](const runtime::Image& a, const std::vector<unsigned char>& b) {
+    int worst = 0;
+    for (std::size_t i = 0; i < b.size(); ++i)
+      worst = std::max(worst, std::abs(int(std::lround(a.pixels[i])) - int(b[i])));
+    return worst;
+  };
+  const runtime::Image s0 = runtime::read_npy(dir.file("s0.npy"));
+  const runtime::Image s1 = runtime::read_npy(dir.file("s1.npy"));
+  std::vector<unsigned char> s0_bytes(s0.pixels.begin(), s0.pixels.end());
+  EXPECT_LE(worst_level(s1, s0_bytes), 1);  // the orbit's rounding, as above
+  EXPECT_LE(worst_level(runtime::read_npy(dir.file("s2.npy")),
+                        runtime::to_rgb8(runtime::read_npy(dir.file("r.npy")))),
+            1);
 }
 
 }  // namespace
