@@ -289,6 +289,7 @@ struct Input {
   double last_x = 0, last_y = 0;
   Clock::time_point last_motion = Clock::now();
   bool screenshot = false;
+  bool auto_resample = true;  // no --resample-max-radius: the 3D LOD follows the mode
   std::string message;
 };
 
@@ -371,6 +372,11 @@ void press_key(Input& in, int key, GLFWwindow* w) {
         return;
       }
       in.settings.mode = m;
+      if (in.auto_resample)  // as resolve_look chooses it per mode
+        in.settings.resample_max_radius_cells =
+            m == runtime::RenderMode::Iso || m == runtime::RenderMode::Mixed
+                ? runtime::kIsoResampleMaxRadius
+                : runtime::RenderSettings{}.resample_max_radius_cells;
       break;
     }
     default:
@@ -477,6 +483,7 @@ void run_view(ViewCommand& c) {
   Input in;
   in.settings = o.settings;
   in.quality = o.quality;
+  in.auto_resample = std::isnan(o.resample_max_radius);
   const glm::dvec3 centre = c.look_at.empty() ? 0.5 * (lo + hi) : to_vec3(c.look_at);
   const double fit = 0.5 * glm::length(hi - lo) / std::sin(0.5 * o.fov * M_PI / 180.0);
   const glm::dvec3 eye = c.eye.empty() ? centre + glm::dvec3(0, 0, fit) : to_vec3(c.eye);

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <fstream>
 #include <stdexcept>
 
@@ -91,10 +92,10 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
                 "Column mode: particles wider than this many pixels are splatted into a coarser "
                 "image level and upsampled (0 = off)")
       ->capture_default_str();
-  c->add_option("--resample-max-radius", o.settings.resample_max_radius_cells,
+  c->add_option("--resample-max-radius", o.resample_max_radius,
                 "dvr/iso/mixed: particles wider than this many grid cells are resampled into a "
-                "coarser level of the perspective grid and interpolated (0 = off, exact)")
-      ->capture_default_str();
+                "coarser level of the perspective grid and interpolated (0 = off, exact; default "
+                "8 for dvr, 16 for iso and mixed)");
   c->add_option("--min-transmittance", o.settings.min_transmittance,
                 "Early ray termination threshold")
       ->capture_default_str();
@@ -119,6 +120,11 @@ void resolve_look(RenderOptions& o) {
   if ((s.mode == runtime::RenderMode::Iso || s.mode == runtime::RenderMode::Mixed) &&
       s.iso_values.empty())
     throw std::invalid_argument("--mode " + o.mode + " needs --iso V1[,V2...]");
+  s.resample_max_radius_cells =
+      !std::isnan(o.resample_max_radius) ? o.resample_max_radius
+      : s.mode == runtime::RenderMode::Iso || s.mode == runtime::RenderMode::Mixed
+          ? runtime::kIsoResampleMaxRadius
+          : runtime::RenderSettings{}.resample_max_radius_cells;
   if (o.backend != "gl" && o.backend != "reference")
     throw std::invalid_argument("--backend must be gl or reference");
   if (o.z_near > 0.0 && o.z_far > 0.0 && !(o.z_far > o.z_near))

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -27,6 +28,7 @@ struct RenderOptions {
   std::string memory;  // LOD store input: budget for a frame's particles ("" = half the RAM)
   bool normalize = false, log_scale = false, skip_bad_nodes = false;
   std::string periodic = "auto";
+  double resample_max_radius = std::numeric_limits<double>::quiet_NaN();  // NaN: per mode
   runtime::RenderSettings settings;
 };
 

@@ -16,6 +16,11 @@ enum class RenderMode { Column, Dvr, Iso, Mixed };
 RenderMode parse_mode(const std::string& name);  // column | dvr | iso | mixed
 const char* mode_name(RenderMode m);
 
+// Measured on a 1e5 Plummer sphere, 256², camera inside (bench scene), iso 0.02,0.2: against
+// the exact reference, 8 cells 6.2e-2 rel. L2 in 16.3 s, 16 cells 1.0e-2 in 19.9 s, 32 cells
+// 1.3e-6 in 28.0 s (reference 31.5 s).
+inline constexpr double kIsoResampleMaxRadius = 16.0;
+
 struct RenderSettings {
   RenderMode mode = RenderMode::Column;
   KernelType kernel = KernelType::CubicSplineM4;
@@ -37,6 +42,8 @@ struct RenderSettings {
   // lateral grid cells (at the far side of its support) is resampled into a coarser lattice of
   // the slab's vertices (every 2^L-th column, row and slice, L >= 1 chosen per particle) and
   // interpolated trilinearly into the slab; 0 disables it. The CPU reference is always exact.
+  // 8 suits dvr; iso-surfaces move with the coarse levels' error, so the program uses
+  // kIsoResampleMaxRadius for iso and mixed unless told otherwise.
   double resample_max_radius_cells = 8.0;
 
   // Transfer function (dvr, mixed; iso colours): a colormap name or a JSON file, with the field
