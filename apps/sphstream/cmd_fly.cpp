@@ -3,6 +3,8 @@
 // served by the pager: nodes stay cached from frame to frame, the next frame's cut is loaded
 // while the current one renders, and with --stand-ins a frame never waits (missing nodes are
 // drawn as their resident ancestors, as an interactive viewer would).
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -115,6 +117,7 @@ void run_fly(FlyCommand& c) {
   if (!c.raw.empty()) make_parent(frame_name(c.raw, 0));
 
   const auto renderer = make_renderer(o);
+  const bool tty = ::isatty(::fileno(stderr));  // a progress line only on a terminal
   nlohmann::json frames = nlohmann::json::array();
   std::vector<double> frame_seconds, read_seconds;
   int coarsened = 0;
@@ -134,9 +137,9 @@ void run_fly(FlyCommand& c) {
     frame_seconds.push_back(seconds_since(t0));
     read_seconds.push_back(particles.seconds);
     frames.push_back(std::move(fs));
-    std::fprintf(stderr, "\rfly: frame %d/%zu", k + 1, times.size());
+    if (tty) std::fprintf(stderr, "\rfly: frame %d/%zu", k + 1, times.size());
   }
-  std::fprintf(stderr, "\n");
+  if (tty) std::fprintf(stderr, "\n");
   source.wait_idle();
   if (!c.video.empty()) encode_video(c);
 
