@@ -14,11 +14,17 @@
 namespace sphstream::test {
 namespace {
 
-TEST(View, WindowShowsWhatRenderWrites) {
+// Why `view` cannot be tested here, or "" when it can.
+std::string cannot_open_windows() {
   if (std::system("command -v xvfb-run > /dev/null 2>&1"))
-    GTEST_SKIP() << "xvfb-run is not installed (apt-get install xvfb)";
+    return "xvfb-run is not installed (apt-get install xvfb)";
   if (run_sphstream("view --help").out.find("no GLFW") != std::string::npos)
-    GTEST_SKIP() << "built without GLFW";
+    return "built without GLFW";
+  return "";
+}
+
+TEST(View, WindowShowsWhatRenderWrites) {
+  if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
   TempDir dir;
   const std::string snap = dir.file("p.hdf5");
   ASSERT_EQ(run_sphstream("generate plummer --n 5000 --truncate 5 -o '" + snap + "'").exit_code, 0);
@@ -53,10 +59,7 @@ TEST(View, WindowShowsWhatRenderWrites) {
 // orbit turn (yaw 3·dx = 2π) comes back to the first image, moving shows previews from the
 // store's resident nodes first, and key 2 switches to dvr, shown as `render --mode dvr` writes it.
 TEST(View, ScriptedOrbitAndModeSwitch) {
-  if (std::system("command -v xvfb-run > /dev/null 2>&1"))
-    GTEST_SKIP() << "xvfb-run is not installed (apt-get install xvfb)";
-  if (run_sphstream("view --help").out.find("no GLFW") != std::string::npos)
-    GTEST_SKIP() << "built without GLFW";
+  if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
   TempDir dir;
   const std::string snap = dir.file("p.hdf5"), store = dir.file("p.store");
   ASSERT_EQ(run_sphstream("generate plummer --n 5000 --truncate 5 -o '" + snap + "'").exit_code, 0);
