@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "apps/sphstream/render_options.h"
+#include "formats/input_error.h"
 #include "runtime/core/lod_cut.h"
 
 namespace sphstream::app {
@@ -20,7 +21,13 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
     runtime::PagerOptions po;
     po.columns = {"position", "SmoothingLength", "Masses"};
     if (store_->column_index("Density") >= 0) po.columns.push_back("Density");
-    if (!is_density(o.field)) po.columns.push_back(o.field);
+    if (!is_density(o.field)) {
+      if (store_->column_index(o.field) < 0)
+        throw formats::InputError(inputs[0], o.field, -1,
+                                  "not in this store (`preprocess --fields " + o.field +
+                                      "` keeps it)");
+      po.columns.push_back(o.field);
+    }
     po.cache_bytes = o.cache_bytes;
     po.resident_bytes = o.resident_bytes;
     po.skip_bad = o.skip_bad;

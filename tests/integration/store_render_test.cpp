@@ -120,6 +120,15 @@ TEST_F(StoreRender, CorruptPayloadIsRefusedOrSkipped) {
   EXPECT_TRUE(fs::exists(out));
 }
 
+TEST_F(StoreRender, FieldNotKeptIsNamedWithTheFix) {
+  const auto r = run_sphstream("render '" + dir_->file("q.store") + "'" + kCamera +
+                               "--field InternalEnergy --raw '" + dir_->file("f.npy") + "'");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("InternalEnergy: not in this store (`preprocess --fields InternalEnergy`"),
+            std::string::npos)
+      << r.err;
+}
+
 // --memory: a cut that needs more than the budget is rendered at the finest quality that fits
 // (fit_lod_quality: bisection to 1% in λ), says so on stderr and in the stats, and conserves
 // the mass in view like any cut.
