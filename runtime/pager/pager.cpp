@@ -57,38 +57,26 @@ NodeBatch Pager::resident(std::uint32_t node) {
 }
 
 void Pager::start_load(std::uint32_t node) {
-  in_flight_.emplace(node, Load{});
+  in_flight_.insert(node);
   loads_.run([this, node] {
+    NodeBatch batch;
     try {
-      auto batch =
+      batch =
           std::make_shared<const formats::ParticleBatch>(store_.read_node(node, options_.columns));
-      finish_load(node, std::move(batch), nullptr);
-    } catch (...) {
-      finish_load(node, nullptr, std::current_exception());
+    } catch (...) {  // left for acquire() to read again and report
     }
+    finish_load(node, std::move(batch));
   });
 }
 
-void Pager::finish_load(std::uint32_t node, NodeBatch batch, std::exception_ptr error) {
-  {
-    std::lock_guard lock(mutex_);
-    auto it = in_flight_.find(node);
-    Load& l = it->second;
-    if (batch) {
-      ++stats_.nodes_read;
-      stats_.bytes_decoded += batch_bytes(*batch);
-      stats_.evictions += cache_.insert(node, batch);
-    }
-    if (l.waiters == 0) {
-      // A prefetch: the cache has it now (a failed one is retried, and reported, on acquire).
-      in_flight_.erase(it);
-    } else {
-      l.done = true;
-      l.batch = std::move(batch);
-      l.error = error;
-    }
-  }
-  loaded_.notify_all();
+void Pager::finish_load(std::uint32_t node, NodeBatch batch) {
+  // The cache has it now; a failed load is retried, and reported, by acquire().
+  std::lock_guard lock(mutex_);
+  in_flight_.erase(node);
+  if (!batch) return;
+  ++stats_.nodes_read;
+  stats_.bytes_decoded += batch_bytes(*batch);
+  stats_.evictions += cache_.insert(node, std::move(batch));
 }
 
 void Pager::request(std::span<const std::uint32_t> nodes) {
@@ -104,35 +92,59 @@ FrameNodes Pager::acquire(std::span<const std::uint32_t> cut) {
   f.nodes.assign(cut.begin(), cut.end());
   f.batches.resize(cut.size());
   const auto t0 = std::chrono::steady_clock::now();
-  std::unique_lock lock(mutex_);
-  std::vector<std::size_t> waiting;
-  for (std::size_t k = 0; k < cut.size(); ++k) {
-    if ((f.batches[k] = resident(cut[k]))) {
-      ++f.hits;
-      continue;
-    }
-    if (!in_flight_.count(cut[k])) start_load(cut[k]);
-    ++in_flight_.at(cut[k]).waiters;
-    waiting.push_back(k);
-  }
-  std::string first_error;
-  for (std::size_t k : waiting) {
-    const std::uint32_t node = cut[k];
-    loaded_.wait(lock, [&] { return in_flight_.at(node).done; });
-    auto it = in_flight_.find(node);
-    Load& l = it->second;
-    f.batches[k] = l.batch;
-    ++f.loaded;
-    if (l.error) {
-      try {
-        std::rethrow_exception(l.error);
-      } catch (const formats::InputError& e) {
-        if (first_error.empty()) first_error = e.what();
-        f.skipped.push_back(node);
+  std::vector<std::size_t> missing;
+  bool prefetched = false;
+  {
+    std::lock_guard lock(mutex_);
+    for (std::size_t k = 0; k < cut.size(); ++k) {
+      if ((f.batches[k] = resident(cut[k]))) {
+        ++f.hits;
+        continue;
       }
+      prefetched |= in_flight_.count(cut[k]) != 0;
+      missing.push_back(k);
     }
-    // The last waiter lets go; a later frame finds the node in the cache (or reloads it).
-    if (--l.waiters == 0) in_flight_.erase(it);
+  }
+  // Prefetches of these nodes land in the cache: wait for them (the waiting thread runs queued
+  // loads itself, so this also completes where TBB has no worker threads), lock released.
+  if (prefetched) {
+    loads_.wait();
+    std::lock_guard lock(mutex_);
+    std::erase_if(missing, [&](std::size_t k) {
+      f.batches[k] = resident(cut[k]);
+      f.loaded += f.batches[k] != nullptr;
+      return f.batches[k] != nullptr;
+    });
+  }
+  // The rest (never requested, evicted, or failed as a prefetch) is read here, in parallel.
+  std::vector<std::exception_ptr> errors(missing.size());
+  tbb::parallel_for(std::size_t{0}, missing.size(), [&](std::size_t m) {
+    try {
+      f.batches[missing[m]] = std::make_shared<const formats::ParticleBatch>(
+          store_.read_node(cut[missing[m]], options_.columns));
+    } catch (...) {
+      errors[m] = std::current_exception();
+    }
+  });
+  std::string first_error;
+  {
+    std::lock_guard lock(mutex_);
+    for (std::size_t m = 0; m < missing.size(); ++m) {
+      const std::size_t k = missing[m];
+      ++f.loaded;
+      if (errors[m]) {
+        try {
+          std::rethrow_exception(errors[m]);
+        } catch (const formats::InputError& e) {
+          if (first_error.empty()) first_error = e.what();
+          f.skipped.push_back(cut[k]);
+        }
+        continue;
+      }
+      ++stats_.nodes_read;
+      stats_.bytes_decoded += batch_bytes(*f.batches[k]);
+      stats_.evictions += cache_.insert(cut[k], f.batches[k]);
+    }
   }
   f.wait_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!first_error.empty() && !options_.skip_bad) throw formats::InputError(first_error);

@@ -4,8 +4,9 @@
 // requested while the current one renders.
 //
 // Two ways to serve a frame:
-// - acquire(): exact. Missing nodes are loaded (in parallel) and waited for; the result is the
-//   cut itself, so a frame equals `render` of the same camera.
+// - acquire(): exact. Prefetched nodes are waited for and the other missing ones read on the
+//   spot (in parallel); the result is the cut itself, so a frame equals `render` of the same
+//   camera.
 // - acquire_resident(): never waits. A missing node is stood in for by its nearest resident
 //   ancestor, which represents its whole subtree with the same mass, centre of mass and volume
 //   (DESIGN.md, Level of detail); cut nodes under a stand-in are dropped so nothing is counted
@@ -13,13 +14,12 @@
 //   are loaded when the pager opens and never evicted, so a stand-in always exists.
 #pragma once
 
-#include <condition_variable>
 #include <cstdint>
-#include <exception>
 #include <mutex>
 #include <span>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include <oneapi/tbb/task_group.h>
@@ -71,26 +71,17 @@ class Pager {
   PagerStats stats() const;
 
  private:
-  // A node being read. Prefetches (no waiter) leave in_flight_ when they finish; with waiters
-  // the entry carries the result until the last waiter has taken it.
-  struct Load {
-    int waiters = 0;
-    bool done = false;
-    NodeBatch batch;
-    std::exception_ptr error;
-  };
   // The node's batch if cached or pinned (mutex_ held).
   NodeBatch resident(std::uint32_t node);
   void start_load(std::uint32_t node);  // mutex_ held; node neither resident nor in flight
-  void finish_load(std::uint32_t node, NodeBatch batch, std::exception_ptr error);
+  void finish_load(std::uint32_t node, NodeBatch batch);  // null batch: the read failed
 
   const formats::StoreReader& store_;
   PagerOptions options_;
   mutable std::mutex mutex_;
-  std::condition_variable loaded_;
   NodeCache cache_;
   std::unordered_map<std::uint32_t, NodeBatch> pinned_;
-  std::unordered_map<std::uint32_t, Load> in_flight_;
+  std::unordered_set<std::uint32_t> in_flight_;  // requested loads not finished yet
   PagerStats stats_;
   tbb::task_group loads_;
 };

@@ -7,6 +7,8 @@
 #include <numeric>
 #include <unordered_set>
 
+#include <oneapi/tbb/global_control.h>
+
 #include "preprocess/particles_fixture.h"
 #include "preprocess/store_build_fixture.h"
 #include "runtime/core/lod_cut.h"
@@ -145,6 +147,19 @@ TEST_F(PagerTest, StandInsCoverTheCutOnceAndGiveWayToIt) {
   EXPECT_EQ(warm.stand_ins, 0u);
   EXPECT_EQ(warm.missing, 0u);
   EXPECT_EQ(warm.nodes, c);
+}
+
+// One thread in all (a 1-CPU container, or `--threads 1`): TBB has no worker to run prefetches,
+// so acquire() must complete them itself rather than wait for a worker that never comes.
+TEST_F(PagerTest, ExactFramesCompleteWithoutWorkerThreads) {
+  const tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+  const std::vector<std::uint32_t> c = cut(0.5);
+  Pager pager(*store_, {});
+  pager.request(c);
+  const FrameNodes f = pager.acquire(c);
+  ASSERT_EQ(f.nodes, c);
+  EXPECT_EQ(f.hits + f.loaded, c.size());
+  for (const auto& b : f.batches) EXPECT_GT(b->size(), 0u);
 }
 
 TEST(NodeCache, EvictsLeastRecentlyUsedFirst) {
