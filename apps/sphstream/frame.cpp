@@ -9,8 +9,9 @@ FrameOutput render_frame(runtime::Renderer& renderer, const runtime::ViewTransfo
   const auto t0 = Clock::now();
   std::vector<const formats::ParticleBatch*> parts;
   for (const auto& b : source.batches) parts.push_back(b.get());
-  const runtime::ViewParticles particles = runtime::make_view_particles(
-      parts, view, o.settings.field, source_name, runtime::clip_box(source.box, view));
+  const runtime::ViewParticles particles =
+      runtime::make_view_particles(parts, view, o.settings.field, source_name,
+                                   runtime::clip_box(source.box, view), source.shifts);
   const double kappa = 2.0 * view.tan_half_fov_y() / view.camera().height;
   runtime::DepthRange depth = runtime::fit_depth_range(particles, 1e-6, kappa);
   if (o.z_near > 0.0) depth.z_near = o.z_near, depth.z_uniform = 0.0;  // the user's near
@@ -33,6 +34,8 @@ nlohmann::json frame_stats(const FrameOutput& f, const SourceFrame& source,
   stats["stage_seconds"]["read"] = source.seconds;
   stats["stage_seconds"]["view_transform"] = f.view_seconds;
   stats["particles_read"] = source.particles;
+  if (source.box_copies > 0)
+    stats["periodic"] = {{"tiled", true}, {"box_copies", source.box_copies}};
   if (source.box.enabled())
     stats["periodic"] = {{"box_size", source.box.size},
                          {"box_lo", {source.box.lo.x, source.box.lo.y, source.box.lo.z}},

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <stdexcept>
+#include <unordered_map>
 
 #include "apps/sphstream/render_options.h"
 #include "formats/input_error.h"
@@ -23,9 +25,9 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
     if (store_->column_index("Density") >= 0) po.columns.push_back("Density");
     if (!is_density(o.field)) {
       if (store_->column_index(o.field) < 0)
-        throw formats::InputError(inputs[0], o.field, -1,
-                                  "not in this store (`preprocess --fields " + o.field +
-                                      "` keeps it)");
+        throw formats::InputError(
+            inputs[0], o.field, -1,
+            "not in this store (`preprocess --fields " + o.field + "` keeps it)");
       po.columns.push_back(o.field);
     }
     po.cache_bytes = o.cache_bytes;
@@ -42,6 +44,8 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
       box_ = runtime::locate_periodic_box(hd.box_size,
                                           glm::dvec3(hd.data_lo[0], hd.data_lo[1], hd.data_lo[2]),
                                           glm::dvec3(hd.data_hi[0], hd.data_hi[1], hd.data_hi[2]));
+    reach_ = store_->nodes().empty() ? 0.0 : 2.0 * store_->nodes()[0].scale;
+    check_tiling();
     return;
   }
   formats::ReadOptions read_options;
@@ -58,10 +62,21 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
     }
     box_ = runtime::locate_periodic_box(info_.box_size, lo, hi);
     const formats::ParticleBatch* one = &b;
-    if (box_.enabled())
+    if (box_.enabled() && !o.tile)
       snapshot_images_ =
           std::make_shared<const formats::ParticleBatch>(runtime::periodic_images({&one, 1}, box_));
   }
+  for (double h : b.h) reach_ = std::max(reach_, 2.0 * h);
+  check_tiling();
+}
+
+void FrameSource::check_tiling() const {
+  if (options_.tile && !box_.enabled())
+    throw std::invalid_argument(info_.files.empty() ? "--periodic tile: no periodic box"
+                                                    : info_.files.front() +
+                                                          ": --periodic tile: the input has no "
+                                                          "periodic box (BoxSize) holding its "
+                                                          "particles");
 }
 
 FrameSource::~FrameSource() = default;
@@ -104,7 +119,76 @@ std::vector<std::uint32_t> FrameSource::cut(const runtime::ViewTransform& view, 
   return nodes;
 }
 
+runtime::FrameNodes FrameSource::serve(const std::vector<std::uint32_t>& nodes, bool exact) {
+  runtime::FrameNodes got = exact ? pager_->acquire(nodes) : pager_->acquire_resident(nodes);
+  for (std::uint32_t n : got.skipped)
+    std::fprintf(stderr,
+                 "sphstream: warning: %s: node %u failed its checksum; rendered without it\n",
+                 info_.files.front().c_str(), n);
+  return got;
+}
+
+// The box's copies in view, each as its own cut (a copy farther away gets coarser nodes): the
+// cut of copy v is the cut for the camera moved by −v, its particles shifted by +v.
+SourceFrame FrameSource::acquire_tiled(const runtime::ViewTransform& view, bool exact) {
+  const auto t0 = Clock::now();
+  SourceFrame f;
+  const double far = options_.tile_far > 0.0 ? options_.tile_far : 2.0 * box_.size;
+  const std::vector<glm::dvec3> copies = runtime::visible_box_copies(box_, view, far, reach_);
+  f.box_copies = copies.size();
+  if (!store_) {
+    f.batches.assign(copies.size(), snapshot_);
+    f.shifts = copies;
+    f.particles = snapshot_->size() * copies.size();
+    f.seconds = seconds_since(t0);
+    return f;
+  }
+  std::vector<runtime::ViewTransform> views;
+  for (const glm::dvec3& v : copies) {
+    runtime::Camera cam = view.camera();
+    cam.eye -= v;
+    cam.look_at -= v;
+    views.emplace_back(cam);
+  }
+  const std::uint64_t max_particles = options_.frame_bytes / kRenderBytesPerParticle;
+  f.quality = runtime::fit_lod_quality(store_->nodes(), views, options_.quality, max_particles);
+  std::vector<std::vector<std::uint32_t>> cuts;
+  std::vector<std::uint32_t> all;
+  std::uint64_t selected = 0;
+  for (const auto& v : views) {
+    runtime::LodCutStats st;
+    cuts.push_back(runtime::lod_cut(store_->nodes(), v, f.quality, &st));
+    selected += st.particles_selected;
+    all.insert(all.end(), cuts.back().begin(), cuts.back().end());
+  }
+  std::sort(all.begin(), all.end());
+  all.erase(std::unique(all.begin(), all.end()), all.end());
+  const runtime::FrameNodes got = serve(all, exact);
+  if (!exact) {
+    // Stand-ins replace nodes: serve every copy what was served (a preview).
+    for (const glm::dvec3& v : copies)
+      for (const auto& b : got.batches) f.batches.push_back(b), f.shifts.push_back(v);
+  } else {
+    std::unordered_map<std::uint32_t, runtime::NodeBatch> by_node;
+    for (std::size_t k = 0; k < got.nodes.size(); ++k) by_node[got.nodes[k]] = got.batches[k];
+    for (std::size_t c = 0; c < copies.size(); ++c)
+      for (std::uint32_t n : cuts[c])
+        f.batches.push_back(by_node.at(n)), f.shifts.push_back(copies[c]);
+  }
+  for (const auto& b : f.batches) f.particles += b->size();
+  f.lod = {{"quality", f.quality},
+           {"quality_asked", options_.quality},
+           {"memory_budget_bytes", options_.frame_bytes},
+           {"box_copies", copies.size()},
+           {"nodes_selected", all.size()},
+           {"particles_selected", selected},
+           {"nodes_skipped", got.skipped}};
+  f.seconds = seconds_since(t0);
+  return f;
+}
+
 SourceFrame FrameSource::acquire(const runtime::ViewTransform& view, bool exact) {
+  if (options_.tile) return acquire_tiled(view, exact);
   const auto t0 = Clock::now();
   SourceFrame f;
   f.box = box_;
@@ -119,11 +203,7 @@ SourceFrame FrameSource::acquire(const runtime::ViewTransform& view, bool exact)
     return f;
   }
   const std::vector<std::uint32_t> nodes = cut(view, &f.quality, &f.lod);
-  const runtime::FrameNodes got = exact ? pager_->acquire(nodes) : pager_->acquire_resident(nodes);
-  for (std::uint32_t n : got.skipped)
-    std::fprintf(stderr,
-                 "sphstream: warning: %s: node %u failed its checksum; rendered without it\n",
-                 info_.files.front().c_str(), n);
+  const runtime::FrameNodes got = serve(nodes, exact);
   f.batches = got.batches;
   f.particles = got.particles();
   if (box_.enabled()) {
@@ -147,7 +227,7 @@ SourceFrame FrameSource::acquire(const runtime::ViewTransform& view, bool exact)
 }
 
 void FrameSource::prefetch(const runtime::ViewTransform& view) {
-  if (!store_) return;
+  if (!store_ || options_.tile) return;  // tiling: each frame reads its copies' cuts itself
   double quality;
   const std::vector<std::uint32_t> nodes = cut(view, &quality, nullptr);
   pager_->request(nodes);

@@ -28,7 +28,9 @@ struct SourceOptions {
   std::uint64_t cache_bytes = 0;     // node cache kept between frames (stores)
   std::uint64_t resident_bytes = 0;  // pinned top levels: the stand-ins of acquire_resident
   bool skip_bad = false;
-  bool periodic = true;  // wrap and clip to the input's periodic box when it has one
+  bool periodic = true;   // wrap and clip to the input's periodic box when it has one
+  bool tile = false;      // instead: the box's periodic continuation fills space (needs a box)
+  double tile_far = 0.0;  // tile: copies up to this distance from the eye (0: 2 box sides)
 };
 
 struct SourceFrame {
@@ -39,6 +41,9 @@ struct SourceFrame {
   double seconds = 0.0;      // time to get the particles (cut, reads, decoding, waiting)
   runtime::PeriodicBox box;  // enabled: the batches include the periodic images
   std::uint64_t periodic_images = 0;
+  // Tiling: a world-space shift per batch (the box copy it stands for); empty otherwise.
+  std::vector<glm::dvec3> shifts;
+  std::size_t box_copies = 0;
 };
 
 class FrameSource {
@@ -63,12 +68,16 @@ class FrameSource {
  private:
   std::vector<std::uint32_t> cut(const runtime::ViewTransform& view, double* quality,
                                  nlohmann::json* lod) const;
+  SourceFrame acquire_tiled(const runtime::ViewTransform& view, bool exact);
+  void check_tiling() const;
+  runtime::FrameNodes serve(const std::vector<std::uint32_t>& nodes, bool exact);
 
   SourceOptions options_;
   formats::SnapshotInfo info_;
   runtime::NodeBatch snapshot_;         // snapshot input
   runtime::NodeBatch snapshot_images_;  // its periodic images, made once
   runtime::PeriodicBox box_;
+  double reach_ = 0.0;  // the largest support radius 2h (tiling culls copies grown by it)
   std::unique_ptr<formats::StoreReader> store_;
   std::unique_ptr<runtime::Pager> pager_;
 };

@@ -21,8 +21,10 @@ void add_input_options(CLI::App* c, RenderOptions& o) {
   c->add_option("--periodic", o.periodic,
                 "auto: when the input's BoxSize describes a periodic box holding the particles "
                 "([0,L)^3 or [-L/2,L/2)^3), kernels wrap around its faces and nothing outside "
-                "it is drawn; off: positions as they are")
-      ->check(CLI::IsMember({"auto", "off"}))
+                "it is drawn; tile: the box's periodic copies fill space (a camera inside a "
+                "cosmological volume sees its continuation, up to --far or 2 box sides); off: "
+                "positions as they are")
+      ->check(CLI::IsMember({"auto", "tile", "off"}))
       ->capture_default_str();
   c->add_option("--type", o.particle_type, "GADGET particle type to read")->capture_default_str();
   c->add_option("--quality", o.quality,
@@ -138,7 +140,9 @@ SourceOptions source_options(const RenderOptions& o) {
   so.quality = o.quality;
   so.frame_bytes = frame_memory_budget(o);
   so.skip_bad = o.skip_bad_nodes;
-  so.periodic = o.periodic == "auto";
+  so.periodic = o.periodic != "off";
+  so.tile = o.periodic == "tile";
+  so.tile_far = o.z_far;
   return so;
 }
 

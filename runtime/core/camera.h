@@ -54,4 +54,20 @@ class ViewTransform {
   double tan_half_y_;
 };
 
+// Conservative frustum culling of a box given by its eight view-space corners: true when all of
+// them lie beyond one side plane of the frustum (tan_x, tan_y its half-angle tangents) or behind
+// the camera (z <= 0). A box it keeps may still miss the frustum near its edges.
+inline bool corners_outside_frustum(const glm::dvec3 (&c)[8], double tan_x, double tan_y) {
+  auto all = [&](auto beyond) {
+    for (const auto& p : c)
+      if (!beyond(p)) return false;
+    return true;
+  };
+  return all([](const glm::dvec3& p) { return p.z <= 0.0; }) ||
+         all([&](const glm::dvec3& p) { return p.x > tan_x * p.z; }) ||
+         all([&](const glm::dvec3& p) { return -p.x > tan_x * p.z; }) ||
+         all([&](const glm::dvec3& p) { return p.y > tan_y * p.z; }) ||
+         all([&](const glm::dvec3& p) { return -p.y > tan_y * p.z; });
+}
+
 }  // namespace sphstream::runtime

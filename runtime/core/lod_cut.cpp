@@ -26,19 +26,8 @@ GrownCell grown_cell(const formats::NodeRecord& n, const ViewTransform& view,
   return c;
 }
 
-// Conservative: outside when all eight corners lie beyond one of the frustum's side planes or
-// behind the camera.
 bool outside_frustum(const GrownCell& c, double tx, double ty) {
-  auto all = [&](auto beyond) {
-    for (const auto& p : c.corner)
-      if (!beyond(p)) return false;
-    return true;
-  };
-  return all([](const glm::dvec3& p) { return p.z <= 0.0; }) ||
-         all([&](const glm::dvec3& p) { return p.x > tx * p.z; }) ||
-         all([&](const glm::dvec3& p) { return -p.x > tx * p.z; }) ||
-         all([&](const glm::dvec3& p) { return p.y > ty * p.z; }) ||
-         all([&](const glm::dvec3& p) { return -p.y > ty * p.z; });
+  return corners_outside_frustum(c.corner, tx, ty);
 }
 
 double min_depth(const GrownCell& c) {
@@ -105,13 +94,11 @@ std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes
   return selected;
 }
 
-double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes, const ViewTransform& view,
-                       double lambda, std::uint64_t max_particles, const PeriodicBox& box) {
-  auto count = [&](double l) {
-    LodCutStats st;
-    lod_cut(nodes, view, l, &st, box);
-    return st.particles_selected;
-  };
+namespace {
+
+// The smallest λ' >= lambda with count(λ') <= max_particles (see lod_cut.h).
+template <class Count>
+double fit_quality(double lambda, std::uint64_t max_particles, Count count) {
   if (count(lambda) <= max_particles) return lambda;
   // Bracket [fits_not, fits] by doublings, then bisect log λ to 1%.
   double lo = lambda, hi = lambda;
@@ -126,6 +113,31 @@ double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes, const View
     (count(mid) <= max_particles ? hi : lo) = mid;
   }
   return hi;
+}
+
+}  // namespace
+
+double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes, const ViewTransform& view,
+                       double lambda, std::uint64_t max_particles, const PeriodicBox& box) {
+  return fit_quality(lambda, max_particles, [&](double l) {
+    LodCutStats st;
+    lod_cut(nodes, view, l, &st, box);
+    return st.particles_selected;
+  });
+}
+
+double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes,
+                       std::span<const ViewTransform> views, double lambda,
+                       std::uint64_t max_particles) {
+  return fit_quality(lambda, max_particles, [&](double l) {
+    std::uint64_t n = 0;
+    for (const ViewTransform& v : views) {
+      LodCutStats st;
+      lod_cut(nodes, v, l, &st);
+      n += st.particles_selected;
+    }
+    return n;
+  });
 }
 
 bool is_store_file(const std::string& path) {

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,11 @@ std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes
 // is handed, so this keeps a frame of any store inside a memory budget.
 double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes, const ViewTransform& view,
                        double lambda, std::uint64_t max_particles, const PeriodicBox& box = {});
+// The same for several views at once (the copies of a tiled periodic box): the particles of all
+// their cuts together must fit.
+double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes,
+                       std::span<const ViewTransform> views, double lambda,
+                       std::uint64_t max_particles);
 
 // True when the file at `path` starts with the store magic.
 bool is_store_file(const std::string& path);

@@ -123,4 +123,31 @@ ClipBox clip_box(const PeriodicBox& box, const ViewTransform& view) {
   return c;
 }
 
+std::vector<glm::dvec3> visible_box_copies(const PeriodicBox& box, const ViewTransform& view,
+                                           double far, double reach) {
+  std::vector<glm::dvec3> out;
+  if (!box.enabled()) return out;
+  const double L = box.size;
+  const double ty = view.tan_half_fov_y(), tx = ty * view.aspect();
+  const glm::dvec3 eye = view.camera().eye;
+  const glm::dvec3 cell = glm::floor((eye - box.lo) / L);  // the copy holding the eye
+  const int n = int(std::ceil((far + reach) / L)) + 1;
+  for (int i = -n; i <= n; ++i)
+    for (int j = -n; j <= n; ++j)
+      for (int k = -n; k <= n; ++k) {
+        const glm::dvec3 v = (cell + glm::dvec3(i, j, k)) * L;
+        const glm::dvec3 lo = box.lo + v - reach, hi = box.lo + v + L + reach;
+        // Beyond `far`: the nearest point of the grown cube is farther from the eye.
+        const glm::dvec3 nearest = glm::clamp(eye, lo, hi);
+        if (glm::length(nearest - eye) > far) continue;
+        glm::dvec3 c[8];
+        for (int q = 0; q < 8; ++q)
+          c[q] =
+              view.to_view({(q & 1) ? hi.x : lo.x, (q & 2) ? hi.y : lo.y, (q & 4) ? hi.z : lo.z});
+        if (corners_outside_frustum(c, tx, ty)) continue;
+        out.push_back(v);
+      }
+  return out;
+}
+
 }  // namespace sphstream::runtime

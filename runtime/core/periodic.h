@@ -12,6 +12,7 @@
 #pragma once
 
 #include <span>
+#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -60,5 +61,11 @@ struct ClipBox {
 };
 
 ClipBox clip_box(const PeriodicBox& box, const ViewTransform& view);
+
+// `--periodic tile`: the periodic continuation of the box, as a camera inside a cosmological
+// volume sees it. The lattice vectors v = (i, j, k)·L of the copies whose cube, grown by
+// `reach` (the largest support radius), meets the frustum within `far` of the eye.
+std::vector<glm::dvec3> visible_box_copies(const PeriodicBox& box, const ViewTransform& view,
+                                           double far, double reach);
 
 }  // namespace sphstream::runtime

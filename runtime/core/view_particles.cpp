@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <utility>
 
 #include "formats/input_error.h"
@@ -42,20 +43,25 @@ ViewParticles make_view_particles(const formats::ParticleBatch& batch, const Vie
 
 ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const> parts,
                                   const ViewTransform& view, const FieldSpec& field,
-                                  const std::string& source, const ClipBox& clip) {
+                                  const std::string& source, const ClipBox& clip,
+                                  std::span<const glm::dvec3> shifts) {
+  if (!shifts.empty() && shifts.size() != parts.size())
+    throw std::invalid_argument("make_view_particles: one shift per part");
   const bool is_density = field.name == "density" || field.name == "Density";
   const bool need_rho = field.normalize || !is_density;
   // Blocks of at most kBlock particles of one part: the unit of both passes.
   constexpr std::size_t kBlock = 1 << 16;
   struct Block {
     const formats::ParticleBatch* part;
+    glm::dvec3 shift;
     std::size_t begin, end;
     std::size_t kept = 0, offset = 0;
     double value_min = 0.0, value_max = 0.0;
   };
   std::vector<Block> blocks;
-  for (const formats::ParticleBatch* part : parts) {
-    const formats::ParticleBatch& b = *part;
+  for (std::size_t n = 0; n < parts.size(); ++n) {
+    const formats::ParticleBatch& b = *parts[n];
+    const glm::dvec3 shift = shifts.empty() ? glm::dvec3(0.0) : shifts[n];
     if (b.size() == 0) continue;
     if (!is_density && !b.column(field.name))
       throw formats::InputError(source, field.name, -1, "no such field in the input");
@@ -63,19 +69,20 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
       throw formats::InputError(source, "Density", -1,
                                 "missing; needed for the volume weights m/rho");
     for (std::size_t i = 0; i < b.size(); i += kBlock)
-      blocks.push_back({&b, i, std::min(b.size(), i + kBlock)});
+      blocks.push_back({&b, shift, i, std::min(b.size(), i + kBlock)});
   }
 
   const double ty = view.tan_half_fov_y(), tx = ty * view.aspect();
-  auto kept_at = [&](const formats::ParticleBatch& b, std::size_t i, glm::dvec3& pv) {
-    pv = view.to_view({b.x[i], b.y[i], b.z[i]});
+  auto kept_at = [&](const Block& blk, std::size_t i, glm::dvec3& pv) {
+    const formats::ParticleBatch& b = *blk.part;
+    pv = view.to_view(glm::dvec3(b.x[i], b.y[i], b.z[i]) + blk.shift);
     return sphere_in_frustum(pv, 2.0 * b.h[i], tx, ty) &&
            !(clip.enabled && clip.outside(pv, 2.0 * b.h[i]));
   };
   tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t k) {
     Block& blk = blocks[k];
     glm::dvec3 pv;
-    for (std::size_t i = blk.begin; i < blk.end; ++i) blk.kept += kept_at(*blk.part, i, pv);
+    for (std::size_t i = blk.begin; i < blk.end; ++i) blk.kept += kept_at(blk, i, pv);
   });
   std::size_t total = 0;
   for (Block& blk : blocks) blk.offset = std::exchange(total, total + blk.kept);
@@ -94,7 +101,7 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
     std::size_t o = blk.offset;
     glm::dvec3 pv;
     for (std::size_t i = blk.begin; i < blk.end; ++i) {
-      if (!kept_at(b, i, pv)) continue;
+      if (!kept_at(blk, i, pv)) continue;
       if (!range_values.empty()) {
         blk.value_min = std::min(blk.value_min, range_values[i]);
         blk.value_max = std::max(blk.value_max, range_values[i]);

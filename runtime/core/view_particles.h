@@ -47,9 +47,12 @@ ViewParticles make_view_particles(const formats::ParticleBatch& batch, const Vie
 // The same for particles held in several batches (the nodes of a LOD cut), in their order,
 // without concatenating them first: two parallel passes over blocks (count the kept particles,
 // then write them at their prefix offsets), so the peak is the inputs plus the output.
+// `shifts` (empty, or one per part) moves each part's positions by a world-space vector first:
+// the copies of a periodic box (`--periodic tile`) without copying their particles.
 ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const> parts,
                                   const ViewTransform& view, const FieldSpec& field,
-                                  const std::string& source, const ClipBox& clip = {});
+                                  const std::string& source, const ClipBox& clip = {},
+                                  std::span<const glm::dvec3> shifts = {});
 
 // Particles smaller than the local cell are widened to it without losing mass: the kernel stays
 // normalised, so Σ q_j W_j integrates to Σ q_j whatever h is. `cell` is the lateral cell (or

@@ -4,6 +4,7 @@
 // named.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <numeric>
@@ -203,6 +204,21 @@ TEST(PeriodicStore, CosmologicalBoxRendersLikeTheSnapshot) {
   EXPECT_LT(runtime::relative_l2(runtime::read_npy(dir.file("fb.npy")),
                                  runtime::read_npy(dir.file("fa.npy"))),
             1e-3);
+  // --periodic tile from inside the box: copies fill the view; the store's per-copy cuts give
+  // the snapshot's image.
+  const std::string inside =
+      " --periodic tile --width 64 --height 64 --eye 25000,25000,25000 --look-at 0,25000,25000 "
+      "--fov 70 --raw ";
+  ASSERT_EQ(
+      run_sphstream("render '" + snap + "'" + inside + "'" + dir.file("ta.npy") + "'").exit_code,
+      0);
+  ASSERT_EQ(
+      run_sphstream("render '" + store + "' --quality 0" + inside + "'" + dir.file("tb.npy") + "'")
+          .exit_code,
+      0);
+  const runtime::Image tiled = runtime::read_npy(dir.file("ta.npy"));
+  EXPECT_LT(runtime::relative_l2(runtime::read_npy(dir.file("tb.npy")), tiled), 1e-3);
+  EXPECT_GT(*std::min_element(tiled.pixels.begin(), tiled.pixels.end()), 0.0f);  // no edges
   ASSERT_EQ(
       run_sphstream("render '" + snap + "' --periodic off" + cam + "'" + dir.file("c.npy") + "'")
           .exit_code,

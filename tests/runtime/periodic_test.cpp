@@ -153,5 +153,48 @@ TEST(Periodic, UniformPeriodicMediumColumnIsDensityTimesPathLength) {
   EXPECT_GT(worst_error(render(true, false)), 0.1);  // no clipping: images outside are seen
 }
 
+// --periodic tile: from inside the lattice box of the test above, the copies in view
+// (visible_box_copies) fill space, so every ray sees ρ over its whole [near, far] segment, far
+// beyond the box: column = ρ·(s_far − s_near), within the lattice ripple (4.4e-3 at h = 1.3Δ).
+TEST(Periodic, TiledCopiesFillSpace) {
+  const int n = 20;
+  const double d = 1.0 / n, rho = 2.5;
+  formats::ParticleBatch b;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        b.x.push_back((i + 0.5) * d), b.y.push_back((j + 0.5) * d), b.z.push_back((k + 0.5) * d);
+        b.h.push_back(1.3 * d), b.mass.push_back(rho * d * d * d), b.density.push_back(rho);
+      }
+  PeriodicBox box;
+  box.size = 1.0;
+  Camera cam;
+  cam.eye = {0.31, 0.52, 0.47};
+  cam.look_at = {1.0, 0.8, -0.6};
+  cam.fov_y_deg = 50;
+  cam.width = cam.height = 48;
+  const ViewTransform view(cam);
+  const double near = 0.2, far = 2.3;  // the segment spans more than two box sides
+  // Copies up to the distance the corner rays reach at depth far (far·|d| at a corner pixel).
+  const double reach_far = far * glm::length(view.pixel_ray(0, 0));
+  const std::vector<glm::dvec3> copies = visible_box_copies(box, view, reach_far, 2.6 * d);
+  EXPECT_GT(copies.size(), 8u);
+  EXPECT_LT(copies.size(), 7u * 7u * 7u);  // only those in the frustum
+  const std::vector<const formats::ParticleBatch*> parts(copies.size(), &b);
+  RenderSettings s;
+  s.min_h_cells = 0.0;
+  const ViewParticles p = make_view_particles(parts, view, s.field, "lattice", {}, copies);
+  const Image img = ReferenceRenderer().render({view, p, DepthRange{near, far, false}, s}).image;
+  double worst = 0.0;
+  for (int j = 0; j < cam.height; ++j)
+    for (int i = 0; i < cam.width; ++i) {
+      const double len = glm::length(view.pixel_ray(i, j));
+      worst = std::max(worst, std::abs(img.at(i, j) / (rho * (far - near) * len) - 1.0));
+    }
+  std::printf("tiled periodic medium: worst column error %.3g over %zu copies\n", worst,
+              copies.size());
+  EXPECT_LT(worst, 4.4e-3);
+}
+
 }  // namespace
 }  // namespace sphstream::runtime
