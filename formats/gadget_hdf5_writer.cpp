@@ -13,43 +13,13 @@
 #include <string>
 #include <vector>
 
+#include "formats/hdf5_util.h"
 #include "formats/multi_file_writer.h"
 
 namespace sphstream::formats {
 namespace {
 
-// Owns one HDF5 identifier; `close` is the matching H5?close function.
-class Hid {
- public:
-  Hid() = default;
-  Hid(hid_t id, herr_t (*close)(hid_t), const std::string& what) : id_(id), close_(close) {
-    if (id < 0) throw std::runtime_error("HDF5: cannot " + what);
-  }
-  Hid(Hid&& o) noexcept : id_(o.id_), close_(o.close_) { o.id_ = -1; }
-  Hid& operator=(Hid&& o) noexcept {
-    reset();
-    id_ = o.id_;
-    close_ = o.close_;
-    o.id_ = -1;
-    return *this;
-  }
-  ~Hid() { reset(); }
-  hid_t get() const { return id_; }
-  void reset() {
-    if (id_ >= 0) close_(id_);
-    id_ = -1;
-  }
-  // Close now and report failure (a failed H5Fclose means the file was not fully flushed).
-  void close_checked(const std::string& what) {
-    const hid_t id = id_;
-    id_ = -1;
-    if (id >= 0 && close_(id) < 0) throw std::runtime_error("HDF5: cannot close " + what);
-  }
-
- private:
-  hid_t id_ = -1;
-  herr_t (*close_)(hid_t) = nullptr;
-};
+using hdf5::Hid;
 
 void check(herr_t rc, const std::string& what) {
   if (rc < 0) throw std::runtime_error("HDF5: cannot " + what);

@@ -1,0 +1,81 @@
+#include "formats/hdf5_util.h"
+
+#include <filesystem>
+
+#include "formats/input_error.h"
+
+namespace sphstream::formats::hdf5 {
+
+// Whether the relative link path "A/B/C" resolves (H5Lexists needs each prefix to exist).
+bool exists(hid_t loc, const std::string& path) {
+  QuietErrors quiet;
+  for (std::size_t pos = 0;; ++pos) {
+    pos = path.find('/', pos);
+    if (H5Lexists(loc, path.substr(0, pos).c_str(), H5P_DEFAULT) <= 0) return false;
+    if (pos == std::string::npos) return true;
+  }
+}
+
+Hid open_file(const std::string& path) {
+  QuietErrors quiet;
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0)
+    throw InputError(path, "", -1,
+                     std::filesystem::exists(path) ? "cannot open as HDF5 (truncated or corrupt?)"
+                                                   : "no such file");
+  return Hid(f, H5Fclose);
+}
+
+// A numeric attribute of object `obj` converted to double; nullopt when absent.
+std::optional<std::vector<double>> attribute(hid_t file, const std::string& obj, const char* name) {
+  if (!exists(file, obj)) return std::nullopt;
+  QuietErrors quiet;
+  if (H5Aexists_by_name(file, obj.c_str(), name, H5P_DEFAULT) <= 0) return std::nullopt;
+  Hid a(H5Aopen_by_name(file, obj.c_str(), name, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  Hid type(H5Aget_type(a.get()), H5Tclose);
+  const H5T_class_t cls = H5Tget_class(type.get());
+  if (cls != H5T_INTEGER && cls != H5T_FLOAT) return std::nullopt;
+  Hid space(H5Aget_space(a.get()), H5Sclose);
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  if (n <= 0) return std::nullopt;
+  std::vector<double> v(static_cast<std::size_t>(n));
+  if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, v.data()) < 0) return std::nullopt;
+  return v;
+}
+
+// The shape of dataset `path` if it is a numeric per-particle dataset with `rows` rows.
+std::optional<Shape> per_particle_shape(hid_t file, const std::string& path, std::uint64_t rows) {
+  QuietErrors quiet;
+  H5O_info_t oinfo;
+  if (H5Oget_info_by_name(file, path.c_str(), &oinfo, H5P_DEFAULT) < 0 ||
+      oinfo.type != H5O_TYPE_DATASET)
+    return std::nullopt;
+  Hid d(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!d.valid()) return std::nullopt;
+  Hid type(H5Dget_type(d.get()), H5Tclose);
+  const H5T_class_t cls = H5Tget_class(type.get());
+  if (cls != H5T_INTEGER && cls != H5T_FLOAT) return std::nullopt;
+  Hid space(H5Dget_space(d.get()), H5Sclose);
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 1 || rank > 2) return std::nullopt;
+  hsize_t dims[2] = {0, 1};
+  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  if (dims[0] != rows || (rank == 2 && dims[1] != 1 && dims[1] != 3)) return std::nullopt;
+  return Shape{rank, static_cast<int>(rank == 2 ? dims[1] : 1)};
+}
+
+// Names of the links in group `group`.
+std::vector<std::string> group_members(hid_t file, const std::string& group) {
+  std::vector<std::string> names;
+  if (!exists(file, group)) return names;
+  Hid g(H5Gopen2(file, group.c_str(), H5P_DEFAULT), H5Gclose);
+  auto collect = [](hid_t, const char* name, const H5L_info_t*, void* out) -> herr_t {
+    static_cast<std::vector<std::string>*>(out)->push_back(name);
+    return 0;
+  };
+  hsize_t idx = 0;
+  H5Literate(g.get(), H5_INDEX_NAME, H5_ITER_INC, &idx, collect, &names);
+  return names;
+}
+
+}  // namespace sphstream::formats::hdf5
