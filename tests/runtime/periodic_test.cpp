@@ -14,6 +14,19 @@
 namespace sphstream::runtime {
 namespace {
 
+// n³ particles on the cell centres of the unit box: spacing Δ = 1/n, h = 1.3Δ, m = ρΔ³.
+formats::ParticleBatch lattice(int n, double rho) {
+  const double d = 1.0 / n;
+  formats::ParticleBatch b;
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        b.x.push_back((i + 0.5) * d), b.y.push_back((j + 0.5) * d), b.z.push_back((k + 0.5) * d);
+        b.h.push_back(1.3 * d), b.mass.push_back(rho * d * d * d), b.density.push_back(rho);
+      }
+  return b;
+}
+
 TEST(Periodic, LocatesTheBoxFromThePositions) {
   EXPECT_EQ(locate_periodic_box(10.0, {0.1, 0.2, 0.0}, {9.9, 10.0, 5.0}).lo, glm::dvec3(0.0));
   EXPECT_EQ(locate_periodic_box(1.0, {-0.5, -0.4, -0.3}, {0.49, 0.5, 0.1}).lo, glm::dvec3(-0.5));
@@ -88,13 +101,7 @@ TEST(Periodic, RayIntervalThroughTheBox) {
 TEST(Periodic, UniformPeriodicMediumColumnIsDensityTimesPathLength) {
   const int n = 20;
   const double d = 1.0 / n, rho = 2.5;
-  formats::ParticleBatch b;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int k = 0; k < n; ++k) {
-        b.x.push_back((i + 0.5) * d), b.y.push_back((j + 0.5) * d), b.z.push_back((k + 0.5) * d);
-        b.h.push_back(1.3 * d), b.mass.push_back(rho * d * d * d), b.density.push_back(rho);
-      }
+  const formats::ParticleBatch b = lattice(n, rho);
   PeriodicBox box;
   box.size = 1.0;
   const formats::ParticleBatch* one = &b;
@@ -159,13 +166,7 @@ TEST(Periodic, UniformPeriodicMediumColumnIsDensityTimesPathLength) {
 TEST(Periodic, TiledCopiesFillSpace) {
   const int n = 20;
   const double d = 1.0 / n, rho = 2.5;
-  formats::ParticleBatch b;
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j)
-      for (int k = 0; k < n; ++k) {
-        b.x.push_back((i + 0.5) * d), b.y.push_back((j + 0.5) * d), b.z.push_back((k + 0.5) * d);
-        b.h.push_back(1.3 * d), b.mass.push_back(rho * d * d * d), b.density.push_back(rho);
-      }
+  const formats::ParticleBatch b = lattice(n, rho);
   PeriodicBox box;
   box.size = 1.0;
   Camera cam;
