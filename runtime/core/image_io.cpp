@@ -60,10 +60,21 @@ Image read_npy(const std::string& path) {
     dims[nd++] = std::stoi(shape.substr(pos));
     while (pos < shape.size() && std::isdigit((unsigned char)shape[pos])) ++pos;
   }
+  if (nd < 2) throw std::runtime_error(path + ": expected shape (H, W) or (H, W, C)");
   Image image(dims[1], dims[0], nd == 3 ? dims[2] : 1);
   in.read(reinterpret_cast<char*>(image.pixels.data()),
           std::streamsize(image.pixels.size() * sizeof(float)));
   if (!in) throw std::runtime_error(path + ": truncated");
+  // NumPy writes column-major arrays (e.g. transposed views) with 'fortran_order': True: element
+  // (r, c, k) at r + H (c + W k). Reorder into rows with interleaved channels.
+  if (header.find("'fortran_order': True") != std::string::npos) {
+    const std::vector<float> f = image.pixels;
+    const std::size_t H = image.height, W = image.width, C = image.channels;
+    for (std::size_t k = 0; k < C; ++k)
+      for (std::size_t c = 0; c < W; ++c)
+        for (std::size_t r = 0; r < H; ++r)
+          image.pixels[(r * W + c) * C + k] = f[r + H * (c + W * k)];
+  }
   return image;
 }
 
