@@ -128,13 +128,30 @@ runtime::FrameNodes FrameSource::serve(const std::vector<std::uint32_t>& nodes, 
   return got;
 }
 
+std::vector<glm::dvec3> FrameSource::box_copies(const runtime::ViewTransform& view) const {
+  const double far = options_.tile_far > 0.0 ? options_.tile_far : 2.0 * box_.size;
+  return runtime::visible_box_copies(box_, view, far, reach_);
+}
+
+// Copy v seen from `view` is the box seen from the camera moved by −v.
+std::vector<runtime::ViewTransform> FrameSource::copy_views(const runtime::ViewTransform& view,
+                                                            const std::vector<glm::dvec3>& copies) {
+  std::vector<runtime::ViewTransform> views;
+  for (const glm::dvec3& v : copies) {
+    runtime::Camera cam = view.camera();
+    cam.eye -= v;
+    cam.look_at -= v;
+    views.emplace_back(cam);
+  }
+  return views;
+}
+
 // The box's copies in view, each as its own cut (a copy farther away gets coarser nodes): the
 // cut of copy v is the cut for the camera moved by −v, its particles shifted by +v.
 SourceFrame FrameSource::acquire_tiled(const runtime::ViewTransform& view, bool exact) {
   const auto t0 = Clock::now();
   SourceFrame f;
-  const double far = options_.tile_far > 0.0 ? options_.tile_far : 2.0 * box_.size;
-  const std::vector<glm::dvec3> copies = runtime::visible_box_copies(box_, view, far, reach_);
+  const std::vector<glm::dvec3> copies = box_copies(view);
   f.box_copies = copies.size();
   if (!store_) {
     f.batches.assign(copies.size(), snapshot_);
@@ -143,13 +160,7 @@ SourceFrame FrameSource::acquire_tiled(const runtime::ViewTransform& view, bool 
     f.seconds = seconds_since(t0);
     return f;
   }
-  std::vector<runtime::ViewTransform> views;
-  for (const glm::dvec3& v : copies) {
-    runtime::Camera cam = view.camera();
-    cam.eye -= v;
-    cam.look_at -= v;
-    views.emplace_back(cam);
-  }
+  const std::vector<runtime::ViewTransform> views = copy_views(view, copies);
   const std::uint64_t max_particles = options_.frame_bytes / kRenderBytesPerParticle;
   f.quality = runtime::fit_lod_quality(store_->nodes(), views, options_.quality, max_particles);
   std::vector<std::vector<std::uint32_t>> cuts;
@@ -163,12 +174,17 @@ SourceFrame FrameSource::acquire_tiled(const runtime::ViewTransform& view, bool 
   }
   std::sort(all.begin(), all.end());
   all.erase(std::unique(all.begin(), all.end()), all.end());
-  const runtime::FrameNodes got = serve(all, exact);
+  std::vector<std::uint32_t> skipped;
   if (!exact) {
-    // Stand-ins replace nodes: serve every copy what was served (a preview).
-    for (const glm::dvec3& v : copies)
-      for (const auto& b : got.batches) f.batches.push_back(b), f.shifts.push_back(v);
+    // Stand-ins differ per copy (each cut is covered by its own resident ancestors), so each
+    // copy is served on its own; the union's loads were requested by the first call.
+    for (std::size_t c = 0; c < copies.size(); ++c) {
+      const runtime::FrameNodes got = serve(cuts[c], false);
+      for (const auto& b : got.batches) f.batches.push_back(b), f.shifts.push_back(copies[c]);
+    }
   } else {
+    const runtime::FrameNodes got = serve(all, true);
+    skipped = got.skipped;
     std::unordered_map<std::uint32_t, runtime::NodeBatch> by_node;
     for (std::size_t k = 0; k < got.nodes.size(); ++k) by_node[got.nodes[k]] = got.batches[k];
     for (std::size_t c = 0; c < copies.size(); ++c)
@@ -182,7 +198,7 @@ SourceFrame FrameSource::acquire_tiled(const runtime::ViewTransform& view, bool 
            {"box_copies", copies.size()},
            {"nodes_selected", all.size()},
            {"particles_selected", selected},
-           {"nodes_skipped", got.skipped}};
+           {"nodes_skipped", skipped}};
   f.seconds = seconds_since(t0);
   return f;
 }
@@ -227,7 +243,18 @@ SourceFrame FrameSource::acquire(const runtime::ViewTransform& view, bool exact)
 }
 
 void FrameSource::prefetch(const runtime::ViewTransform& view) {
-  if (!store_ || options_.tile) return;  // tiling: each frame reads its copies' cuts itself
+  if (!store_) return;
+  if (options_.tile) {  // every copy's cut at the quality asked (the budget is fitted per frame)
+    const double far = options_.tile_far > 0.0 ? options_.tile_far : 2.0 * box_.size;
+    for (const glm::dvec3& v : runtime::visible_box_copies(box_, view, far, reach_)) {
+      runtime::Camera cam = view.camera();
+      cam.eye -= v;
+      cam.look_at -= v;
+      pager_->request(
+          runtime::lod_cut(store_->nodes(), runtime::ViewTransform(cam), options_.quality));
+    }
+    return;
+  }
   double quality;
   const std::vector<std::uint32_t> nodes = cut(view, &quality, nullptr);
   pager_->request(nodes);

@@ -70,6 +70,9 @@ class FrameSource {
                                  nlohmann::json* lod) const;
   SourceFrame acquire_tiled(const runtime::ViewTransform& view, bool exact);
   void check_tiling() const;
+  std::vector<glm::dvec3> box_copies(const runtime::ViewTransform& view) const;
+  static std::vector<runtime::ViewTransform> copy_views(const runtime::ViewTransform& view,
+                                                        const std::vector<glm::dvec3>& copies);
   runtime::FrameNodes serve(const std::vector<std::uint32_t>& nodes, bool exact);
 
   SourceOptions options_;

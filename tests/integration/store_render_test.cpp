@@ -219,6 +219,25 @@ TEST(PeriodicStore, CosmologicalBoxRendersLikeTheSnapshot) {
   const runtime::Image tiled = runtime::read_npy(dir.file("ta.npy"));
   EXPECT_LT(runtime::relative_l2(runtime::read_npy(dir.file("tb.npy")), tiled), 1e-3);
   EXPECT_GT(*std::min_element(tiled.pixels.begin(), tiled.pixels.end()), 0.0f);  // no edges
+  // The same frame through fly --stand-ins, every node resident, at a quality where near and far
+  // copies get cuts at different levels: each copy must be served its own cut (serving one
+  // copy's nodes to another would count their regions twice).
+  std::ofstream(dir.file("centre.json"))
+      << R"({"keyframes": [{"time": 0, "eye": [25000, 25000, 25000], "look_at": [0, 25000, 25000],
+             "fov": 70}]})";
+  ASSERT_EQ(
+      run_sphstream("render '" + store + "' --quality 4" + inside + "'" + dir.file("tq.npy") + "'")
+          .exit_code,
+      0);
+  ASSERT_EQ(run_sphstream("fly '" + store +
+                          "' --periodic tile --quality 4 --stand-ins --width 64 "
+                          "--height 64 --frames 1 --path '" +
+                          dir.file("centre.json") + "' --raw '" + dir.file("tc%d.npy") + "'")
+                .exit_code,
+            0);
+  EXPECT_LT(runtime::relative_l2(runtime::read_npy(dir.file("tc0.npy")),
+                                 runtime::read_npy(dir.file("tq.npy"))),
+            1e-6);
   ASSERT_EQ(
       run_sphstream("render '" + snap + "' --periodic off" + cam + "'" + dir.file("c.npy") + "'")
           .exit_code,
