@@ -65,9 +65,7 @@ runtime::CameraPath make_path(const FlyCommand& c, const FrameSource& source) {
   source.support_bounds(lo, hi);
   const glm::dvec3 centre = c.look_at.empty() ? 0.5 * (lo + hi) : to_vec3(c.look_at);
   // Default radius: the whole bounding sphere in the vertical field of view (as render does).
-  const double radius =
-      c.orbit_radius > 0.0 ? c.orbit_radius
-                           : 0.5 * glm::length(hi - lo) / std::sin(0.5 * c.look.fov * M_PI / 180.0);
+  const double radius = c.orbit_radius > 0.0 ? c.orbit_radius : fit_distance(lo, hi, c.look.fov);
   return runtime::CameraPath::orbit(centre, radius, c.orbit_elevation, c.look.fov);
 }
 

@@ -32,9 +32,7 @@ void fit_camera(const glm::dvec3& lo, const glm::dvec3& hi, runtime::Camera& cam
   const glm::dvec3 centre = 0.5 * (lo + hi);
   if (!have_look) cam.look_at = centre;
   if (!have_eye) {
-    const double radius = 0.5 * glm::length(hi - lo);
-    const double dist = radius / std::sin(0.5 * cam.fov_y_deg * M_PI / 180.0);
-    cam.eye = cam.look_at + glm::dvec3(0.0, 0.0, dist);
+    cam.eye = cam.look_at + glm::dvec3(0.0, 0.0, fit_distance(lo, hi, cam.fov_y_deg));
   }
 }
 

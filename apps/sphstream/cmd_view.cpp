@@ -190,7 +190,7 @@ void run_view(ViewCommand& c) {
   in.quality = o.quality;
   in.auto_resample = std::isnan(o.resample_max_radius);
   const glm::dvec3 centre = c.look_at.empty() ? 0.5 * (lo + hi) : to_vec3(c.look_at);
-  const double fit = 0.5 * glm::length(hi - lo) / std::sin(0.5 * o.fov * M_PI / 180.0);
+  const double fit = fit_distance(lo, hi, o.fov);
   const glm::dvec3 eye = c.eye.empty() ? centre + glm::dvec3(0, 0, fit) : to_vec3(c.eye);
   in.camera.set(eye, centre, to_vec3(o.up));
   in.home = in.camera;

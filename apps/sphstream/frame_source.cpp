@@ -44,7 +44,10 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
       box_ = runtime::locate_periodic_box(hd.box_size,
                                           glm::dvec3(hd.data_lo[0], hd.data_lo[1], hd.data_lo[2]),
                                           glm::dvec3(hd.data_hi[0], hd.data_hi[1], hd.data_hi[2]));
+    // The root's scale bounds every smoothing length in the store.
     reach_ = store_->nodes().empty() ? 0.0 : 2.0 * store_->nodes()[0].scale;
+    support_lo_ = glm::dvec3(hd.data_lo[0], hd.data_lo[1], hd.data_lo[2]) - reach_;
+    support_hi_ = glm::dvec3(hd.data_hi[0], hd.data_hi[1], hd.data_hi[2]) + reach_;
     check_tiling();
     return;
   }
@@ -53,20 +56,26 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
   if (!is_density(o.field)) read_options.fields = {o.field};
   snapshot_ = std::make_shared<const formats::ParticleBatch>(
       formats::read_snapshot(inputs, read_options, &info_));
+  // One pass: the positions' bounds (to locate a periodic box), the supports' (camera fitting)
+  // and the largest support radius (tiling).
   const formats::ParticleBatch& b = *snapshot_;
+  glm::dvec3 lo(0.0), hi(0.0);
+  if (b.size() > 0) lo = hi = support_lo_ = support_hi_ = glm::dvec3(b.x[0], b.y[0], b.z[0]);
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const glm::dvec3 p(b.x[i], b.y[i], b.z[i]);
+    lo = glm::min(lo, p);
+    hi = glm::max(hi, p);
+    support_lo_ = glm::min(support_lo_, p - 2.0 * b.h[i]);
+    support_hi_ = glm::max(support_hi_, p + 2.0 * b.h[i]);
+    reach_ = std::max(reach_, 2.0 * b.h[i]);
+  }
   if (o.periodic && info_.box_size > 0.0 && b.size() > 0) {
-    glm::dvec3 lo(b.x[0], b.y[0], b.z[0]), hi = lo;
-    for (std::size_t i = 0; i < b.size(); ++i) {
-      lo = glm::min(lo, glm::dvec3(b.x[i], b.y[i], b.z[i]));
-      hi = glm::max(hi, glm::dvec3(b.x[i], b.y[i], b.z[i]));
-    }
     box_ = runtime::locate_periodic_box(info_.box_size, lo, hi);
     const formats::ParticleBatch* one = &b;
     if (box_.enabled() && !o.tile)
       snapshot_images_ =
           std::make_shared<const formats::ParticleBatch>(runtime::periodic_images({&one, 1}, box_));
   }
-  for (double h : b.h) reach_ = std::max(reach_, 2.0 * h);
   check_tiling();
 }
 
@@ -82,22 +91,8 @@ void FrameSource::check_tiling() const {
 FrameSource::~FrameSource() = default;
 
 void FrameSource::support_bounds(glm::dvec3& lo, glm::dvec3& hi) const {
-  if (store_) {
-    const auto& hd = store_->header();
-    const double pad = store_->nodes().empty() ? 0.0 : 2.0 * store_->nodes()[0].scale;
-    lo = glm::dvec3(hd.data_lo[0], hd.data_lo[1], hd.data_lo[2]) - pad;
-    hi = glm::dvec3(hd.data_hi[0], hd.data_hi[1], hd.data_hi[2]) + pad;
-    return;
-  }
-  const formats::ParticleBatch& b = *snapshot_;
-  lo = hi = glm::dvec3(0.0);
-  if (b.size() == 0) return;
-  lo = hi = glm::dvec3(b.x[0], b.y[0], b.z[0]);
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    const glm::dvec3 p(b.x[i], b.y[i], b.z[i]);
-    lo = glm::min(lo, p - 2.0 * b.h[i]);
-    hi = glm::max(hi, p + 2.0 * b.h[i]);
-  }
+  lo = support_lo_;
+  hi = support_hi_;
 }
 
 std::vector<std::uint32_t> FrameSource::cut(const runtime::ViewTransform& view, double* quality,

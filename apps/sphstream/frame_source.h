@@ -81,6 +81,7 @@ class FrameSource {
   runtime::NodeBatch snapshot_images_;  // its periodic images, made once
   runtime::PeriodicBox box_;
   double reach_ = 0.0;  // the largest support radius 2h (tiling culls copies grown by it)
+  glm::dvec3 support_lo_{0.0}, support_hi_{0.0};  // bounds of the kernel supports
   std::unique_ptr<formats::StoreReader> store_;
   std::unique_ptr<runtime::Pager> pager_;
 };

@@ -151,6 +151,10 @@ std::unique_ptr<runtime::Renderer> make_renderer(const RenderOptions& o) {
   return std::make_unique<runtime::ReferenceRenderer>();
 }
 
+double fit_distance(const glm::dvec3& lo, const glm::dvec3& hi, double fov_deg) {
+  return 0.5 * glm::length(hi - lo) / std::sin(0.5 * fov_deg * M_PI / 180.0);
+}
+
 std::uint64_t physical_memory() {
   const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
   return pages > 0 && page > 0 ? std::uint64_t(pages) * std::uint64_t(page)

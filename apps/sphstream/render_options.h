@@ -60,6 +60,10 @@ inline double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 inline glm::dvec3 to_vec3(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
+// How far from the centre of the box [lo, hi] a camera with vertical field of view `fov_deg`
+// must be for the box's bounding sphere to fill that field of view: the default camera of
+// render, fly --orbit and view.
+double fit_distance(const glm::dvec3& lo, const glm::dvec3& hi, double fov_deg);
 // Through a temporary name, so a failed write leaves nothing at `path`.
 void write_json(const std::string& path, const nlohmann::json& j);
 
