@@ -2,6 +2,13 @@
 
 #ifdef SPHSTREAM_HAVE_GLFW
 
+#include <cctype>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "formats/input_error.h"
+
 namespace sphstream::app::view {
 
 void moved(Input& in) {

@@ -8,18 +8,13 @@
 #include <GLFW/glfw3.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
-#include <fstream>
-#include <sstream>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include <glm/glm.hpp>
 
 #include "apps/sphstream/render_options.h"
-#include "formats/input_error.h"
 #include "runtime/core/render_settings.h"
 
 namespace sphstream::app::view {
