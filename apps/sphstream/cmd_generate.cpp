@@ -1,5 +1,6 @@
-// `sphstream generate plummer|stiff`: synthetic SPH snapshots with analytic answers (see
-// generate/plummer.h and generate/stiff_scene.h), written as GADGET HDF5 or GADGET-1.
+// `sphstream generate plummer|stiff|dambreak`: synthetic SPH snapshots with analytic answers
+// (see generate/plummer.h, generate/stiff_scene.h and generate/dam_break.h), written as GADGET
+// HDF5 or GADGET-1.
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -11,6 +12,7 @@
 
 #include "apps/sphstream/commands.h"
 #include "formats/snapshot_writer.h"
+#include "generate/dam_break.h"
 #include "generate/plummer.h"
 #include "generate/plummer_stream.h"
 #include "generate/stiff_scene.h"
@@ -38,7 +40,8 @@ struct GenerateArgs {
   double offset = 1e9, scale_ratio = 5e-4, mass_ratio = 1e-2;
 };
 
-void add_common_options(CLI::App* cmd, GenerateArgs& a) {
+// Where and how the snapshot is written, shared by every scene.
+void add_output_options(CLI::App* cmd, GenerateArgs& a) {
   cmd->add_option("-o,--output", a.output, "Output snapshot file (with --files K: the base name)")
       ->required();
   cmd->add_option("--format", a.format,
@@ -47,6 +50,60 @@ void add_common_options(CLI::App* cmd, GenerateArgs& a) {
       ->check(CLI::IsMember({"hdf5", "gadget1"}));
   cmd->add_flag("--double", a.double_precision,
                 "Store the float columns as float64 (HDF5 Coordinates are float64 always)");
+  cmd->add_option("--files", a.files, "Split the snapshot over K files (NumFilesPerSnapshot)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 65536));
+}
+
+void add_kernel_option(CLI::App* cmd, std::string& kernel) {
+  cmd->add_option("--kernel", kernel, "SPH kernel for the densities: m4 or wendland2")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"m4", "wendland2"}));
+}
+
+// dambreak: the output options of GenerateArgs, the scene's own in DamBreakOptions.
+struct DamBreakArgs {
+  GenerateArgs out;
+  gen::DamBreakOptions scene;
+};
+
+void add_dam_break_options(CLI::App* cmd, DamBreakArgs& a) {
+  add_output_options(cmd, a.out);
+  gen::DamBreakOptions& o = a.scene;
+  cmd->add_option("--n", o.n, "About this many particles (the closest lattice count)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--seed", o.seed, "Seed of the lattice jitter")->capture_default_str();
+  cmd->add_option("--width", o.width, "Column width W along x (m)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--depth", o.depth, "Column depth D along z (m; filled to a whole dx)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--height", o.height, "Column height H along y, up (m; filled to a whole dx)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--rho0", o.rho0, "Rest density (kg/m^3); mass = rho0 dx^3")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--gravity", o.gravity, "g for the hydrostatic pressure (m/s^2)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--h-factor", o.h_factor, "Smoothing length h in units of the spacing dx")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--jitter", o.jitter, "Uniform position jitter, +- this many dx (0: exact)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.1));
+  cmd->add_option("--pressure-offset", o.pressure_offset,
+                  "Subtracted from the pressure, in units of the bottom pressure rho0 g H "
+                  "(0.5: negative in the top half)")
+      ->capture_default_str();
+  add_kernel_option(cmd, a.out.kernel);
+}
+
+void add_common_options(CLI::App* cmd, GenerateArgs& a) {
+  add_output_options(cmd, a);
   cmd->add_option("--n", a.n, "Number of particles")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
@@ -67,12 +124,7 @@ void add_common_options(CLI::App* cmd, GenerateArgs& a) {
                   "(the particle itself counted)")
       ->capture_default_str()
       ->check(CLI::Range(2, 100000));
-  cmd->add_option("--files", a.files, "Split the snapshot over K files (NumFilesPerSnapshot)")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 65536));
-  cmd->add_option("--kernel", a.kernel, "SPH kernel for the densities: m4 or wendland2")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"m4", "wendland2"}));
+  add_kernel_option(cmd, a.kernel);
 }
 
 // Above this many particles `--smoothing auto` streams with analytic h: the kNN search holds
@@ -89,7 +141,9 @@ formats::SnapshotWriteOptions base_write_options(const GenerateArgs& a) {
   return w;
 }
 
-void write_and_report(const char* scene, const formats::ParticleBatch& batch, const GenerateArgs& a,
+// `detail`: how h and the densities were made, for the report line.
+void write_and_report(const char* scene, const std::string& detail,
+                      const formats::ParticleBatch& batch, const GenerateArgs& a,
                       double generate_s) {
   const formats::SnapshotWriteOptions w = base_write_options(a);
   const auto t0 = std::chrono::steady_clock::now();
@@ -97,12 +151,15 @@ void write_and_report(const char* scene, const formats::ParticleBatch& batch, co
   const double write_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf(
-      "generate %s: %zu particles (k=%d, %s) -> %s%s [%s, %s, %d file%s]; generated in %.2f s, "
+      "generate %s: %zu particles (%s) -> %s%s [%s, %s, %d file%s]; generated in %.2f s, "
       "written in %.2f s\n",
-      scene, batch.size(), a.neighbours, a.kernel.c_str(), paths.front().c_str(),
-      paths.size() > 1 ? " ..." : "", formats::snapshot_format_name(w.format),
-      a.double_precision ? "float64" : "float32", a.files, a.files == 1 ? "" : "s", generate_s,
-      write_s);
+      scene, batch.size(), detail.c_str(), paths.front().c_str(), paths.size() > 1 ? " ..." : "",
+      formats::snapshot_format_name(w.format), a.double_precision ? "float64" : "float32", a.files,
+      a.files == 1 ? "" : "s", generate_s, write_s);
+}
+
+std::string knn_detail(const GenerateArgs& a) {
+  return "k=" + std::to_string(a.neighbours) + ", " + a.kernel;
 }
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
@@ -141,7 +198,7 @@ void add_generate_command(CLI::App& app) {
   CLI::App* gen = app.add_subcommand(
       "generate",
       "Generate synthetic SPH snapshots with analytic answers (Plummer sphere, stiff "
-      "two-cluster scene)");
+      "two-cluster scene, dam-break water column)");
   gen->require_subcommand(1);
 
   auto pa = std::make_shared<GenerateArgs>();
@@ -178,7 +235,7 @@ void add_generate_command(CLI::App& app) {
     if (analytic) return stream_and_report(o, *pa);
     const auto t0 = std::chrono::steady_clock::now();
     const formats::ParticleBatch b = gen::make_plummer(o);
-    write_and_report("plummer", b, *pa, seconds_since(t0));
+    write_and_report("plummer", knn_detail(*pa), b, *pa, seconds_since(t0));
   });
 
   auto sa = std::make_shared<GenerateArgs>();
@@ -208,7 +265,31 @@ void add_generate_command(CLI::App& app) {
     o.kernel = runtime::parse_kernel(sa->kernel);
     const auto t0 = std::chrono::steady_clock::now();
     const gen::StiffScene s = gen::make_stiff(o);
-    write_and_report("stiff", s.batch, *sa, seconds_since(t0));
+    write_and_report("stiff", knn_detail(*sa), s.batch, *sa, seconds_since(t0));
+  });
+
+  auto da = std::make_shared<DamBreakArgs>();
+  CLI::App* dam = gen->add_subcommand(
+      "dambreak",
+      "Dam-break water column at rest: a cubic lattice W x H x D (1 x 2 x 0.5 m) in the corner "
+      "of a 4W tank, h = 1.3 dx, m = rho0 dx^3, SPH-summed Density, signed hydrostatic Pressure");
+  add_dam_break_options(dam, *da);
+  dam->callback([da] {
+    gen::DamBreakOptions o = da->scene;
+    o.kernel = runtime::parse_kernel(da->out.kernel);
+    if (base_write_options(da->out).format == formats::SnapshotFormat::Gadget1)
+      std::fprintf(stderr,
+                   "generate dambreak: GADGET-1 has no Pressure block; it is not written\n");
+    const auto t0 = std::chrono::steady_clock::now();
+    const gen::DamBreakScene s = gen::make_dam_break(o);
+    char detail[256];
+    std::snprintf(detail, sizeof detail,
+                  "lattice %lld x %lld x %lld, dx %.6g, h %.6g, m %.6g, column %.4g x %.4g x %.4g "
+                  "in a tank %.4g wide, p_offset %.6g Pa, %s",
+                  static_cast<long long>(s.lattice[0]), static_cast<long long>(s.lattice[1]),
+                  static_cast<long long>(s.lattice[2]), s.dx, s.h, s.mass, s.width, s.height,
+                  s.depth, 4.0 * s.width, s.p_offset, da->out.kernel.c_str());
+    write_and_report("dambreak", detail, s.batch, da->out, seconds_since(t0));
   });
 }
 
