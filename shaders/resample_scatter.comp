@@ -7,7 +7,8 @@
 // (GL_NV_shader_atomic_float) or, without it, a compare-and-swap loop on the float's bits.
 // Layout of num/den: [s][j][i], i fastest.
 // Level of detail: the lattice is every u_step-th column, row and slice of the grid (u_step = 2^L;
-// 1 = the slab itself), u_dims its columns and rows; lattice vertex (i, j, s) is grid vertex
+// 1 = the slab itself), u_dims its columns and rows, stored from index u_base on; lattice vertex
+// (i, j, s) is grid vertex
 // (i·u_step, j·u_step, u_k0 + s·u_step), at its true position (columns beyond the image included).
 // LARGE = 0: one invocation per (particle, slice), for supports a few cells wide.
 // LARGE = 1: one work group per (particle, slice), its 64 invocations striding over the vertices
@@ -38,6 +39,7 @@ uniform int u_count;  // candidates
 uniform int u_k0;     // grid slice of held slice 0
 uniform int u_step;   // lattice step in grid indices (2^L)
 uniform ivec2 u_dims; // lattice columns, rows
+uniform int u_base;   // index of lattice vertex 0 in num/den (the adaptive grid's level offset)
 
 #if !ATOMIC_FLOAT
 // GLSL cannot pass buffer arrays to functions, so the CAS loop is a macro per buffer.
@@ -89,7 +91,7 @@ void main() {
   for (int j = jlo + ly; j <= jhi; j += 8) {
     const float dy = grid_v(float(j * u_step)) * zk - ph.y;
     const float ryz2 = dy * dy + dz * dz;
-    const int row = (s * u_dims.y + j) * u_dims.x;
+    const int row = u_base + (s * u_dims.y + j) * u_dims.x;
     for (int i = ilo + lx; i <= ihi; i += 8) {
       const float dx = grid_u(float(i * u_step)) * zk - ph.x;
       const float r = sqrt(dx * dx + ryz2);
@@ -105,7 +107,7 @@ void main() {
   for (int j = jlo; j <= jhi; ++j) {
     const float dy = grid_v(float(j * u_step)) * zk - ph.y;
     const float ryz2 = dy * dy + dz * dz;
-    const int row = (s * u_dims.y + j) * u_dims.x;
+    const int row = u_base + (s * u_dims.y + j) * u_dims.x;
     for (int i = ilo; i <= ihi; ++i) {
       const float dx = grid_u(float(i * u_step)) * zk - ph.x;
       const float r = sqrt(dx * dx + ryz2);

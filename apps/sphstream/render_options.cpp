@@ -94,6 +94,17 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
                 "Column mode: particles wider than this many pixels are splatted into a coarser "
                 "image level and upsampled (0 = off)")
       ->capture_default_str();
+  c->add_option("--grid", o.grid,
+                "dvr/iso/mixed: adaptive (each brick of the perspective grid at the coarsest "
+                "level resolving its particles, empty bricks skipped) or full (every vertex); "
+                "auto = adaptive for gl, full for the reference")
+      ->check(CLI::IsMember({"auto", "adaptive", "full"}))
+      ->capture_default_str();
+  c->add_option("--grid-cell", o.settings.grid_cell_factor,
+                "Adaptive grid: lattice cells at most this many times the smallest smoothing "
+                "length reaching them")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   c->add_option("--resample-max-radius", o.resample_max_radius,
                 "dvr/iso/mixed: particles wider than this many grid cells are resampled into a "
                 "coarser level of the perspective grid and interpolated (0 = off, exact; default "
@@ -127,6 +138,9 @@ void resolve_look(RenderOptions& o) {
       : s.mode == runtime::RenderMode::Iso || s.mode == runtime::RenderMode::Mixed
           ? runtime::kIsoResampleMaxRadius
           : runtime::RenderSettings{}.resample_max_radius_cells;
+  s.grid = o.grid == "auto" ? (o.backend == "gl" ? runtime::GridKind::Adaptive
+                                                  : runtime::GridKind::Full)
+                           : runtime::parse_grid(o.grid);
   if (o.backend != "gl" && o.backend != "reference")
     throw std::invalid_argument("--backend must be gl or reference");
   if (o.z_near > 0.0 && o.z_far > 0.0 && !(o.z_far > o.z_near))

@@ -28,6 +28,7 @@ struct RenderOptions {
   std::string memory;  // LOD store input: budget for a frame's particles ("" = half the RAM)
   bool normalize = false, log_scale = false, skip_bad_nodes = false;
   std::string periodic = "auto";
+  std::string grid = "auto";  // volume modes: adaptive for gl, full for the reference
   double resample_max_radius = std::numeric_limits<double>::quiet_NaN();  // NaN: per mode
   runtime::RenderSettings settings;
 };

@@ -12,6 +12,12 @@ RenderMode parse_mode(const std::string& name) {
   throw std::invalid_argument("unknown mode '" + name + "' (expected column, dvr, iso or mixed)");
 }
 
+GridKind parse_grid(const std::string& name) {
+  if (name == "full") return GridKind::Full;
+  if (name == "adaptive") return GridKind::Adaptive;
+  throw std::invalid_argument("unknown grid '" + name + "' (expected full or adaptive)");
+}
+
 const char* mode_name(RenderMode m) {
   switch (m) {
     case RenderMode::Column:

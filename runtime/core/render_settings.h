@@ -13,6 +13,11 @@
 namespace sphstream::runtime {
 
 enum class RenderMode { Column, Dvr, Iso, Mixed };
+// Discretisation of the volume modes: the full perspective grid (every vertex), or the
+// data-adaptive grid (brick_grid.h: each brick at the coarsest level resolving its particles,
+// empty bricks skipped).
+enum class GridKind { Full, Adaptive };
+GridKind parse_grid(const std::string& name);  // full | adaptive
 RenderMode parse_mode(const std::string& name);  // column | dvr | iso | mixed
 const char* mode_name(RenderMode m);
 
@@ -20,6 +25,10 @@ const char* mode_name(RenderMode m);
 // the exact reference, 8 cells 6.2e-2 rel. L2 in 16.3 s, 16 cells 1.0e-2 in 19.9 s, 32 cells
 // 1.3e-6 in 28.0 s (reference 31.5 s).
 inline constexpr double kIsoResampleMaxRadius = 16.0;
+
+// Adaptive grid: lattice cell <= c · h_min (brick_grid.h). Chosen from the measured error
+// against time (README, "The grid follows the data").
+inline constexpr double kDefaultGridCellFactor = 1.0;
 
 struct RenderSettings {
   RenderMode mode = RenderMode::Column;
@@ -32,6 +41,12 @@ struct RenderSettings {
 
   // Perspective grid: one column per pixel (columns × rows = image size); slices per slab.
   int slab_slices = 32;
+  // Volume modes: full or adaptive grid; with the adaptive grid, a brick's lattice cells are at
+  // most grid_cell_factor times the smallest smoothing length reaching it (brick_grid.h; the
+  // README's table gives its error against time). The command line defaults to adaptive for the
+  // GL backend; the library default stays the exact full grid.
+  GridKind grid = GridKind::Full;
+  double grid_cell_factor = kDefaultGridCellFactor;
 
   // Column mode, 2D level of detail (DESIGN.md "Leave out what a scene does not need"): a
   // particle whose footprint radius exceeds this many pixels is splatted into a coarser image

@@ -3,6 +3,7 @@
 
 #include <chrono>
 
+#include "runtime/gl/brick_renderer.h"
 #include "runtime/gl/column_splatter.h"
 #include "runtime/gl/render_context.h"
 #include "runtime/gl/slab_renderer.h"
@@ -28,6 +29,8 @@ RenderResult GlRenderer::render(const Frame& frame) {
     stats.grid_columns = frame.view.camera().width;
     stats.grid_rows = frame.view.camera().height;
     result.image = render_column(*rc_, frame, stats);
+  } else if (frame.settings.grid == GridKind::Adaptive) {
+    result.image = render_bricks(*rc_, frame, stats);
   } else {
     result.image = render_slabs(*rc_, frame, stats);
   }

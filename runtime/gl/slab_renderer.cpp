@@ -221,6 +221,7 @@ class SlabResampler {
       glUniform1i(c.program->uniform("u_k0"), k0);
       glUniform1i(c.program->uniform("u_step"), step);
       glUniform2i(c.program->uniform("u_dims"), d.x, d.y);
+      glUniform1i(c.program->uniform("u_base"), 0);
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2,
                        c.level ? lod_num_[c.level - 1].id() : num_.id());
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3,

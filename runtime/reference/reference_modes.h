@@ -10,5 +10,7 @@ namespace sphstream::runtime {
 RenderResult render_column_reference(const Frame& frame);
 // dvr / iso / mixed RGBA image. Requires !frame.depth.empty.
 RenderResult render_volume_reference(const Frame& frame);
+// The same on the data-adaptive grid (settings.grid == Adaptive; reference_adaptive.cpp).
+RenderResult render_adaptive_reference(const Frame& frame);
 
 }  // namespace sphstream::runtime

@@ -46,4 +46,10 @@ struct ReferenceRay {
 };
 ReferenceRay reference_trace_ray(const Frame& frame, int i, int j);
 
+// The data-adaptive grid's field (brick_grid.h, brick_march.h; settings.grid_cell_factor) at
+// continuous grid indices (i, j, k), each point taken in the first slab whose closed slice range
+// holds it — for tests of continuity and of the adaptive grid's error.
+std::vector<double> reference_adaptive_field(const Frame& frame,
+                                             const std::vector<glm::dvec3>& ijk);
+
 }  // namespace sphstream::runtime

@@ -7,22 +7,9 @@
 #include <cmath>
 #include <limits>
 
+#include "runtime/core/brick_grid.h"
+
 namespace sphstream::runtime {
-namespace {
-
-// Range [lo, hi] of slopes c of the lines x = c·z (through the eye) that meet the disc of
-// centre (a, z) and radius r in a plane containing the depth axis. False when the range is
-// unbounded (the disc reaches the eye or the z <= 0 half-plane).
-bool slope_range(double a, double z, double r, double& lo, double& hi) {
-  const double den = z * z - r * r;
-  if (!(z > r) || !(den > 0.0)) return false;
-  const double disc = std::sqrt(std::max(0.0, a * a + den));
-  lo = (a * z - r * disc) / den;
-  hi = (a * z + r * disc) / den;
-  return true;
-}
-
-}  // namespace
 
 PixelRect sphere_pixel_rect(const ScreenRays& rays, double px, double py, double pz, double radius,
                             int margin_px) {
@@ -32,14 +19,14 @@ PixelRect sphere_pixel_rect(const ScreenRays& rays, double px, double py, double
   // Continuous pixel index of the ray with slope c: the inverse of ScreenRays::u / v. A small
   // relative slack covers rounding in the tangent formula.
   const double slack = 1e-9;
-  if (slope_range(px, pz, radius, lo, hi)) {
+  if (disc_slope_range(px, pz, radius, lo, hi)) {
     const double a = (lo / rays.tan_x + 1.0) * 0.5 * rays.columns - 0.5;
     const double b = (hi / rays.tan_x + 1.0) * 0.5 * rays.columns - 0.5;
     const double s = slack * (1.0 + std::fabs(a) + std::fabs(b));
     rect.i0 = std::max(rect.i0, int(std::max(-1e9, std::ceil(a - s))) - margin_px);
     rect.i1 = std::min(rect.i1, int(std::min(1e9, std::floor(b + s))) + margin_px);
   }
-  if (slope_range(py, pz, radius, lo, hi)) {
+  if (disc_slope_range(py, pz, radius, lo, hi)) {
     // Rows grow downwards: the largest slope is the smallest row.
     const double a = (1.0 - hi / rays.tan_y) * 0.5 * rays.rows - 0.5;
     const double b = (1.0 - lo / rays.tan_y) * 0.5 * rays.rows - 0.5;

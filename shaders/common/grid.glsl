@@ -23,3 +23,23 @@ bool outside_box(int i, int j, int k) {
   const vec3 c = (vec3(grid_u(float(i)) * z, grid_v(float(j)) * z, z) - u_box_origin) * u_box_axes;
   return any(lessThan(c, vec3(0.0))) || any(greaterThan(c, vec3(u_box_size)));
 }
+
+// Depth of continuous slice kc and ∂z/∂k there (PerspectiveGrid::slice_depth, depth_derivative):
+// evenly spaced by delta up to z_uniform, geometric with ratio e^{log_ratio} beyond.
+vec2 depth_and_derivative(float kc, float z_uniform, float delta, float log_ratio) {
+  const float z_near = slice_depth[0].x;
+  const float k_u = delta > 0.0 ? (z_uniform - z_near) / delta : 0.0;
+  if (delta > 0.0 && kc <= k_u) return vec2(z_near + delta * kc, delta);
+  const float z = z_uniform * exp((kc - k_u) * log_ratio);
+  return vec2(z, z * log_ratio);
+}
+
+// ∇_view f = J^{-T} g for the index-space gradient g at (i, j, continuous slice kc), with J's
+// columns (du z, 0, 0), (0, dv z, 0), (u dz, v dz, dz) (PerspectiveGrid::jacobian).
+vec3 index_to_view_gradient(int i, int j, vec2 z_dz, vec3 g) {
+  const float z = z_dz.x, dzk = z_dz.y;
+  const float du = 2.0 * u_tan.x / float(u_grid.x), dv = -2.0 * u_tan.y / float(u_grid.y);
+  const float x0 = g.x / (du * z), x1 = g.y / (dv * z);
+  const float x2 = (g.z - grid_u(float(i)) * dzk * x0 - grid_v(float(j)) * dzk * x1) / dzk;
+  return vec3(x0, x1, x2);
+}

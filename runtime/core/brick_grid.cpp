@@ -1,0 +1,177 @@
+// Brick levels and lists of the data-adaptive grid (brick_grid.h).
+#include "runtime/core/brick_grid.h"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include "runtime/core/kernel.h"
+#include "runtime/core/renderer.h"
+
+namespace sphstream::runtime {
+
+bool disc_slope_range(double a, double z, double r, double& lo, double& hi) {
+  const double den = z * z - r * r;
+  if (!(z > r) || !(den > 0.0)) return false;
+  const double disc = std::sqrt(std::max(0.0, a * a + den));
+  lo = (a * z - r * disc) / den;
+  hi = (a * z + r * disc) / den;
+  return true;
+}
+
+namespace {
+
+// Inclusive range of tiles whose closed index range [16t, 16t+16] may meet the continuous index
+// interval [a, b] widened by one index, clamped to [0, tiles − 1].
+void tile_range(double a, double b, int tiles, int& t0, int& t1) {
+  const double k = BrickGrid::kTile;
+  t0 = int(std::clamp(std::floor((a - 1.0) / k), 0.0, double(tiles - 1)));
+  t1 = int(std::clamp(std::floor((b + 1.0) / k), 0.0, double(tiles - 1)));
+  if (b + 1.0 < 0.0 || a - 1.0 > k * tiles) t1 = t0 - 1;  // wholly beside the padded grid
+}
+
+}  // namespace
+
+BrickGrid::BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p,
+                     const std::vector<double>& h_eff, int slab_slices,
+                     const BrickGridOptions& options)
+    : grid_(grid) {
+  if (h_eff.size() != p.size()) throw std::invalid_argument("BrickGrid: one h per particle");
+  const int step_max = 1 << kMaxLevel;
+  slab_slices_ = (std::max(slab_slices, 1) + step_max - 1) / step_max * step_max;
+  tiles_x_ = (grid.columns() + kTile - 1) / kTile;
+  tiles_y_ = (grid.rows() + kTile - 1) / kTile;
+  // Slab s spans slices [sS, sS + S]; the last one reaches slices − 1.
+  slabs_ = std::max(1, (grid.slices() - 1 + slab_slices_ - 1) / slab_slices_);
+  const int max_level = std::clamp(options.max_level, 0, kMaxLevel);
+  const std::size_t bricks = std::size_t(tile_count()) * slabs_;
+  const double tan_x = grid.u(grid.columns() - 0.5), tan_y = grid.v(-0.5);
+  const double cols = grid.columns(), rows = grid.rows();
+  const double padded_k = double(slabs_) * slab_slices_;
+
+  // Reach of every particle: tiles and slabs (conservative, see the header).
+  const std::size_t n = p.size();
+  reach_.assign(n, Reach{});
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const auto& r) {
+    for (std::size_t m = r.begin(); m != r.end(); ++m) {
+      const double rad = kKernelSupport * h_eff[m], z = p.z[m];
+      if (!(z + rad > 0.0)) continue;
+      Reach& re = reach_[m];
+      const double klo = z - rad > grid.z_near() ? grid.slice_of_depth(z - rad) : 0.0;
+      const double khi = grid.slice_of_depth(std::max(z + rad, grid.z_near()));
+      if (klo - 1.0 > padded_k) continue;
+      re.s_lo = int(std::clamp(std::floor((klo - 1.0) / slab_slices_), 0.0, slabs_ - 1.0));
+      re.s_hi = int(std::clamp(std::floor((khi + 1.0) / slab_slices_), 0.0, slabs_ - 1.0));
+      double lo, hi;
+      double ia = -1e9, ib = 1e9, ja = -1e9, jb = 1e9;
+      if (disc_slope_range(p.x[m], z, rad, lo, hi)) {
+        ia = (lo / tan_x + 1.0) * 0.5 * cols - 0.5;
+        ib = (hi / tan_x + 1.0) * 0.5 * cols - 0.5;
+      }
+      if (disc_slope_range(p.y[m], z, rad, lo, hi)) {
+        ja = (1.0 - hi / tan_y) * 0.5 * rows - 0.5;  // rows grow downwards
+        jb = (1.0 - lo / tan_y) * 0.5 * rows - 0.5;
+      }
+      tile_range(ia, ib, tiles_x_, re.tx0, re.tx1);
+      tile_range(ja, jb, tiles_y_, re.ty0, re.ty1);
+      if (re.tx1 < re.tx0 || re.ty1 < re.ty0) re.s_hi = re.s_lo - 1;
+    }
+  });
+
+  // Smallest h per brick: per-thread minima, then reduced.
+  tbb::enumerable_thread_specific<std::vector<float>> local(
+      [&] { return std::vector<float>(bricks, std::numeric_limits<float>::infinity()); });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n), [&](const auto& r) {
+    std::vector<float>& hm = local.local();
+    for (std::size_t m = r.begin(); m != r.end(); ++m) {
+      const Reach& re = reach_[m];
+      const float h = float(h_eff[m]);
+      for (int s = re.s_lo; s <= re.s_hi; ++s)
+        for (int ty = re.ty0; ty <= re.ty1; ++ty)
+          for (int tx = re.tx0; tx <= re.tx1; ++tx) {
+            float& v = hm[brick_index(tx, ty, s)];
+            v = std::min(v, h);
+          }
+    }
+  });
+  h_min_.assign(bricks, std::numeric_limits<float>::infinity());
+  for (const auto& hm : local)
+    for (std::size_t b = 0; b < bricks; ++b) h_min_[b] = std::min(h_min_[b], hm[b]);
+
+  // Levels: the coarsest lattice resolving h_min, then never coarser behind a non-empty brick.
+  levels_.assign(bricks, std::int8_t(kEmpty));
+  for (int s = 0; s < slabs_; ++s) {
+    const double k_end = std::min(double((s + 1) * slab_slices_), double(grid.slices() - 1));
+    const double cell = std::max(grid.kappa() * grid.slice_depth(k_end),
+                                 grid.depth_derivative(k_end));
+    for (int t = 0; t < tile_count(); ++t) {
+      const std::size_t b = std::size_t(s) * tile_count() + t;
+      if (!std::isfinite(h_min_[b])) continue;
+      int level = 0;
+      while (level < max_level && double(2 << level) * cell <= options.cell_factor * h_min_[b])
+        ++level;
+      if (s > 0 && levels_[b - tile_count()] != kEmpty)
+        level = std::min<int>(level, levels_[b - tile_count()]);
+      levels_[b] = std::int8_t(level);
+    }
+  }
+
+  // Tile lists (ascending particle order) and level masks.
+  offsets_.assign(std::size_t(tile_count()) + 1, 0);
+  for (std::size_t m = 0; m < n; ++m) {
+    Reach& re = reach_[m];
+    if (re.s_hi < re.s_lo) continue;
+    for (int ty = re.ty0; ty <= re.ty1; ++ty)
+      for (int tx = re.tx0; tx <= re.tx1; ++tx) {
+        ++offsets_[ty * tiles_x_ + tx + 1];
+        for (int s = re.s_lo; s <= re.s_hi; ++s) re.mask |= 1u << levels_[brick_index(tx, ty, s)];
+      }
+  }
+  for (int t = 0; t < tile_count(); ++t) offsets_[t + 1] += offsets_[t];
+  items_.resize(offsets_.back());
+  std::vector<std::uint64_t> fill(offsets_.begin(), offsets_.end() - 1);
+  for (std::size_t m = 0; m < n; ++m) {
+    const Reach& re = reach_[m];
+    if (re.s_hi < re.s_lo) continue;
+    for (int ty = re.ty0; ty <= re.ty1; ++ty)
+      for (int tx = re.tx0; tx <= re.tx1; ++tx)
+        items_[fill[ty * tiles_x_ + tx]++] = std::uint32_t(m);
+  }
+}
+
+std::vector<std::uint64_t> BrickGrid::bricks_per_level() const {
+  std::vector<std::uint64_t> count(kMaxLevel + 1, 0);
+  for (std::int8_t l : levels_)
+    if (l != kEmpty) ++count[l];
+  return count;
+}
+
+std::uint64_t BrickGrid::empty_bricks() const {
+  return std::uint64_t(std::count(levels_.begin(), levels_.end(), std::int8_t(kEmpty)));
+}
+
+std::uint64_t BrickGrid::lattice_vertices() const {
+  std::uint64_t v = 0;
+  for (std::int8_t l : levels_)
+    if (l != kEmpty) v += brick_vertices(l);
+  return v;
+}
+
+void describe_brick_grid(const BrickGrid& bg, RenderStats& stats) {
+  const PerspectiveGrid& g = bg.grid();
+  nlohmann::json j;
+  j["kind"] = "adaptive";
+  j["bricks_per_level"] = bg.bricks_per_level();
+  j["empty_bricks"] = bg.empty_bricks();
+  j["bricks"] = std::uint64_t(bg.tile_count()) * bg.slabs();
+  j["vertices_resampled"] = bg.lattice_vertices();
+  j["full_grid_vertices"] = std::uint64_t(g.columns()) * g.rows() * g.slices();
+  j["slab_slices"] = bg.slab_slices();
+  stats.extra["grid"] = j;
+}
+
+}  // namespace sphstream::runtime

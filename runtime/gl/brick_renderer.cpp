@@ -1,0 +1,393 @@
+// The data-adaptive grid on the GPU (brick_renderer.h).
+#include "runtime/gl/brick_renderer.h"
+
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "runtime/core/brick_grid.h"
+#include "runtime/core/kernel.h"
+#include "runtime/core/perspective_grid.h"
+#include "runtime/core/transfer_function.h"
+#include "runtime/gl/particle_window.h"
+
+namespace sphstream::runtime::gl {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+constexpr int kLevels = BrickGrid::kMaxLevel + 1;
+// Supports wider than this many cells of their level take the work-group-per-(particle, slice)
+// variant of resample_scatter.comp (as in slab_renderer.cpp).
+constexpr double kLargeRadiusCells = 4.0;
+
+// The particles reaching bricks of one level, in one size class, ordered by their first slab:
+// the candidates of slab s are the contiguous range whose slab_lo <= s and running maximum of
+// slab_hi >= s.
+struct LevelParticles {
+  int level = 0;
+  bool large = false;
+  std::vector<float> pos_h, weights;  // view x, y, z, h_eff; q, w
+  std::vector<int> slab_lo, slab_hi_prefix;
+  std::size_t size() const { return slab_lo.size(); }
+  std::pair<std::size_t, std::size_t> candidates(int s) const {
+    const std::size_t hi = std::upper_bound(slab_lo.begin(), slab_lo.end(), s) - slab_lo.begin();
+    const std::size_t lo =
+        std::lower_bound(slab_hi_prefix.begin(), slab_hi_prefix.begin() + hi, s) -
+        slab_hi_prefix.begin();
+    return {lo, std::max(lo, hi)};
+  }
+};
+
+std::vector<LevelParticles> level_particles(const Frame& frame, const BrickGrid& bg,
+                                            const std::vector<double>& h, bool normalize) {
+  const ViewParticles& p = frame.particles;
+  const PerspectiveGrid& grid = bg.grid();
+  std::vector<std::vector<std::pair<int, std::uint32_t>>> order(2 * kLevels);
+  for (std::size_t n = 0; n < p.size(); ++n) {
+    const std::uint32_t mask = bg.level_mask(std::uint32_t(n));
+    if (!mask) continue;
+    const double nearest = std::max(p.z[n] - kKernelSupport * h[n], grid.z_near());
+    for (int level = 0; level < kLevels; ++level) {
+      if (!(mask & (1u << level))) continue;
+      const bool large =
+          kKernelSupport * h[n] > kLargeRadiusCells * double(1 << level) * grid.kappa() * nearest;
+      order[2 * level + large].emplace_back(bg.slab_lo(std::uint32_t(n)), std::uint32_t(n));
+    }
+  }
+  std::vector<LevelParticles> out(2 * kLevels);
+  for (int c = 0; c < 2 * kLevels; ++c) {
+    auto& o = order[c];
+    tbb::parallel_sort(o.begin(), o.end());
+    LevelParticles& lp = out[c];
+    lp.level = c / 2;
+    lp.large = c % 2 == 1;
+    const std::size_t m = o.size();
+    lp.pos_h.resize(4 * m);
+    lp.weights.resize(2 * m);
+    lp.slab_lo.resize(m);
+    lp.slab_hi_prefix.resize(m);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m), [&](const auto& r) {
+      for (std::size_t k = r.begin(); k != r.end(); ++k) {
+        const std::uint32_t i = o[k].second;
+        lp.pos_h[4 * k + 0] = float(p.x[i]);
+        lp.pos_h[4 * k + 1] = float(p.y[i]);
+        lp.pos_h[4 * k + 2] = float(p.z[i]);
+        lp.pos_h[4 * k + 3] = float(h[i]);
+        lp.weights[2 * k + 0] = float(p.q[i]);
+        lp.weights[2 * k + 1] = normalize ? float(p.w[i]) : 0.0f;
+        lp.slab_lo[k] = o[k].first;
+        lp.slab_hi_prefix[k] = bg.slab_hi(i);
+      }
+    });
+    for (std::size_t k = 1; k < m; ++k)
+      lp.slab_hi_prefix[k] = std::max(lp.slab_hi_prefix[k], lp.slab_hi_prefix[k - 1]);
+  }
+  return out;
+}
+
+// Lattice dimensions of level L for one slab (bricks.glsl lattice_dims).
+glm::ivec3 lattice_dims(const BrickGrid& bg, int level) {
+  return {(BrickGrid::kTile * bg.tiles_x() >> level) + 1,
+          (BrickGrid::kTile * bg.tiles_y() >> level) + 1, (bg.slab_slices() >> level) + 1};
+}
+
+void set_brick_uniforms(const Program& prog, const BrickGrid& bg, const GLint* offsets) {
+  glUniform2i(prog.uniform("u_tiles"), bg.tiles_x(), bg.tiles_y());
+  glUniform1i(prog.uniform("u_slab_slices"), bg.slab_slices());
+  glUniform1iv(prog.uniform("u_lattice_offset"), kLevels, offsets);
+}
+
+void set_grid_uniforms(const Program& prog, const PerspectiveGrid& grid, const ClipBox& clip) {
+  glUniform2i(prog.uniform("u_grid"), grid.columns(), grid.rows());
+  glUniform2f(prog.uniform("u_tan"), float(grid.u(grid.columns() - 0.5)), float(grid.v(-0.5)));
+  glUniform1i(prog.uniform("u_box"), clip.enabled ? 1 : 0);
+  glUniform3f(prog.uniform("u_box_origin"), float(clip.origin.x), float(clip.origin.y),
+              float(clip.origin.z));
+  const float axes[9] = {float(clip.axis[0].x), float(clip.axis[0].y), float(clip.axis[0].z),
+                         float(clip.axis[1].x), float(clip.axis[1].y), float(clip.axis[1].z),
+                         float(clip.axis[2].x), float(clip.axis[2].y), float(clip.axis[2].z)};
+  glUniformMatrix3fv(prog.uniform("u_box_axes"), 1, GL_FALSE, axes);
+  glUniform1f(prog.uniform("u_box_size"), float(clip.size));
+}
+
+GLuint groups_for(std::size_t invocations) { return GLuint((invocations + 63) / 64); }
+
+}  // namespace
+
+Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
+  const Camera& cam = frame.view.camera();
+  Image image(cam.width, cam.height, 4);
+  if (frame.depth.empty || frame.particles.size() == 0) return image;
+  const RenderSettings s = resolve_settings(frame.settings, frame.particles, frame.depth);
+  const ViewParticles& p = frame.particles;
+  const bool normalize = s.field.normalize && !p.w.empty();
+  auto t0 = Clock::now();
+  const PerspectiveGrid grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0,
+                             frame.depth.z_uniform);
+  std::vector<double> h(p.size());
+  for (std::size_t n = 0; n < p.size(); ++n)
+    h[n] = widened_h(p.h[n], p.z[n], grid.kappa(), s.min_h_cells);
+  const BrickGrid bg(grid, p, h, s.slab_slices, {s.grid_cell_factor, BrickGrid::kMaxLevel});
+  const std::vector<LevelParticles> classes = level_particles(frame, bg, h, normalize);
+  stats.stage_seconds["bricks"] = seconds_since(t0);
+  stats.grid_columns = grid.columns();
+  stats.grid_rows = grid.rows();
+  stats.grid_slices = grid.slices();
+  stats.slabs_total = bg.slabs();
+  describe_brick_grid(bg, stats);
+
+  t0 = Clock::now();
+  GLint offsets[kLevels];
+  std::size_t total = 0;
+  for (int level = 0; level < kLevels; ++level) {
+    const glm::ivec3 d = lattice_dims(bg, level);
+    offsets[level] = GLint(total);
+    total += std::size_t(d.x) * d.y * d.z;
+  }
+  if (total * sizeof(float) > std::size_t(std::max(rc.max_ssbo_block(), 0)))
+    throw std::runtime_error(
+        "GL renderer: the adaptive grid's slab exceeds the SSBO block size (lower "
+        "--slab-slices or use --grid full)");
+  Buffer num = make_buffer(total * sizeof(float), &rc.tally());
+  Buffer den = make_buffer(normalize ? total * sizeof(float) : 4, &rc.tally());
+  const std::size_t face_floats = std::size_t(bg.padded_columns()) * bg.padded_rows();
+  Buffer face_num[2] = {make_buffer(face_floats * 4, &rc.tally()),
+                        make_buffer(face_floats * 4, &rc.tally())};
+  Buffer face_den[2] = {make_buffer(face_floats * 4, &rc.tally()),
+                        make_buffer(face_floats * 4, &rc.tally())};
+  Buffer levels = make_buffer(std::size_t(bg.tile_count()) * sizeof(GLint), &rc.tally());
+  const int depth_count = bg.slabs() * bg.slab_slices() + 2;
+  std::vector<float> depths(2 * std::size_t(depth_count));
+  for (int k = 0; k < depth_count; ++k) {
+    const double z = grid.slice_depth(k);
+    depths[2 * k] = float(z);
+    depths[2 * k + 1] = float(grid.slice_depth(k + 1) - z);
+  }
+  Buffer depth_buf = make_buffer(depths.size() * sizeof(float), &rc.tally(), depths.data());
+  const std::size_t rays = std::size_t(grid.columns()) * grid.rows();
+  Buffer ray_state = make_buffer(rays * 16, &rc.tally());
+  const float init_state[4] = {0.0f, 0.0f, 0.0f, 1.0f};
+  glClearNamedBufferData(ray_state.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, init_state);
+  Buffer counter = make_buffer(4, &rc.tally());
+  const std::vector<float> baked = TransferFunction::from_spec(s.tf).bake();
+  Texture tf = make_texture_1d(GL_RGBA32F, TransferFunction::kBakedSize, GL_RGBA, baked.data(),
+                               &rc.tally(), 16);
+
+  const std::string norm = "#define NORMALIZE " + std::to_string(int(normalize)) + "\n";
+  const std::string scatter_defines =
+      "#define KERNEL_TYPE " + std::to_string(int(s.kernel)) + "\n" + norm +
+      "#define ATOMIC_FLOAT " + std::to_string(int(rc.atomic_float())) + "\n";
+  struct Scatter {
+    const LevelParticles* particles;
+    std::unique_ptr<ParticleWindow> window;
+    const Program* program;
+  };
+  std::vector<Scatter> scatters;
+  for (const LevelParticles& lp : classes) {
+    if (lp.size() == 0) continue;
+    scatters.push_back(
+        {&lp,
+         std::make_unique<ParticleWindow>(
+             std::vector<HostArray>{{0, 4, lp.pos_h.data()}, {1, 2, lp.weights.data()}},
+             lp.size(), &rc.tally(), lp.large ? 65535 : ParticleWindow::kMaxCapacity),
+         &rc.programs().get({"resample_scatter.comp"},
+                            scatter_defines + "#define LARGE " + std::to_string(int(lp.large)) +
+                                "\n")});
+  }
+  const Program* stitch[3];
+  for (int pass = 0; pass < 3; ++pass)
+    stitch[pass] = &rc.programs().get(
+        {"stitch_bricks.comp"}, norm + "#define PASS " + std::to_string(pass + 1) + "\n");
+  const RenderMode mode = s.mode;
+  const int mode_id = mode == RenderMode::Dvr ? 1 : mode == RenderMode::Iso ? 2 : 3;
+  const Program& cast = rc.programs().get(
+      {"raymarch_bricks.comp"}, norm + "#define MODE " + std::to_string(mode_id) + "\n");
+  std::vector<float> iso(s.iso_values.begin(), s.iso_values.end());
+  if (iso.size() > 8) throw std::invalid_argument("GL renderer: at most 8 iso values");
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, num.id());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, den.id());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, depth_buf.id());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 9, levels.id());
+  glFinish();
+  double setup = seconds_since(t0), resample_s = 0.0, stitch_s = 0.0, raycast_s = 0.0;
+  std::uint64_t candidates = 0, samples_bound = 0;
+
+  for (int slab = 0; slab < bg.slabs(); ++slab) {
+    const std::int8_t* lv = bg.slab_levels(slab);
+    bool present[kLevels] = {};
+    for (int t = 0; t < bg.tile_count(); ++t)
+      if (lv[t] != BrickGrid::kEmpty) present[lv[t]] = true;
+    const int k0 = slab * bg.slab_slices();
+    if (std::none_of(present, present + kLevels, [](bool b) { return b; })) {
+      // Every brick empty: nothing to resample or march; the next slab's near face is 0.
+      glClearNamedBufferData(face_num[slab % 2].id(), GL_R32F, GL_RED, GL_FLOAT, nullptr);
+      glClearNamedBufferData(face_den[slab % 2].id(), GL_R32F, GL_RED, GL_FLOAT, nullptr);
+      ++stats.slabs_skipped;
+      continue;
+    }
+    t0 = Clock::now();
+    std::vector<GLint> lv32(lv, lv + bg.tile_count());
+    glNamedBufferSubData(levels.id(), 0, GLsizeiptr(lv32.size() * sizeof(GLint)), lv32.data());
+    for (int level = 0; level < kLevels; ++level) {
+      if (!present[level]) continue;
+      const glm::ivec3 d = lattice_dims(bg, level);
+      const GLintptr at = GLintptr(offsets[level]) * 4;
+      const GLsizeiptr bytes = GLsizeiptr(d.x) * d.y * d.z * 4;
+      glClearNamedBufferSubData(num.id(), GL_R32F, at, bytes, GL_RED, GL_FLOAT, nullptr);
+      if (normalize)
+        glClearNamedBufferSubData(den.id(), GL_R32F, at, bytes, GL_RED, GL_FLOAT, nullptr);
+    }
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    for (Scatter& sc : scatters) {
+      const int level = sc.particles->level;
+      if (!present[level]) continue;
+      const auto [lo, hi] = sc.particles->candidates(slab);
+      if (lo == hi) continue;
+      candidates += hi - lo;
+      const glm::ivec3 d = lattice_dims(bg, level);
+      const Program& prog = *sc.program;
+      prog.use();
+      set_grid_uniforms(prog, grid, p.clip);
+      glUniform1i(prog.uniform("u_k0"), k0);
+      glUniform1i(prog.uniform("u_step"), 1 << level);
+      glUniform2i(prog.uniform("u_dims"), d.x, d.y);
+      glUniform1i(prog.uniform("u_base"), offsets[level]);
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, num.id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, den.id());
+      for (std::size_t a = lo; a < hi; a += sc.window->capacity()) {
+        const std::size_t b = std::min(hi, a + sc.window->capacity());
+        const std::size_t first = sc.window->bind(a, b);
+        glUniform1i(prog.uniform("u_first"), GLint(first));
+        glUniform1i(prog.uniform("u_count"), GLint(b - a));
+        const GLuint groups = sc.particles->large ? GLuint(b - a) : groups_for(b - a);
+        glDispatchCompute(groups, GLuint(d.z), 1);
+      }
+    }
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    glFinish();
+    resample_s += seconds_since(t0);
+
+    t0 = Clock::now();
+    const int in = (slab + 1) % 2, out = slab % 2;  // previous slab's far face, this slab's
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 10, face_num[in].id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 11, face_den[in].id());
+    if (slab > 0) {
+      stitch[0]->use();
+      set_brick_uniforms(*stitch[0], bg, offsets);
+      for (int level = 0; level < kLevels; ++level) {
+        if (!present[level]) continue;
+        const glm::ivec3 d = lattice_dims(bg, level);
+        glUniform1i(stitch[0]->uniform("u_level"), level);
+        glDispatchCompute(groups_for(std::size_t(d.x) * d.y), 1, 1);
+      }
+      glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    }
+    stitch[1]->use();
+    set_brick_uniforms(*stitch[1], bg, offsets);
+    for (int level = kLevels - 2; level >= 0; --level) {
+      if (!present[level] || std::none_of(present + level + 1, present + kLevels,
+                                          [](bool b) { return b; }))
+        continue;
+      const glm::ivec3 d = lattice_dims(bg, level);
+      glUniform1i(stitch[1]->uniform("u_level"), level);
+      glUniform1i(stitch[1]->uniform("u_axis"), 0);
+      glDispatchCompute(groups_for(std::size_t(bg.tiles_x() + 1) * d.y * d.z), 1, 1);
+      glUniform1i(stitch[1]->uniform("u_axis"), 1);
+      glDispatchCompute(groups_for(std::size_t(bg.tiles_y() + 1) * d.x * d.z), 1, 1);
+      glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    }
+    if (slab + 1 < bg.slabs()) {
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 10, face_num[out].id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 11, face_den[out].id());
+      stitch[2]->use();
+      set_brick_uniforms(*stitch[2], bg, offsets);
+      glDispatchCompute(groups_for(face_floats), 1, 1);
+      glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    }
+    glFinish();
+    stitch_s += seconds_since(t0);
+
+    t0 = Clock::now();
+    cast.use();
+    set_grid_uniforms(cast, grid, p.clip);
+    set_brick_uniforms(cast, bg, offsets);
+    glUniform1i(cast.uniform("u_tf"), 0);
+    glUniform1i(cast.uniform("u_tf_size"), TransferFunction::kBakedSize);
+    glUniform1i(cast.uniform("u_tf_log"), s.log_scale ? 1 : 0);
+    const double lo = s.log_scale ? std::log10(s.range_min) : s.range_min;
+    const double hi = s.log_scale ? std::log10(s.range_max) : s.range_max;
+    glUniform1f(cast.uniform("u_tf_offset"), float(lo));
+    glUniform1f(cast.uniform("u_tf_scale"), float(1.0 / (hi - lo)));
+    glBindTextureUnit(0, tf.id());
+    glUniform1i(cast.uniform("u_k0"), k0);
+    glUniform1i(cast.uniform("u_slices"), grid.slices());
+    glUniform1f(cast.uniform("u_log_ratio"), float(std::log(grid.ratio())));
+    glUniform1f(cast.uniform("u_z_uniform"), float(grid.z_uniform()));
+    glUniform1f(cast.uniform("u_delta"), float(grid.uniform_spacing()));
+    glUniform1f(cast.uniform("u_emission"), float(s.emission));
+    glUniform1f(cast.uniform("u_absorption"), float(s.absorption));
+    glUniform1f(cast.uniform("u_min_transmittance"), float(s.min_transmittance));
+    glUniform1i(cast.uniform("u_iso_count"), GLint(iso.size()));
+    if (!iso.empty()) glUniform1fv(cast.uniform("u_iso"), GLsizei(iso.size()), iso.data());
+    glUniform1f(cast.uniform("u_iso_opacity"), float(s.iso_opacity));
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, ray_state.id());
+    const GLuint zero = 0;
+    glClearNamedBufferData(counter.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    glBindBufferBase(GL_ATOMIC_COUNTER_BUFFER, 0, counter.id());
+    glDispatchCompute(GLuint(bg.tiles_x()), GLuint(bg.tiles_y()), 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_ATOMIC_COUNTER_BARRIER_BIT |
+                    GL_BUFFER_UPDATE_BARRIER_BIT);
+    GLuint active = 0;
+    glGetNamedBufferSubData(counter.id(), 0, 4, &active);
+    raycast_s += seconds_since(t0);
+    ++stats.slabs_processed;
+    const int last = grid.slices() - 1;
+    for (int t = 0; t < bg.tile_count(); ++t) {
+      if (lv[t] == BrickGrid::kEmpty) continue;
+      const int tx = t % bg.tiles_x(), ty = t / bg.tiles_x();
+      const int px = std::min(BrickGrid::kTile, grid.columns() - BrickGrid::kTile * tx);
+      const int py = std::min(BrickGrid::kTile, grid.rows() - BrickGrid::kTile * ty);
+      const int st = 1 << lv[t];
+      const int steps = std::min(bg.slab_slices(), std::max(0, last - k0) + st - 1) / st;
+      samples_bound += std::uint64_t(px) * py * steps;
+    }
+    if (active == 0) {
+      stats.slabs_skipped += bg.slabs() - slab - 1;
+      break;
+    }
+  }
+  rc.egl().check("adaptive grid rendering");
+
+  t0 = Clock::now();
+  std::vector<float> state(rays * 4);
+  glGetNamedBufferSubData(ray_state.id(), 0, GLsizeiptr(state.size() * sizeof(float)),
+                          state.data());
+  for (std::size_t r = 0; r < rays; ++r) {
+    for (int c = 0; c < 3; ++c) image.pixels[4 * r + c] = state[4 * r + c];
+    image.pixels[4 * r + 3] = 1.0f - state[4 * r + 3];
+  }
+  stats.particles_resampled = candidates;
+  stats.extra["samples_marched_bound"] = samples_bound;
+  double upload = 0.0;
+  for (const Scatter& sc : scatters) upload += sc.window->upload_seconds();
+  stats.stage_seconds["readback"] = seconds_since(t0);
+  stats.stage_seconds["upload"] = upload;
+  stats.stage_seconds["setup"] = setup;
+  stats.stage_seconds["resample"] = resample_s - upload;
+  stats.stage_seconds["stitch"] = stitch_s;
+  stats.stage_seconds["raycast"] = raycast_s;
+  return image;
+}
+
+}  // namespace sphstream::runtime::gl

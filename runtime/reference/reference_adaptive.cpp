@@ -1,0 +1,417 @@
+// dvr / iso / mixed on the data-adaptive grid (`--grid adaptive`), in double: the CPU reference
+// of runtime/gl/brick_renderer.cpp, discretising exactly as brick_grid.h and brick_march.h say.
+//
+// Per slab, front to back:
+//   1. every non-empty brick's lattice gets the exact field at its vertices (num, den), summed
+//      over the brick's tile list in particle order (deterministic);
+//   2. its near face takes the previous slab's far face (the field there, continuous across the
+//      previous slab's seams), so depth seams are continuous;
+//   3. lateral seams: from the coarsest level down, every boundary vertex of a brick that a
+//      coarser brick of the slab also contains takes that brick's interpolant (a hanging vertex
+//      takes the value of the face it lies on), so the field is continuous across the seam;
+//   4. the far face is kept for the next slab, and every ray of the slab's tiles is marched.
+// Bricks are stored sparsely (only non-empty ones); shared face vertices are held by each brick.
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "runtime/core/brick_grid.h"
+#include "runtime/core/brick_march.h"
+#include "runtime/core/compositing.h"
+#include "runtime/core/transfer_function.h"
+#include "runtime/reference/column_field.h"
+#include "runtime/reference/reference_modes.h"
+#include "runtime/reference/reference_renderer.h"
+
+namespace sphstream::runtime {
+namespace {
+
+struct Brick {
+  int tx = 0, ty = 0, level = BrickGrid::kEmpty;
+  std::vector<double> num, den;  // [c][b][a], a fastest
+};
+
+class AdaptiveSlab {
+ public:
+  AdaptiveSlab(const BrickGrid& bg, const ColumnField& field, int s)
+      : bg_(bg), field_(field), s_(s), k0_(s * bg.slab_slices()), bricks_(bg.tile_count()) {
+    for (int t = 0; t < bg.tile_count(); ++t) {
+      Brick& b = bricks_[t];
+      b.tx = t % bg.tiles_x();
+      b.ty = t / bg.tiles_x();
+      b.level = bg.slab_levels(s)[t];
+    }
+  }
+
+  int k0() const { return k0_; }
+  const Brick& brick(int tx, int ty) const { return bricks_[ty * bg_.tiles_x() + tx]; }
+
+  // Step 1: exact samples at every lattice vertex of the non-empty bricks.
+  void resample() {
+    tbb::parallel_for(0, bg_.tile_count(), [&](int t) {
+      Brick& b = bricks_[t];
+      if (b.level == BrickGrid::kEmpty) return;
+      const std::size_t nv = bg_.brick_vertices(b.level);
+      b.num.assign(nv, 0.0);
+      if (field_.normalize) b.den.assign(nv, 0.0);
+      const PerspectiveGrid& g = bg_.grid();
+      const int st = 1 << b.level, n = bg_.lattice_cells(b.level), nk = bg_.depth_cells(b.level);
+      for (const std::uint32_t* it = bg_.begin(t); it != bg_.end(t); ++it) {
+        if (bg_.slab_lo(*it) > s_ || bg_.slab_hi(*it) < s_) continue;
+        const FieldParticle& f = field_.particles[*it];
+        const double rad = kKernelSupport * f.h, inv_h = 1.0 / f.h;
+        const double inv_h3 = inv_h * inv_h * inv_h;
+        for (int c = 0; c <= nk; ++c) {
+          const double z = g.slice_depth(k0_ + c * st), dz = z - f.z;
+          if (std::fabs(dz) >= rad) continue;
+          for (int bj = 0; bj <= n; ++bj) {
+            const double dy = g.v(kTile * b.ty + bj * st) * z - f.y;
+            for (int ai = 0; ai <= n; ++ai) {
+              const double dx = g.u(kTile * b.tx + ai * st) * z - f.x;
+              const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+              if (r >= rad) continue;
+              const double W = kernel_w(field_.kernel, r * inv_h) * inv_h3;
+              const std::size_t v = (std::size_t(c) * (n + 1) + bj) * (n + 1) + ai;
+              b.num[v] += f.q * W;
+              if (field_.normalize) b.den[v] += f.w * W;
+            }
+          }
+        }
+      }
+    });
+  }
+
+  // Step 2: near faces from the previous slab's far face ([j][i] over the padded grid).
+  void take_near_face(const std::vector<double>& num, const std::vector<double>& den) {
+    const int pc = bg_.padded_columns();
+    tbb::parallel_for(0, bg_.tile_count(), [&](int t) {
+      Brick& b = bricks_[t];
+      if (b.level == BrickGrid::kEmpty) return;
+      const int st = 1 << b.level, n = bg_.lattice_cells(b.level);
+      for (int bj = 0; bj <= n; ++bj)
+        for (int ai = 0; ai <= n; ++ai) {
+          const std::size_t f = std::size_t(kTile * b.ty + bj * st) * pc + kTile * b.tx + ai * st;
+          b.num[std::size_t(bj) * (n + 1) + ai] = num[f];
+          if (field_.normalize) b.den[std::size_t(bj) * (n + 1) + ai] = den[f];
+        }
+    });
+  }
+
+  // Step 3: lateral seams, coarsest level first.
+  void stitch() {
+    for (int level = BrickGrid::kMaxLevel - 1; level >= 0; --level)
+      tbb::parallel_for(0, bg_.tile_count(), [&](int t) {
+        Brick& b = bricks_[t];
+        if (b.level != level) return;
+        const int st = 1 << level, n = bg_.lattice_cells(level), nk = bg_.depth_cells(level);
+        for (int bj = 0; bj <= n; ++bj)
+          for (int ai = 0; ai <= n; ++ai) {
+            if (ai != 0 && ai != n && bj != 0 && bj != n) continue;
+            const int i = kTile * b.tx + ai * st, j = kTile * b.ty + bj * st;
+            const Brick* coarse = coarsest_containing(i, j);
+            if (!coarse || coarse->level <= level) continue;
+            for (int c = 0; c <= nk; ++c) {
+              const std::size_t v = (std::size_t(c) * (n + 1) + bj) * (n + 1) + ai;
+              double num, den;
+              interpolate(*coarse, i, j, k0_ + c * st, num, den);
+              b.num[v] = num;
+              if (field_.normalize) b.den[v] = den;
+            }
+          }
+      });
+  }
+
+  // Step 4: the field's sums on the far face, [j][i] over the padded grid.
+  void far_face(std::vector<double>& num, std::vector<double>& den) const {
+    const int pc = bg_.padded_columns(), pr = bg_.padded_rows();
+    num.assign(std::size_t(pc) * pr, 0.0);
+    den.assign(num.size(), 0.0);
+    const int k1 = k0_ + bg_.slab_slices();
+    tbb::parallel_for(0, pr, [&](int j) {
+      for (int i = 0; i < pc; ++i) {
+        const Brick& b = brick(tile_of_index(i, bg_.tiles_x()), tile_of_index(j, bg_.tiles_y()));
+        if (b.level == BrickGrid::kEmpty) continue;
+        interpolate(b, i, j, k1, num[std::size_t(j) * pc + i], den[std::size_t(j) * pc + i]);
+      }
+    });
+  }
+
+  // Trilinear interpolant of brick b's sums at full-resolution index (i, j, k).
+  void interpolate(const Brick& b, double i, double j, double k, double& num, double& den) const {
+    const int st = 1 << b.level, n = bg_.lattice_cells(b.level), nk = bg_.depth_cells(b.level);
+    int a, bb, c;
+    double fa, fb, fc;
+    lattice_coordinate(i, kTile * b.tx, st, n, a, fa);
+    lattice_coordinate(j, kTile * b.ty, st, n, bb, fb);
+    lattice_coordinate(k, k0_, st, nk, c, fc);
+    num = den = 0.0;
+    for (int corner = 0; corner < 8; ++corner) {
+      const int da = corner & 1, db = (corner >> 1) & 1, dc = corner >> 2;
+      const double w = (da ? fa : 1.0 - fa) * (db ? fb : 1.0 - fb) * (dc ? fc : 1.0 - fc);
+      if (w == 0.0) continue;
+      const std::size_t v = (std::size_t(c + dc) * (n + 1) + bb + db) * (n + 1) + a + da;
+      num += w * b.num[v];
+      if (field_.normalize) den += w * b.den[v];
+    }
+  }
+
+  // The field (num/den when normalising) at any point of the slab; 0 in empty bricks.
+  double field_at(double i, double j, double k) const {
+    const Brick& b = brick(tile_of_index(i, bg_.tiles_x()), tile_of_index(j, bg_.tiles_y()));
+    if (b.level == BrickGrid::kEmpty) return 0.0;
+    double num, den;
+    interpolate(b, i, j, k, num, den);
+    if (!field_.normalize) return num;
+    return den > 0.0 ? num / den : 0.0;
+  }
+
+ private:
+  static constexpr int kTile = BrickGrid::kTile;
+
+  // The non-empty brick of the slab containing column (i, j) with the highest level.
+  const Brick* coarsest_containing(int i, int j) const {
+    const Brick* best = nullptr;
+    for (int tx : {i / kTile - 1, i / kTile})
+      for (int ty : {j / kTile - 1, j / kTile}) {
+        if (tx < 0 || ty < 0 || tx >= bg_.tiles_x() || ty >= bg_.tiles_y()) continue;
+        if (i < kTile * tx || i > kTile * (tx + 1) || j < kTile * ty || j > kTile * (ty + 1))
+          continue;
+        const Brick& b = brick(tx, ty);
+        if (b.level != BrickGrid::kEmpty && (!best || b.level > best->level)) best = &b;
+      }
+    return best;
+  }
+
+  const BrickGrid& bg_;
+  const ColumnField& field_;
+  int s_, k0_;
+  std::vector<Brick> bricks_;
+};
+
+double field_value(double num, double den, bool normalize) {
+  if (!normalize) return num;
+  return den > 0.0 ? num / den : 0.0;
+}
+
+struct Crossing {
+  double f, value;
+};
+
+struct MarchContext {
+  const BrickGrid& bg;
+  const RenderSettings& s;
+  const std::vector<float>& baked;
+  const ClipBox& clip;
+  bool normalize;
+};
+
+// Index-space lateral differences D_i, D_j of the adaptive field at (i, j, k) with step st.
+glm::dvec2 lateral_difference(const AdaptiveSlab& slab, const BrickGrid& bg, int i, int j,
+                              double k, int st) {
+  auto diff = [&](int x, int limit, auto&& at) {
+    const bool lo = x - st >= 0, hi = x + st <= limit;
+    if (lo && hi) return (at(x + st) - at(x - st)) / (2.0 * st);
+    if (hi) return (at(x + st) - at(x)) / double(st);
+    if (lo) return (at(x) - at(x - st)) / double(st);
+    return 0.0;
+  };
+  const double di = diff(i, bg.padded_columns() - 1,
+                         [&](int x) { return slab.field_at(x, j, k); });
+  const double dj = diff(j, bg.padded_rows() - 1, [&](int y) { return slab.field_at(i, y, k); });
+  return {di, dj};
+}
+
+// Marches ray (i, j) through its brick of the slab (brick_march.h).
+void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, RayState& ray,
+                 std::uint64_t& samples) {
+  const BrickGrid& bg = c.bg;
+  const PerspectiveGrid& g = bg.grid();
+  const Brick& b = slab.brick(i / BrickGrid::kTile, j / BrickGrid::kTile);
+  if (b.level == BrickGrid::kEmpty) return;
+  const RenderMode mode = c.s.mode;
+  const bool volume = mode == RenderMode::Dvr || mode == RenderMode::Mixed;
+  const bool surfaces = mode == RenderMode::Iso || mode == RenderMode::Mixed;
+  const int st = 1 << b.level, nk = bg.depth_cells(b.level), last = g.slices() - 1;
+  const glm::dvec3 d{g.u(i), g.v(j), 1.0};
+  const double dlen = glm::length(d);
+  auto sample = [&](int k) {
+    if (c.clip.enabled && !c.clip.contains(g.vertex(i, j, k))) return 0.0;
+    double num, den;
+    slab.interpolate(b, i, j, k, num, den);
+    return field_value(num, den, c.normalize);
+  };
+  double sa = sample(slab.k0());
+  std::vector<Crossing> crossings;
+  for (int m = 1; m <= nk; ++m) {
+    const int ka = slab.k0() + (m - 1) * st, kb = ka + st;
+    if (ka >= last) break;
+    const double sb = sample(kb);
+    ++samples;
+    const double L = dlen * (g.slice_depth(kb) - g.slice_depth(ka));
+    double er = 0.0, eg = 0.0, eb = 0.0, sigma = 0.0;
+    if (volume) {
+      const Rgba cl = sample_baked(c.baked, tf_coordinate(0.5 * (sa + sb), c.s));
+      er = c.s.emission * cl[3] * cl[0];
+      eg = c.s.emission * cl[3] * cl[1];
+      eb = c.s.emission * cl[3] * cl[2];
+      sigma = c.s.absorption * cl[3];
+    }
+    crossings.clear();
+    if (surfaces)
+      for (double v : c.s.iso_values) {
+        const double x = sa - v, y = sb - v;
+        if ((x < 0.0 && y >= 0.0) || (x > 0.0 && y <= 0.0)) crossings.push_back({-x / (y - x), v});
+      }
+    if (crossings.empty()) {
+      if (volume) composite_segment(ray, er, eg, eb, sigma, L);
+    } else {
+      std::stable_sort(crossings.begin(), crossings.end(),
+                       [](const Crossing& x, const Crossing& y) { return x.f < y.f; });
+      const glm::dvec2 da = lateral_difference(slab, bg, i, j, ka, st);
+      const glm::dvec2 db = lateral_difference(slab, bg, i, j, kb, st);
+      double f_prev = 0.0;
+      for (const Crossing& x : crossings) {
+        if (volume) composite_segment(ray, er, eg, eb, sigma, (x.f - f_prev) * L);
+        f_prev = x.f;
+        const glm::dvec2 gl = (1.0 - x.f) * da + x.f * db;
+        const glm::dvec3 gi{gl.x, gl.y, (sb - sa) / st};
+        const glm::dmat3 J = g.jacobian(i, j, ka + x.f * st);
+        const glm::dvec3 n = glm::inverse(glm::transpose(J)) * gi;
+        const double n_len = glm::length(n);
+        const double n_dot_l = n_len > 0.0 ? glm::dot(n / n_len, -d / dlen) : 1.0;
+        const Rgba cl = sample_baked(c.baked, tf_coordinate(x.value, c.s));
+        const double shade = headlight_shade(n_dot_l);
+        composite_surface(ray, cl[0] * shade, cl[1] * shade, cl[2] * shade, c.s.iso_opacity);
+      }
+      if (volume) composite_segment(ray, er, eg, eb, sigma, (1.0 - f_prev) * L);
+    }
+    sa = sb;
+    if (ray.transmittance < c.s.min_transmittance) break;
+  }
+}
+
+
+// What every slab of a frame shares.
+struct AdaptiveSetup {
+  explicit AdaptiveSetup(const Frame& frame)
+      : grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0, frame.depth.z_uniform),
+        h(widened_smoothing(frame.particles, grid.kappa(), frame.settings.min_h_cells)),
+        bg(grid, frame.particles, h, frame.settings.slab_slices,
+           {frame.settings.grid_cell_factor, BrickGrid::kMaxLevel}),
+        field(frame.particles, h, grid, frame.settings.kernel, check(frame)) {}
+  static bool check(const Frame& frame) {
+    const bool normalize = frame.settings.field.normalize;
+    if (normalize && frame.particles.w.size() != frame.particles.size())
+      throw std::invalid_argument(
+          "reference renderer: normalising needs the particles' weights w");
+    return normalize;
+  }
+  PerspectiveGrid grid;
+  std::vector<double> h;
+  BrickGrid bg;
+  ColumnField field;
+};
+
+// Slab s of the frame, resampled and stitched; its far face left in face_num/face_den.
+void build_slab(AdaptiveSlab& as, int s, std::vector<double>& face_num,
+                std::vector<double>& face_den) {
+  as.resample();
+  if (s > 0) as.take_near_face(face_num, face_den);
+  as.stitch();
+  as.far_face(face_num, face_den);
+}
+
+}  // namespace
+
+std::vector<double> reference_adaptive_field(const Frame& frame,
+                                             const std::vector<glm::dvec3>& ijk) {
+  std::vector<double> out(ijk.size(), 0.0);
+  if (frame.depth.empty || frame.particles.size() == 0) return out;
+  const AdaptiveSetup a(frame);
+  std::vector<bool> done(ijk.size(), false);
+  std::vector<double> face_num, face_den;
+  const int S = a.bg.slab_slices();
+  for (int s = 0; s < a.bg.slabs(); ++s) {
+    AdaptiveSlab as(a.bg, a.field, s);
+    build_slab(as, s, face_num, face_den);
+    for (std::size_t n = 0; n < ijk.size(); ++n)
+      if (!done[n] && ijk[n].z >= s * S && ijk[n].z <= (s + 1) * S) {
+        out[n] = as.field_at(ijk[n].x, ijk[n].y, ijk[n].z);
+        done[n] = true;
+      }
+  }
+  return out;
+}
+
+RenderResult render_adaptive_reference(const Frame& frame) {
+  using Clock = std::chrono::steady_clock;
+  auto t0 = Clock::now();
+  const RenderSettings& s = frame.settings;
+  const AdaptiveSetup setup(frame);
+  const PerspectiveGrid& grid = setup.grid;
+  const BrickGrid& bg = setup.bg;
+  const ColumnField& field = setup.field;
+  const bool normalize = field.normalize;
+  const std::vector<float> baked = TransferFunction::from_spec(s.tf).bake();
+  const MarchContext ctx{bg, s, baked, frame.particles.clip, normalize};
+  RenderResult result;
+  result.image = Image(grid.columns(), grid.rows(), 4);
+  std::vector<RayState> rays(std::size_t(grid.columns()) * grid.rows());
+  RenderStats& st = result.stats;
+  st.stage_seconds["setup"] = std::chrono::duration<double>(Clock::now() - t0).count();
+
+  std::vector<double> face_num, face_den;
+  std::atomic<std::uint64_t> samples{0};
+  double resample_s = 0.0, raycast_s = 0.0;
+  int processed = 0;
+  for (int slab = 0; slab < bg.slabs(); ++slab) {
+    t0 = Clock::now();
+    AdaptiveSlab as(bg, field, slab);
+    build_slab(as, slab, face_num, face_den);
+    resample_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    t0 = Clock::now();
+    std::atomic<bool> active{false};
+    tbb::parallel_for(0, grid.rows(), [&](int j) {
+      std::uint64_t local = 0;
+      bool any = false;
+      for (int i = 0; i < grid.columns(); ++i) {
+        RayState& ray = rays[std::size_t(j) * grid.columns() + i];
+        if (ray.transmittance < s.min_transmittance) continue;
+        march_brick(ctx, as, i, j, ray, local);
+        any = any || ray.transmittance >= s.min_transmittance;
+      }
+      samples += local;
+      if (any) active = true;
+    });
+    raycast_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    ++processed;
+    if (!active) break;
+  }
+  for (int j = 0; j < grid.rows(); ++j)
+    for (int i = 0; i < grid.columns(); ++i) {
+      const RayState& ray = rays[std::size_t(j) * grid.columns() + i];
+      result.image.at(i, j, 0) = float(ray.r);
+      result.image.at(i, j, 1) = float(ray.g);
+      result.image.at(i, j, 2) = float(ray.b);
+      result.image.at(i, j, 3) = float(1.0 - ray.transmittance);
+    }
+  st.stage_seconds["resample"] = resample_s;
+  st.stage_seconds["raycast"] = raycast_s;
+  st.grid_columns = grid.columns();
+  st.grid_rows = grid.rows();
+  st.grid_slices = grid.slices();
+  st.slabs_total = bg.slabs();
+  st.slabs_processed = processed;
+  st.slabs_skipped = bg.slabs() - processed;
+  describe_brick_grid(bg, st);
+  st.extra["samples_marched"] = std::uint64_t(samples);
+  return result;
+}
+
+}  // namespace sphstream::runtime
