@@ -138,9 +138,9 @@ void resolve_look(RenderOptions& o) {
       : s.mode == runtime::RenderMode::Iso || s.mode == runtime::RenderMode::Mixed
           ? runtime::kIsoResampleMaxRadius
           : runtime::RenderSettings{}.resample_max_radius_cells;
-  s.grid = o.grid == "auto" ? (o.backend == "gl" ? runtime::GridKind::Adaptive
-                                                  : runtime::GridKind::Full)
-                           : runtime::parse_grid(o.grid);
+  s.grid = o.grid == "auto"
+               ? (o.backend == "gl" ? runtime::GridKind::Adaptive : runtime::GridKind::Full)
+               : runtime::parse_grid(o.grid);
   if (o.backend != "gl" && o.backend != "reference")
     throw std::invalid_argument("--backend must be gl or reference");
   if (o.z_near > 0.0 && o.z_far > 0.0 && !(o.z_far > o.z_near))

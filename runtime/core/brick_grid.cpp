@@ -106,8 +106,8 @@ BrickGrid::BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p,
   levels_.assign(bricks, std::int8_t(kEmpty));
   for (int s = 0; s < slabs_; ++s) {
     const double k_end = std::min(double((s + 1) * slab_slices_), double(grid.slices() - 1));
-    const double cell = std::max(grid.kappa() * grid.slice_depth(k_end),
-                                 grid.depth_derivative(k_end));
+    const double cell =
+        std::max(grid.kappa() * grid.slice_depth(k_end), grid.depth_derivative(k_end));
     for (int t = 0; t < tile_count(); ++t) {
       const std::size_t b = std::size_t(s) * tile_count() + t;
       if (!std::isfinite(h_min_[b])) continue;

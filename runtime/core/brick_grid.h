@@ -42,8 +42,8 @@ struct BrickGridOptions {
 
 class BrickGrid {
  public:
-  static constexpr int kTile = 16;      // columns and rows per brick
-  static constexpr int kMaxLevel = 4;   // lattice step 16 = one brick
+  static constexpr int kTile = 16;     // columns and rows per brick
+  static constexpr int kMaxLevel = 4;  // lattice step 16 = one brick
   static constexpr int kEmpty = -1;
 
   // h_eff: the widened smoothing lengths the renderer resamples with. slab_slices is rounded up

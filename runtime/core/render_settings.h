@@ -17,7 +17,7 @@ enum class RenderMode { Column, Dvr, Iso, Mixed };
 // data-adaptive grid (brick_grid.h: each brick at the coarsest level resolving its particles,
 // empty bricks skipped).
 enum class GridKind { Full, Adaptive };
-GridKind parse_grid(const std::string& name);  // full | adaptive
+GridKind parse_grid(const std::string& name);    // full | adaptive
 RenderMode parse_mode(const std::string& name);  // column | dvr | iso | mixed
 const char* mode_name(RenderMode m);
 

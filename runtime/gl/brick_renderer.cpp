@@ -185,9 +185,9 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
                                &rc.tally(), 16);
 
   const std::string norm = "#define NORMALIZE " + std::to_string(int(normalize)) + "\n";
-  const std::string scatter_defines =
-      "#define KERNEL_TYPE " + std::to_string(int(s.kernel)) + "\n" + norm +
-      "#define ATOMIC_FLOAT " + std::to_string(int(rc.atomic_float())) + "\n";
+  const std::string scatter_defines = "#define KERNEL_TYPE " + std::to_string(int(s.kernel)) +
+                                      "\n" + norm + "#define ATOMIC_FLOAT " +
+                                      std::to_string(int(rc.atomic_float())) + "\n";
   struct Scatter {
     const LevelParticles* particles;
     std::unique_ptr<ParticleWindow> window;
@@ -199,20 +199,19 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     scatters.push_back(
         {&lp,
          std::make_unique<ParticleWindow>(
-             std::vector<HostArray>{{0, 4, lp.pos_h.data()}, {1, 2, lp.weights.data()}},
-             lp.size(), &rc.tally(), lp.large ? 65535 : ParticleWindow::kMaxCapacity),
-         &rc.programs().get({"resample_scatter.comp"},
-                            scatter_defines + "#define LARGE " + std::to_string(int(lp.large)) +
-                                "\n")});
+             std::vector<HostArray>{{0, 4, lp.pos_h.data()}, {1, 2, lp.weights.data()}}, lp.size(),
+             &rc.tally(), lp.large ? 65535 : ParticleWindow::kMaxCapacity),
+         &rc.programs().get({"resample_scatter.comp"}, scatter_defines + "#define LARGE " +
+                                                           std::to_string(int(lp.large)) + "\n")});
   }
   const Program* stitch[3];
   for (int pass = 0; pass < 3; ++pass)
-    stitch[pass] = &rc.programs().get(
-        {"stitch_bricks.comp"}, norm + "#define PASS " + std::to_string(pass + 1) + "\n");
+    stitch[pass] = &rc.programs().get({"stitch_bricks.comp"},
+                                      norm + "#define PASS " + std::to_string(pass + 1) + "\n");
   const RenderMode mode = s.mode;
   const int mode_id = mode == RenderMode::Dvr ? 1 : mode == RenderMode::Iso ? 2 : 3;
-  const Program& cast = rc.programs().get(
-      {"raymarch_bricks.comp"}, norm + "#define MODE " + std::to_string(mode_id) + "\n");
+  const Program& cast = rc.programs().get({"raymarch_bricks.comp"},
+                                          norm + "#define MODE " + std::to_string(mode_id) + "\n");
   std::vector<float> iso(s.iso_values.begin(), s.iso_values.end());
   if (iso.size() > 8) throw std::invalid_argument("GL renderer: at most 8 iso values");
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, num.id());
@@ -296,8 +295,8 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     stitch[1]->use();
     set_brick_uniforms(*stitch[1], bg, offsets);
     for (int level = kLevels - 2; level >= 0; --level) {
-      if (!present[level] || std::none_of(present + level + 1, present + kLevels,
-                                          [](bool b) { return b; }))
+      if (!present[level] ||
+          std::none_of(present + level + 1, present + kLevels, [](bool b) { return b; }))
         continue;
       const glm::ivec3 d = lattice_dims(bg, level);
       glUniform1i(stitch[1]->uniform("u_level"), level);

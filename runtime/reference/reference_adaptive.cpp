@@ -212,8 +212,8 @@ struct MarchContext {
 };
 
 // Index-space lateral differences D_i, D_j of the adaptive field at (i, j, k) with step st.
-glm::dvec2 lateral_difference(const AdaptiveSlab& slab, const BrickGrid& bg, int i, int j,
-                              double k, int st) {
+glm::dvec2 lateral_difference(const AdaptiveSlab& slab, const BrickGrid& bg, int i, int j, double k,
+                              int st) {
   auto diff = [&](int x, int limit, auto&& at) {
     const bool lo = x - st >= 0, hi = x + st <= limit;
     if (lo && hi) return (at(x + st) - at(x - st)) / (2.0 * st);
@@ -221,8 +221,7 @@ glm::dvec2 lateral_difference(const AdaptiveSlab& slab, const BrickGrid& bg, int
     if (lo) return (at(x) - at(x - st)) / double(st);
     return 0.0;
   };
-  const double di = diff(i, bg.padded_columns() - 1,
-                         [&](int x) { return slab.field_at(x, j, k); });
+  const double di = diff(i, bg.padded_columns() - 1, [&](int x) { return slab.field_at(x, j, k); });
   const double dj = diff(j, bg.padded_rows() - 1, [&](int y) { return slab.field_at(i, y, k); });
   return {di, dj};
 }
@@ -296,7 +295,6 @@ void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, 
   }
 }
 
-
 // What every slab of a frame shares.
 struct AdaptiveSetup {
   explicit AdaptiveSetup(const Frame& frame)
@@ -308,8 +306,7 @@ struct AdaptiveSetup {
   static bool check(const Frame& frame) {
     const bool normalize = frame.settings.field.normalize;
     if (normalize && frame.particles.w.size() != frame.particles.size())
-      throw std::invalid_argument(
-          "reference renderer: normalising needs the particles' weights w");
+      throw std::invalid_argument("reference renderer: normalising needs the particles' weights w");
     return normalize;
   }
   PerspectiveGrid grid;

@@ -1,0 +1,79 @@
+// The data-adaptive grid on the GPU (brick_renderer.h) against its double-precision reference
+// (reference_adaptive.cpp) at the same discretisation, and its error against the full grid.
+#include <gtest/gtest.h>
+
+#include "gl/gl_fixture.h"
+#include "runtime/reference/reference_renderer.h"
+
+namespace sphstream::test {
+namespace {
+
+runtime::RenderSettings adaptive_settings(runtime::RenderMode mode) {
+  runtime::RenderSettings s;
+  s.mode = mode;
+  s.grid = runtime::GridKind::Adaptive;
+  s.iso_values = {0.02, 0.2};
+  s.iso_opacity = 0.6;
+  s.log_scale = true;
+  return s;
+}
+
+// The sphere fills the left of this view: its bricks take several levels and a good part of
+// them are empty (asserted), so every kind of seam and the skipping are exercised. Bounds as for
+// the full grid (volume_modes_test: float resampling and compositing, ~1e-6 measured).
+TEST(AdaptiveGrid, DvrMatchesReference) {
+  for (const bool normalize : {false, true}) {
+    runtime::RenderSettings s = adaptive_settings(runtime::RenderMode::Dvr);
+    s.field.normalize = normalize;
+    auto f = prepare(plummer(20000), make_camera(96, 80, {3.0, 0.3, 8.0}, {3.0, 0.3, 0.0}), s);
+    const auto gl = gl_renderer().render(f->frame());
+    const auto ref = runtime::ReferenceRenderer().render(f->frame());
+    const ImageDiff d = compare(gl.image, ref.image);
+    EXPECT_LT(d.rel_l2, 1e-4) << "normalize " << normalize;
+    EXPECT_LT(d.max_rel_peak, 5e-4) << "normalize " << normalize;
+    const auto& g = gl.stats.extra["grid"];
+    EXPECT_EQ(g, ref.stats.extra["grid"]);
+    int levels = 0;
+    for (const auto& n : g["bricks_per_level"]) levels += n.get<int>() > 0;
+    EXPECT_GE(levels, 3);
+    EXPECT_GT(g["empty_bricks"].get<int>(), g["bricks"].get<int>() / 10);
+    EXPECT_LT(g["vertices_resampled"].get<double>(), 0.5 * g["full_grid_vertices"].get<double>());
+  }
+}
+
+// Iso / mixed: as IsoAndMixedMatchReference of the full grid (a crossing flips where a sample
+// sits within float error of an iso value): at most 1% of the pixels beyond 1e-2, mean 1e-3.
+TEST(AdaptiveGrid, IsoAndMixedMatchReference) {
+  for (const auto mode : {runtime::RenderMode::Iso, runtime::RenderMode::Mixed}) {
+    auto f = prepare(plummer(20000), make_camera(96, 80, {3.0, 0.3, 8.0}, {3.0, 0.3, 0.0}),
+                     adaptive_settings(mode));
+    const auto gl = gl_renderer().render(f->frame());
+    const auto ref = runtime::ReferenceRenderer().render(f->frame());
+    const ImageDiff d = compare(gl.image, ref.image, 1e-2);
+    EXPECT_LT(d.frac_above, 0.01) << runtime::mode_name(mode);
+    EXPECT_LT(d.mean_abs, 1e-3) << runtime::mode_name(mode);
+    int opaque = 0;
+    for (int j = 0; j < ref.image.height; ++j)
+      for (int i = 0; i < ref.image.width; ++i) opaque += ref.image.at(i, j, 3) > 0.5;
+    EXPECT_GT(opaque, ref.image.width * ref.image.height / 20) << runtime::mode_name(mode);
+  }
+}
+
+// The adaptive grid's own error, against the exact full-grid reference, at the default cell
+// factor; bounds from the measured 'bench/adaptive_grid.sh' figures with a factor 2 of margin.
+TEST(AdaptiveGrid, ErrorAgainstFullGrid) {
+  for (const auto mode : {runtime::RenderMode::Dvr, runtime::RenderMode::Iso}) {
+    runtime::RenderSettings s = adaptive_settings(mode);
+    auto f = prepare(plummer(20000), make_camera(96, 80, {3.0, 0.3, 8.0}, {3.0, 0.3, 0.0}), s);
+    const auto adaptive = gl_renderer().render(f->frame());
+    f->settings.grid = runtime::GridKind::Full;
+    f->settings.resample_max_radius_cells = 0.0;
+    const auto full = runtime::ReferenceRenderer().render(f->frame());
+    const ImageDiff d = compare(adaptive.image, full.image);
+    std::printf("%s: adaptive vs full rel. L2 %.3g\n", runtime::mode_name(mode), d.rel_l2);
+    EXPECT_LT(d.rel_l2, mode == runtime::RenderMode::Dvr ? 2e-2 : 4e-2);
+  }
+}
+
+}  // namespace
+}  // namespace sphstream::test
