@@ -24,7 +24,7 @@ void main() {
   const ivec3 odd = t & 1;  // 1: halfway between source vertices a and a + 1
   const ivec3 b = min(a + odd, u_source - 1);
   float n = 0.0;
-#if NORMALIZE
+#if DENOMINATOR
   float d = 0.0;
 #endif
   const float w = 1.0 / float((1 + odd.x) * (1 + odd.y) * (1 + odd.z));
@@ -34,13 +34,13 @@ void main() {
     const ivec3 v = mix(a, b, bvec3(pick));
     const int idx = (v.z * u_source.y + v.y) * u_source.x + v.x;
     n += snum[idx];
-#if NORMALIZE
+#if DENOMINATOR
     d += sden[idx];
 #endif
   }
   const int ti = (t.z * u_target.y + t.y) * u_target.x + t.x;
   tnum[ti] += w * n;
-#if NORMALIZE
+#if DENOMINATOR
   tden[ti] += w * d;
 #endif
 }

@@ -5,7 +5,9 @@
 // L = (z_k − z_{k−1})·|d|; iso crossings at f = (v − s_{k−1})/(s_k − s_{k−1}) with normals from
 // central differences in index space mapped through J^{-T}. The segment that crosses into this
 // slab uses the previous slab's last vertex (value + view gradient) carried in ray_last.
-// MODE: 1 dvr, 2 iso, 3 mixed. NORMALIZE: field = num/den (0 where den = 0).
+// MODE: 1 dvr, 2 iso, 3 mixed. NORMALIZE: field = num/den (0 where den = 0). COVERAGE: den is the
+// coverage C, fading segment and surface opacities (compositing.h); the previous slab's last
+// vertex's C is carried in ray_coverage.
 layout(local_size_x = 8, local_size_y = 8) in;
 
 #include "common/grid.glsl"
@@ -16,6 +18,9 @@ layout(std430, binding = 2) readonly buffer Numerator { float num[]; };
 layout(std430, binding = 3) readonly buffer Denominator { float den[]; };
 layout(std430, binding = 5) buffer RayColour { vec4 ray_state[]; };  // premultiplied rgb, T
 layout(std430, binding = 6) buffer RayLast { vec4 ray_last[]; };     // value, view gradient
+#if COVERAGE
+layout(std430, binding = 7) buffer RayCoverage { float ray_coverage[]; };  // C of the last vertex
+#endif
 layout(binding = 0, offset = 0) uniform atomic_uint active_rays;
 
 uniform int u_k0, u_k1;     // slab slices [k0, k1); held slices start at k0
@@ -36,6 +41,16 @@ float field(int i, int j, int k) {
   return d > 0.0 ? num[idx] / d : 0.0;
 #else
   return num[idx];
+#endif
+}
+
+// Coverage at vertex (i, j, k), 0 outside the box like the field; 1 (no fading) without COVERAGE.
+float coverage(int i, int j, int k) {
+#if COVERAGE
+  if (outside_box(i, j, k)) return 0.0;
+  return den[((k - u_k0) * u_grid.y + j) * u_grid.x + i];
+#else
+  return 1.0;
 #endif
 }
 
@@ -68,23 +83,30 @@ vec3 gradient(int i, int j, int k, float centre, float prev) {
 }
 #endif
 
-void volume(inout vec4 ray, float value, float len) {
+// Segment of value `value` and coverages c0, c1 at its ends.
+void volume(inout vec4 ray, float value, float c0, float c1, float len) {
   // ε = emission·α·rgb, σ = absorption·α (compositing.h): transparent regions emit nothing.
   const vec4 c = tf_sample(tf_coordinate(value));
-  composite_segment(ray, u_emission * c.a * c.rgb, u_absorption * c.a, len);
+#if COVERAGE
+  const float alpha = segment_opacity(c.a, c0, c1);
+#else
+  const float alpha = c.a;
+#endif
+  composite_segment(ray, u_emission * alpha * c.rgb, u_absorption * alpha, len);
 }
 
-void surface(inout vec4 ray, float v, vec3 n, vec3 light) {
+void surface(inout vec4 ray, float v, vec3 n, vec3 light, float opacity) {
   const float nl = length(n);
   // A vanishing gradient (no defined normal) is shaded as if facing the light, as the reference.
-  const float shade = headlight_shade(nl > 0.0 ? dot(n / nl, light) : 1.0);
-  composite_surface(ray, tf_sample(tf_coordinate(v)).rgb * shade, u_iso_opacity);
+  const float n_dot_l = nl > 0.0 ? dot(n / nl, light) : 1.0;
+  composite_surface(ray, blinn_phong(tf_sample(tf_coordinate(v)).rgb, n_dot_l), opacity);
 }
 
-void segment(inout vec4 ray, float s0, float s1, vec3 g0, vec3 g1, float len, vec3 light) {
+void segment(inout vec4 ray, float s0, float s1, float c0, float c1, vec3 g0, vec3 g1, float len,
+             vec3 light) {
   const float mean = 0.5 * (s0 + s1);
 #if MODE == 1
-  volume(ray, mean, len);
+  volume(ray, mean, c0, c1, len);
 #else
   // Crossings of each iso value, in order of f (insertion sort; at most 8 values).
   float fs[8];
@@ -106,13 +128,18 @@ void segment(inout vec4 ray, float s0, float s1, vec3 g0, vec3 g1, float len, ve
   float done = 0.0;
   for (int c = 0; c < n; ++c) {
 #if MODE == 3
-    volume(ray, mean, (fs[c] - done) * len);
+    volume(ray, mean, c0, c1, (fs[c] - done) * len);
     done = fs[c];
 #endif
-    surface(ray, vs[c], mix(g0, g1, fs[c]), light);
+#if COVERAGE
+    const float opacity = crossing_opacity(u_iso_opacity, c0, c1, fs[c]);
+#else
+    const float opacity = u_iso_opacity;
+#endif
+    surface(ray, vs[c], mix(g0, g1, fs[c]), light, opacity);
   }
 #if MODE == 3
-  volume(ray, mean, (1.0 - done) * len);
+  volume(ray, mean, c0, c1, (1.0 - done) * len);
 #endif
 #endif
 }
@@ -128,6 +155,11 @@ void main() {
   // ~(segment count)·u.
   vec4 ray = vec4(0.0, 0.0, 0.0, carried.a);
   vec4 last = ray_last[r];
+#if COVERAGE
+  float last_c = ray_coverage[r];
+#else
+  float last_c = 1.0;
+#endif
   const vec3 d = vec3(grid_u(float(ij.x)), grid_v(float(ij.y)), 1.0);
   const float dlen = length(d);
   const vec3 light = -d / dlen;
@@ -138,11 +170,16 @@ void main() {
 #else
     const vec3 g = vec3(0.0);
 #endif
-    if (k > 0) segment(ray, last.x, s, last.yzw, g, slice_depth[k - 1].y * dlen, light);
+    const float c = coverage(ij.x, ij.y, k);
+    if (k > 0) segment(ray, last.x, s, last_c, c, last.yzw, g, slice_depth[k - 1].y * dlen, light);
     last = vec4(s, g);
+    last_c = c;
     if (ray.a < u_min_transmittance) break;  // early ray termination
   }
   ray_state[r] = vec4(carried.rgb + ray.rgb, ray.a);
   ray_last[r] = last;
+#if COVERAGE
+  ray_coverage[r] = last_c;
+#endif
   if (ray.a >= u_min_transmittance) atomicCounterIncrement(active_rays);
 }

@@ -2,7 +2,8 @@
 // Resampling of one slab: invocation (p, s) adds particle p's kernel to every vertex of held
 // slice s that lies inside its support, evaluated at the TRUE view-space vertex position
 // z_k (u_i, v_j, 1) (perspective_grid.h):
-//   num[v] += q_p W(|x_v − x_p|, h_p),  den[v] += w_p W(...)  (NORMALIZE only)
+//   num[v] += q_p W(|x_v − x_p|, h_p),  den[v] += w_p W(...)
+// (den: DENOMINATOR only — when normalising or for the coverage, raymarch_slab.comp)
 // with h_p already widened on the host. Additions are atomic float adds
 // (GL_NV_shader_atomic_float) or, without it, a compare-and-swap loop on the float's bits.
 // Layout of num/den: [s][j][i], i fastest.
@@ -96,7 +97,7 @@ void main() {
       if (r >= rho) continue;
       const float wk = kernel_w(r / h) * inv_h3;
       ADD(num, row + i, qw.x * wk);
-#if NORMALIZE
+#if DENOMINATOR
       ADD(den, row + i, qw.y * wk);
 #endif
     }
@@ -112,7 +113,7 @@ void main() {
       if (r >= rho) continue;
       const float wk = kernel_w(r / h) * inv_h3;
       ADD(num, row + i, qw.x * wk);
-#if NORMALIZE
+#if DENOMINATOR
       ADD(den, row + i, qw.y * wk);
 #endif
     }

@@ -52,6 +52,12 @@ nlohmann::json frame_stats(const FrameOutput& f, const SourceFrame& source,
   stats["mode"] = runtime::mode_name(f.resolved.mode);
   stats["kernel"] = runtime::kernel_name(f.resolved.kernel);
   stats["tf_range"] = {f.resolved.range_min, f.resolved.range_max};
+  if (f.resolved.mode != runtime::RenderMode::Column) {
+    stats["tf"] = f.resolved.tf;  // "auto" resolved
+    stats["absorption"] = f.resolved.absorption;
+    stats["emission"] = f.resolved.emission;
+    stats["coverage"] = f.resolved.coverage;
+  }
   return stats;
 }
 

@@ -69,7 +69,8 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
               "Shepard-normalised interpolation (default: raw SPH sum)");
   c->add_option("--kernel", o.kernel, "m4 | wendland2")->capture_default_str();
   c->add_option("--tf", o.tf,
-                "Transfer function: a colormap name (viridis, magma, inferno, plasma, "
+                "Transfer function: auto (viridis, or a diverging cool-warm map centred on 0 "
+                "for a field of both signs), a colormap name (viridis, magma, inferno, plasma, "
                 "cividis, gray, hot, coolwarm) or a JSON file")
       ->capture_default_str();
   c->add_flag("--log", o.log_scale, "Map the field to the transfer function logarithmically");
@@ -80,7 +81,8 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
   c->add_option("--emission", o.settings.emission,
                 "Emission per unit length at opacity 1 (default: equal to the absorption)");
   c->add_option("--absorption", o.settings.absorption,
-                "Absorption per unit length at opacity 1 (default 4/(far-near))");
+                "Absorption per unit length at opacity 1 (default: the densest ray in view reaches "
+                "optical depth 4, estimated from the particles; 4/(far-near) without density)");
   c->add_option("--iso", o.iso, "Iso-values V1,V2,... (iso, mixed)")->delimiter(',');
   c->add_option("--iso-opacity", o.settings.iso_opacity, "Opacity of each iso-surface")
       ->capture_default_str();
@@ -110,7 +112,8 @@ void resolve_look(RenderOptions& o) {
   auto& s = o.settings;
   s.mode = runtime::parse_mode(o.mode);
   s.kernel = runtime::parse_kernel(o.kernel);
-  s.field = {o.field, o.normalize};
+  // The column mode needs no volumes m/rho (coverage, default absorption) unless normalising.
+  s.field = {o.field, o.normalize, s.mode != runtime::RenderMode::Column};
   s.tf = o.tf;
   s.log_scale = o.log_scale;
   s.iso_values = o.iso;

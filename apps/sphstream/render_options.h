@@ -21,7 +21,7 @@ namespace sphstream::app {
 struct RenderOptions {
   std::vector<std::string> inputs;
   std::string stats;
-  std::string mode = "column", kernel = "m4", backend = "gl", field = "density", tf = "viridis";
+  std::string mode = "column", kernel = "m4", backend = "gl", field = "density", tf = "auto";
   int width = 512, height = 512, particle_type = 0;
   std::vector<double> up{0.0, 1.0, 0.0}, iso, range;
   double fov = 45.0, z_near = 0.0, z_far = 0.0, quality = 1.0;

@@ -90,6 +90,7 @@ void press_key(Input& in, int key, GLFWwindow* w) {
         return;
       }
       in.settings.mode = m;
+      in.settings.field.weights = m != runtime::RenderMode::Column;  // as resolve_look
       if (in.auto_resample)  // as resolve_look chooses it per mode
         in.settings.resample_max_radius_cells =
             m == runtime::RenderMode::Iso || m == runtime::RenderMode::Mixed

@@ -49,21 +49,35 @@ struct RenderSettings {
   // Transfer function (dvr, mixed; iso colours): a colormap name or a JSON file, with the field
   // mapped to t ∈ [0, 1] linearly or logarithmically over [range_min, range_max] (NaN = fit to
   // the particles' values in view — under log scale at most four decades below the maximum; in
-  // iso mode, to the iso-values, so each surface gets its own colour).
-  std::string tf = "viridis";
+  // iso mode, to the iso-values, so each surface gets its own colour). "auto": viridis, or, where
+  // the range straddles 0 (min < 0 < max), the diverging kDivergingTf centred on 0 over a
+  // symmetric range [−a, a] (the fitted ends widened to a = max(|min|, |max|)).
+  std::string tf = "auto";
   bool log_scale = false;
   double range_min = std::numeric_limits<double>::quiet_NaN();
   double range_max = std::numeric_limits<double>::quiet_NaN();
   // Emission-absorption (compositing.h): ε(s) = emission · α(t) · rgb(t), σ(s) = absorption · α(t),
-  // σ in 1/length of the input. NaN absorption = 4 / (far − near) (about e⁻⁴ through the range
-  // for an opaque transfer function); NaN emission = the absorption, so that ε = σ·rgb: an opaque
-  // region shows its transfer-function colour and no pixel exceeds the brightest colour.
+  // σ in 1/length of the input. NaN absorption: the densest ray in view reaches optical depth
+  // kDefaultOpticalDepth (opacity_length.h), estimated from the particles' volumes m/ρ and
+  // opacities; without the density (or with nothing opaque in view), 4 / (far − near) (about e⁻⁴
+  // through the range for an opaque transfer function). NaN emission = the absorption, so that
+  // ε = σ·rgb: an opaque region shows its transfer-function colour and no pixel exceeds the
+  // brightest colour.
   double emission = std::numeric_limits<double>::quiet_NaN();
   double absorption = std::numeric_limits<double>::quiet_NaN();
 
   // Iso-surfaces (iso, mixed): values of the field; each surface's opacity.
   std::vector<double> iso_values;
   double iso_opacity = 1.0;
+
+  // Resolved (resolve_settings), not the user's: resample the coverage C = Σ (m/ρ) W beside the
+  // field and fade opacities by it (compositing.h), so that empty space is transparent whatever
+  // value the field's 0 maps to. True when the particles carry w = m/ρ and it matters: the
+  // volume's opacity at field value 0 is non-zero (dvr, mixed), an iso-surface can cross into
+  // empty space where it is not the field's natural floor (a signed field, or an iso value <= 0;
+  // iso, mixed), or when normalising (the denominator is resampled anyway, and the normalised
+  // field's hard edge at the support boundary then fades out). False: no extra work at all.
+  bool coverage = false;
 
   // Early ray termination: a ray is done once its transmittance falls below this.
   double min_transmittance = 1e-3;

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "runtime/core/opacity_length.h"
+#include "runtime/core/transfer_function.h"
+
 namespace sphstream::runtime {
 
 nlohmann::json RenderStats::to_json() const {
@@ -20,6 +23,25 @@ nlohmann::json RenderStats::to_json() const {
   return j;
 }
 
+namespace {
+
+// RenderSettings::coverage for settings with a resolved transfer function and range.
+bool needs_coverage(const RenderSettings& r, const ViewParticles& p) {
+  if (r.mode == RenderMode::Column || p.w.size() != p.size() || p.size() == 0) return false;
+  if (r.field.normalize) return true;
+  const bool volume = r.mode == RenderMode::Dvr || r.mode == RenderMode::Mixed;
+  if (volume && opacity_at_zero(r) > 0.0) return true;
+  if (r.mode == RenderMode::Dvr) return false;
+  // A non-negative field falls to its floor 0 at the edge of the data: its surfaces of positive
+  // values there are the field's own. An iso value <= 0 there, or any on a signed field, would
+  // also be drawn where the field only falls to the 0 of empty space.
+  const bool is_signed = p.value_min < 0.0;
+  return is_signed ||
+         std::any_of(r.iso_values.begin(), r.iso_values.end(), [](double v) { return v <= 0.0; });
+}
+
+}  // namespace
+
 RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,
                                 const DepthRange& depth) {
   RenderSettings r = s;
@@ -34,6 +56,7 @@ RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,
       r.range_max = *hi * 2.0;
     }
   }
+  const bool fit_lo = std::isnan(r.range_min), fit_hi = std::isnan(r.range_max);
   if (std::isnan(r.range_max)) r.range_max = std::isnan(p.value_max) ? 1.0 : p.value_max;
   if (std::isnan(r.range_min)) {
     r.range_min = std::isnan(p.value_min) ? 0.0 : p.value_min;
@@ -45,8 +68,25 @@ RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,
   if (r.log_scale && !(r.range_min > 0.0)) r.range_min = r.range_max * 1e-6;
   if (!(r.range_max > r.range_min))
     r.range_max = r.range_min + (r.range_min != 0 ? std::fabs(r.range_min) : 1.0);
-  if (std::isnan(r.absorption))
-    r.absorption = depth.empty ? 1.0 : 4.0 / (depth.z_far - depth.z_near);
+  if (r.tf == "auto") {
+    // A signed field: centre a diverging map on 0, both signs equally far from it.
+    const bool straddles = !r.log_scale && r.range_min < 0.0 && 0.0 < r.range_max;
+    r.tf = straddles ? kDivergingTf : "viridis";
+    if (straddles) {
+      const double a = std::max(-r.range_min, r.range_max);
+      if (fit_lo) r.range_min = -a;
+      if (fit_hi) r.range_max = a;
+    }
+  }
+  r.coverage = needs_coverage(r, p);
+  const bool volume = r.mode == RenderMode::Dvr || r.mode == RenderMode::Mixed;
+  if (std::isnan(r.absorption)) {
+    const double lambda = volume ? max_opacity_length(p, r) : std::nan("");
+    if (lambda > 0.0 && std::isfinite(lambda))
+      r.absorption = kDefaultOpticalDepth / lambda;
+    else
+      r.absorption = depth.empty ? 1.0 : 4.0 / (depth.z_far - depth.z_near);
+  }
   if (std::isnan(r.emission)) r.emission = r.absorption;
   return r;
 }

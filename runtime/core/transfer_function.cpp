@@ -41,6 +41,7 @@ void check_keys(const json& obj, const std::set<std::string>& allowed, const std
 }  // namespace
 
 TransferFunction TransferFunction::from_spec(const std::string& spec) {
+  if (spec == "auto") return from_spec("viridis");  // resolve_settings picks the real one
   TransferFunction tf;
   if (has_colormap(spec)) {  // colour from the map, α = t
     for (double t : colormap_anchors(spec)) {
@@ -179,6 +180,10 @@ double tf_coordinate(double value, const RenderSettings& s) {
     return (std::log10(value) - lo) / (hi - lo);
   }
   return (value - s.range_min) / (s.range_max - s.range_min);
+}
+
+double opacity_at_zero(const RenderSettings& s) {
+  return sample_baked(TransferFunction::from_spec(s.tf).bake(), tf_coordinate(0.0, s))[3];
 }
 
 Rgba sample_baked(const std::vector<float>& baked, double t) {

@@ -19,10 +19,17 @@ namespace sphstream::runtime {
 
 using Rgba = std::array<double, 4>;
 
+// The diverging default for a field whose range straddles 0 (RenderSettings::tf "auto"): Moreland's
+// blue–white–red cool-warm map, centred on t = 1/2 (field value 0 on the symmetric range), with
+// opacity |2t − 1| growing away from the centre, so that values near 0 — and the 0 of empty
+// space — are transparent and both signs are equally visible.
+inline constexpr const char* kDivergingTf =
+    R"({"colormap": "coolwarm", "alpha": [[0.0, 1.0], [0.5, 0.0], [1.0, 1.0]]})";
+
 class TransferFunction {
  public:
-  // `spec` is a colormap name or the path of a JSON file; throws std::invalid_argument naming the
-  // file and the bad entry.
+  // `spec` is a colormap name or the path of a JSON file ("auto" unresolved: viridis); throws
+  // std::invalid_argument naming the file and the bad entry.
   static TransferFunction from_spec(const std::string& spec);
 
   Rgba sample(double t) const;  // exact piecewise-linear evaluation, t clamped to [0, 1]
@@ -39,6 +46,10 @@ class TransferFunction {
 // Field value → transfer-function coordinate t (unclamped), linear or log10 over
 // [range_min, range_max] of resolved settings. Non-positive values map to -inf under log scale.
 double tf_coordinate(double value, const RenderSettings& s);
+
+// The opacity at field value 0 as both renderers look it up (the baked table), for resolved
+// settings: > 0 means that empty space, where the field is 0, would be opaque without coverage.
+double opacity_at_zero(const RenderSettings& s);
 
 // Linear interpolation into a baked table as the GPU does (clamp to edge, entry centres at
 // t_i = i/(n−1)), in double.

@@ -59,6 +59,7 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
     double value_min = 0.0, value_max = 0.0;
   };
   std::vector<Block> blocks;
+  bool has_rho = true;  // every part has the density
   for (std::size_t n = 0; n < parts.size(); ++n) {
     const formats::ParticleBatch& b = *parts[n];
     const glm::dvec3 shift = shifts.empty() ? glm::dvec3(0.0) : shifts[n];
@@ -68,6 +69,7 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
     if (need_rho && !b.has_density())
       throw formats::InputError(source, "Density", -1,
                                 "missing; needed for the volume weights m/rho");
+    has_rho = has_rho && b.has_density();
     for (std::size_t i = 0; i < b.size(); i += kBlock)
       blocks.push_back({&b, shift, i, std::min(b.size(), i + kBlock)});
   }
@@ -90,7 +92,9 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
   ViewParticles out;
   out.clip = clip;
   for (auto* v : {&out.x, &out.y, &out.z, &out.h, &out.q}) v->resize(total);
-  if (field.normalize) out.w.resize(total);
+  // w whenever it is wanted and the density exists (FieldSpec::weights): all parts or none.
+  const bool with_w = field.normalize || (field.weights && has_rho);
+  if (with_w) out.w.resize(total);
   tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t k) {
     Block& blk = blocks[k];
     const formats::ParticleBatch& b = *blk.part;
@@ -110,9 +114,9 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
       out.y[o] = pv.y;
       out.z[o] = pv.z;
       out.h[o] = b.h[i];
-      const double vol = need_rho ? b.mass[i] / b.density[i] : 0.0;
+      const double vol = need_rho || with_w ? b.mass[i] / b.density[i] : 0.0;
       out.q[o] = is_density ? b.mass[i] : vol * (*values)[i];
-      if (field.normalize) out.w[o] = vol;
+      if (with_w) out.w[o] = vol;
       ++o;
     }
   });

@@ -2,7 +2,8 @@
 // renderer sums (DESIGN.md, SPH conventions):
 //   q_j = (m_j/ρ_j)·A_j   numerator of the estimate  A(x) = Σ q_j W_j(x); for the density field
 //                         A_j = ρ_j, so q_j = m_j and ρ_j is not needed;
-//   w_j = m_j/ρ_j         Shepard denominator Σ w_j W_j(x), filled only when normalising.
+//   w_j = m_j/ρ_j         volume: Shepard denominator and coverage Σ w_j W_j(x), filled when
+//                         normalising, or when FieldSpec::weights and the input has the density.
 // Column density of the field is Σ q_j F_j along the ray (F the kernel's line integral).
 // Only particles whose support sphere (radius 2h) meets the frustum (z > 0 side included) are kept.
 #pragma once
@@ -21,13 +22,16 @@ namespace sphstream::runtime {
 struct FieldSpec {
   std::string name = "density";  // "density" or a column name of the batch (e.g. InternalEnergy)
   bool normalize = false;        // Shepard normalisation (needs density)
+  // Fill w wherever the density exists, for the volume modes' coverage and default absorption
+  // (render_settings.h); the column mode needs neither and saves 8 bytes a particle.
+  bool weights = true;
 };
 
 struct ViewParticles {
   std::vector<double> x, y, z;  // view space (camera.h), same length unit as the input
   std::vector<double> h;        // smoothing length as read (before any widening)
   std::vector<double> q;        // numerator weight
-  std::vector<double> w;        // denominator weight; empty unless FieldSpec::normalize
+  std::vector<double> w;        // volume m/ρ; empty without normalize or weights + density
   // Range of the field's particle values A_j over the kept particles (for the density field
   // ρ_j when the input has it, else NaN): the default transfer-function range.
   double value_min = 0.0, value_max = 0.0;

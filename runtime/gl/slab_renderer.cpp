@@ -28,7 +28,7 @@ double seconds_since(Clock::time_point t0) {
 // Particles whose support meets [z_near, z_last], sorted by the front of their support.
 struct SlabParticles {
   std::vector<float> pos_h;    // 4 per particle: view x, y, z, h_eff (widened with the grid's κ)
-  std::vector<float> weights;  // 2 per particle: q, w (w = 0 unless normalising)
+  std::vector<float> weights;  // 2 per particle: q, w (w = 0 unless normalising or coverage)
   std::vector<double> zmin;    // z − 2h_eff, ascending
   std::vector<double> zmax_prefix;  // running maximum of z + 2h_eff
   std::size_t size() const { return zmin.size(); }
@@ -67,12 +67,18 @@ bool is_large(double z, double h, const PerspectiveGrid& grid, int level) {
   return 2.0 * h > kLargeRadiusCells * double(1 << level) * grid.kappa() * nearest;
 }
 
+// Whether the slab buffers accumulate the denominator Σ w W: normalising, or the coverage.
+bool with_denominator(const Frame& frame) {
+  const RenderSettings& s = frame.settings;
+  return (s.field.normalize || s.coverage) && !frame.particles.w.empty();
+}
+
 // Particles of slices [k_lo, k_hi] in classes c = 2·level + large (is_large). A level-L class also
 // takes the particles meeting the lattice's extra layer, up to slice k_hi + 2^L.
 std::vector<SlabParticles> prepare_particles(const Frame& frame, const PerspectiveGrid& grid,
                                              int k_lo, int k_hi) {
   const ViewParticles& p = frame.particles;
-  const bool normalize = frame.settings.field.normalize && !p.w.empty();
+  const bool denominator = with_denominator(frame);
   const double max_cells = frame.settings.resample_max_radius_cells;
   const std::size_t n = p.size();
   std::vector<double> h(n);
@@ -110,7 +116,7 @@ std::vector<SlabParticles> prepare_particles(const Frame& frame, const Perspecti
         s.pos_h[4 * k + 2] = float(p.z[i]);
         s.pos_h[4 * k + 3] = float(h[i]);
         s.weights[2 * k + 0] = float(p.q[i]);
-        s.weights[2 * k + 1] = normalize ? float(p.w[i]) : 0.0f;
+        s.weights[2 * k + 1] = denominator ? float(p.w[i]) : 0.0f;
         s.zmin[k] = o[k].first;
         s.zmax_prefix[k] = p.z[i] + 2.0 * h[i];
       }
@@ -139,6 +145,7 @@ class SlabResampler {
                 const std::vector<SlabParticles>& classes, int max_held)
       : grid_(grid),
         normalize_(frame.settings.field.normalize && !frame.particles.w.empty()),
+        denominator_(with_denominator(frame)),
         clip_(frame.particles.clip) {
     // Depths of the grid's slices and, for the coarse lattices' extra layer, 2^kMaxLevel beyond.
     const int depth_count = grid.slices() + (1 << kMaxLevel);
@@ -152,10 +159,10 @@ class SlabResampler {
     slice_floats_ = std::size_t(grid.columns()) * grid.rows();
     const std::size_t bytes = slice_floats_ * max_held * sizeof(float);
     num_ = make_buffer(bytes, &rc.tally());
-    den_ = make_buffer(normalize_ ? bytes : 4, &rc.tally());
+    den_ = make_buffer(denominator_ ? bytes : 4, &rc.tally());
     const std::string defines =
         "#define KERNEL_TYPE " + std::to_string(int(frame.settings.kernel)) +
-        "\n#define NORMALIZE " + std::to_string(int(normalize_)) + "\n#define ATOMIC_FLOAT " +
+        "\n#define DENOMINATOR " + std::to_string(int(denominator_)) + "\n#define ATOMIC_FLOAT " +
         std::to_string(int(rc.atomic_float())) + "\n";
     for (std::size_t c = 0; c < classes.size(); ++c) {
       const SlabParticles& sp = classes[c];
@@ -177,14 +184,15 @@ class SlabResampler {
       const glm::ivec3 d = lattice_dims(grid, level, max_held);
       const std::size_t lb = std::size_t(d.x) * d.y * d.z * sizeof(float);
       lod_num_.push_back(make_buffer(lb, &rc.tally()));
-      lod_den_.push_back(make_buffer(normalize_ ? lb : 4, &rc.tally()));
+      lod_den_.push_back(make_buffer(denominator_ ? lb : 4, &rc.tally()));
     }
     if (levels_ > 0)
-      upsample_ = &rc.programs().get({"lod_upsample.comp"},
-                                     "#define NORMALIZE " + std::to_string(int(normalize_)) + "\n");
+      upsample_ = &rc.programs().get(
+          {"lod_upsample.comp"}, "#define DENOMINATOR " + std::to_string(int(denominator_)) + "\n");
   }
 
   bool normalize() const { return normalize_; }
+  bool denominator() const { return denominator_; }
   int levels() const { return levels_; }
   GLuint num() const { return num_.id(); }
   GLuint den() const { return den_.id(); }
@@ -281,11 +289,11 @@ class SlabResampler {
   void clear(GLuint num, GLuint den, std::size_t floats) const {
     const GLsizeiptr bytes = GLsizeiptr(floats * sizeof(float));
     glClearNamedBufferSubData(num, GL_R32F, 0, bytes, GL_RED, GL_FLOAT, nullptr);
-    if (normalize_) glClearNamedBufferSubData(den, GL_R32F, 0, bytes, GL_RED, GL_FLOAT, nullptr);
+    if (denominator_) glClearNamedBufferSubData(den, GL_R32F, 0, bytes, GL_RED, GL_FLOAT, nullptr);
   }
 
   const PerspectiveGrid& grid_;
-  bool normalize_;
+  bool normalize_, denominator_;
   ClipBox clip_;
   std::vector<Class> classes_;
   int levels_ = 0;  // coarsest level with particles
@@ -351,6 +359,7 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   Image image(cam.width, cam.height, 4);
   if (frame.depth.empty || frame.particles.size() == 0) return image;
   const RenderSettings s = resolve_settings(frame.settings, frame.particles, frame.depth);
+  const Frame resolved{frame.view, frame.particles, frame.depth, s};
   const RenderMode mode = s.mode;
   const bool gradients = mode == RenderMode::Iso || mode == RenderMode::Mixed;
   const PerspectiveGrid grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0,
@@ -365,7 +374,8 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   stats.extra["slab_slices"] = S;
 
   auto t0 = Clock::now();
-  const std::vector<SlabParticles> classes = prepare_particles(frame, grid, 0, grid.slices() - 1);
+  const std::vector<SlabParticles> classes =
+      prepare_particles(resolved, grid, 0, grid.slices() - 1);
   stats.stage_seconds["sort"] = seconds_since(t0);
   std::size_t large = 0;
   nlohmann::json per_level = nlohmann::json::array();
@@ -377,13 +387,16 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   stats.extra["lod_particles"] = per_level;  // particles prepared per level of detail
 
   t0 = Clock::now();
-  SlabResampler resampler(rc, frame, grid, classes, S + halo);
+  SlabResampler resampler(rc, resolved, grid, classes, S + halo);
+  const bool coverage = s.coverage && resampler.denominator();
   const std::size_t rays = std::size_t(grid.columns()) * grid.rows();
   Buffer ray_state = make_buffer(rays * 16, &rc.tally());
   Buffer ray_last = make_buffer(rays * 16, &rc.tally());
+  Buffer ray_coverage = make_buffer(coverage ? rays * 4 : 4, &rc.tally());
   const float init_state[4] = {0.0f, 0.0f, 0.0f, 1.0f}, zero4[4] = {0, 0, 0, 0};
   glClearNamedBufferData(ray_state.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, init_state);
   glClearNamedBufferData(ray_last.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, zero4);
+  glClearNamedBufferData(ray_coverage.id(), GL_R32F, GL_RED, GL_FLOAT, zero4);
   Buffer counter = make_buffer(4, &rc.tally());
   const std::vector<float> baked = TransferFunction::from_spec(s.tf).bake();
   Texture tf = make_texture_1d(GL_RGBA32F, TransferFunction::kBakedSize, GL_RGBA, baked.data(),
@@ -391,7 +404,8 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   const int mode_id = mode == RenderMode::Dvr ? 1 : mode == RenderMode::Iso ? 2 : 3;
   const Program& cast = rc.programs().get(
       {"raymarch_slab.comp"}, "#define MODE " + std::to_string(mode_id) + "\n#define NORMALIZE " +
-                                  std::to_string(int(resampler.normalize())) + "\n");
+                                  std::to_string(int(resampler.normalize())) +
+                                  "\n#define COVERAGE " + std::to_string(int(coverage)) + "\n");
   std::vector<float> iso(s.iso_values.begin(), s.iso_values.end());
   if (iso.size() > 8) throw std::invalid_argument("GL renderer: at most 8 iso values");
   glFinish();
@@ -426,6 +440,7 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, resampler.den());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, ray_state.id());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, ray_last.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, ray_coverage.id());
     const GLuint zero = 0;
     glClearNamedBufferData(counter.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
     glBindBufferBase(GL_ATOMIC_COUNTER_BUFFER, 0, counter.id());

@@ -16,22 +16,24 @@ namespace sphstream::runtime {
 struct FieldParticle {
   double x, y, z;  // view space
   double h;        // widened
-  double q, w;     // numerator and denominator weights (w = 0 unless normalising)
+  double q, w;     // numerator and denominator weights (w = 0 without a denominator)
   int k_lo, k_hi;  // slices the support sphere's depth extent [z − 2h, z + 2h] may touch
 };
 
 class ColumnField {
  public:
   ColumnField(const ViewParticles& p, const std::vector<double>& h_eff, const PerspectiveGrid& grid,
-              KernelType kernel, bool normalize);
+              KernelType kernel, bool normalize, bool coverage = false);
 
   const PerspectiveGrid& grid;
   const std::vector<double> z;  // z[k] = grid.slice_depth(k), all slices
   const KernelType kernel;
-  const bool normalize;
+  const bool normalize;  // the field is num/den
+  const bool coverage;   // den is the coverage (RenderSettings::coverage)
+  bool denominator() const { return normalize || coverage; }  // den is summed
   std::vector<FieldParticle> particles;
 
-  // Adds Σ q W to num[k − k0] and (normalize) Σ w W to den[k − k0] for k ∈ [k0, k1), over the
+  // Adds Σ q W to num[k − k0] and (denominator()) Σ w W to den[k − k0] for k ∈ [k0, k1), over the
   // candidate particles [first, last); for each, only on the slices its support spans. Returns
   // the number of candidates whose support meets the column's ray.
   std::uint64_t accumulate(int i, int j, int k0, int k1, const std::uint32_t* first,

@@ -29,7 +29,7 @@ ScreenRays grid_rays(const PerspectiveGrid& grid) {
 }
 
 ColumnField::ColumnField(const ViewParticles& p, const std::vector<double>& h_eff,
-                         const PerspectiveGrid& g, KernelType k, bool norm)
+                         const PerspectiveGrid& g, KernelType k, bool norm, bool cov)
     : grid(g),
       z([&] {
         std::vector<double> d(g.slices());
@@ -38,12 +38,13 @@ ColumnField::ColumnField(const ViewParticles& p, const std::vector<double>& h_ef
       }()),
       kernel(k),
       normalize(norm),
+      coverage(cov),
       particles(p.size()) {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, p.size()), [&](const auto& r) {
     for (std::size_t n = r.begin(); n != r.end(); ++n) {
       const double h = h_eff[n], rad = kKernelSupport * h;
       FieldParticle& f = particles[n];
-      f = {p.x[n], p.y[n], p.z[n], h, p.q[n], normalize ? p.w[n] : 0.0, 0, -1};
+      f = {p.x[n], p.y[n], p.z[n], h, p.q[n], denominator() ? p.w[n] : 0.0, 0, -1};
       const double lo = p.z[n] - rad, hi = p.z[n] + rad;
       if (hi > 0.0) {
         // One slice of slack each side against rounding (the kernel vanishes there anyway).
@@ -102,7 +103,7 @@ void ColumnField::sum(int i, int j, int k0, int k1, const RayHit* first, const R
       const glm::dvec3 e = z[k] * d - c;
       const double W = kernel_w(kernel, std::sqrt(glm::dot(e, e)) * inv_h) * inv_h3;
       num[k - k0] += f.q * W;
-      if (normalize) den[k - k0] += f.w * W;
+      if (denominator()) den[k - k0] += f.w * W;
     }
   }
 }

@@ -5,8 +5,9 @@
 // Per segment k (vertices k, k+1): s̄ = (s_k + s_{k+1})/2 classified through the baked transfer
 // function (ε = emission·α·rgb, σ = absorption·α); iso crossings at f = (v − s_k)/(s_{k+1} − s_k)
 // with normals from central differences in index space mapped through J^{-T}; in mixed mode the
-// segment's volume part (same s̄) is split at the crossings. The ray stops after the first
-// segment that leaves its transmittance below settings.min_transmittance.
+// segment's volume part (same s̄) is split at the crossings. With settings.coverage, segment and
+// surface opacities are faded by the coverage (den) as compositing.h says. The ray stops after the
+// first segment that leaves its transmittance below settings.min_transmittance.
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -61,6 +62,11 @@ class LazyColumn {
   double operator[](int k) {
     while (filled_ <= k) fill_next();
     return col_[k];
+  }
+  // Coverage C = Σ w W at slice k (0 outside the box, like the field); den holds it.
+  double coverage(int k) {
+    while (filled_ <= k) fill_next();
+    return c_.outside(i_, j_, k) ? 0.0 : den_[k];
   }
   void fill_all() {
     while (filled_ < c_.field.grid.slices()) fill_next();
@@ -126,19 +132,22 @@ int cast_column(const VolumeContext& c, int t, int i, int j, LazyColumn& col, Ra
   const RenderMode mode = c.s.mode;
   const bool volume = mode == RenderMode::Dvr || mode == RenderMode::Mixed;
   const bool surfaces = mode == RenderMode::Iso || mode == RenderMode::Mixed;
+  const bool coverage = c.field.coverage;
   const glm::dvec3 dir = glm::normalize(glm::dvec3(g.u(i), g.v(j), 1.0));
   std::vector<Crossing> crossings;
   int last = 0;
   for (int k = 0; k + 1 < g.slices(); ++k) {
     const double L = g.segment_length(i, j, k);
     const double sa = col[k], sb = col[k + 1];
+    const double ca = coverage ? col.coverage(k) : 1.0, cb = coverage ? col.coverage(k + 1) : 1.0;
     double er = 0.0, eg = 0.0, eb = 0.0, sigma = 0.0;
     if (volume) {
       const Rgba cl = sample_baked(c.baked, tf_coordinate(0.5 * (sa + sb), c.s));
-      er = c.s.emission * cl[3] * cl[0];
-      eg = c.s.emission * cl[3] * cl[1];
-      eb = c.s.emission * cl[3] * cl[2];
-      sigma = c.s.absorption * cl[3];
+      const double alpha = coverage ? segment_opacity(cl[3], ca, cb) : cl[3];
+      er = c.s.emission * alpha * cl[0];
+      eg = c.s.emission * alpha * cl[1];
+      eb = c.s.emission * alpha * cl[2];
+      sigma = c.s.absorption * alpha;
     }
     crossings.clear();
     if (surfaces)
@@ -162,8 +171,10 @@ int cast_column(const VolumeContext& c, int t, int i, int j, LazyColumn& col, Ra
         // A vanishing gradient (no defined normal) is shaded as if facing the light.
         const double n_dot_l = n_len > 0.0 ? glm::dot(n / n_len, -dir) : 1.0;
         const Rgba cl = sample_baked(c.baked, tf_coordinate(x.value, c.s));
-        const double shade = headlight_shade(n_dot_l);
-        composite_surface(ray, cl[0] * shade, cl[1] * shade, cl[2] * shade, c.s.iso_opacity);
+        const auto shaded = blinn_phong({cl[0], cl[1], cl[2]}, n_dot_l);
+        const double alpha =
+            coverage ? crossing_opacity(c.s.iso_opacity, ca, cb, x.f) : c.s.iso_opacity;
+        composite_surface(ray, shaded[0], shaded[1], shaded[2], alpha);
         if (hits)
           hits->emplace_back(c.field.z[k] + x.f * (c.field.z[k + 1] - c.field.z[k]), x.value);
       }
@@ -189,7 +200,8 @@ struct VolumeSetup {
         grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0, frame.depth.z_uniform),
         h(widened_smoothing(frame.particles, grid.kappa(), s.min_h_cells)),
         bins(grid_rays(grid), frame.particles, support_radii(h), 1),
-        field(frame.particles, h, grid, s.kernel, check_weights(frame)),
+        field(frame.particles, h, grid, s.kernel, check_weights(frame),
+              s.coverage && frame.particles.w.size() == frame.particles.size()),
         baked(TransferFunction::from_spec(s.tf).bake()),
         ctx{field, bins, s, baked, frame.particles.clip} {}
   int tile_of(int i, int j) const {

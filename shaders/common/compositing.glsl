@@ -25,4 +25,28 @@ void composite_surface(inout vec4 ray, vec3 colour, float alpha) {
   ray.a *= 1.0 - alpha;
 }
 
-float headlight_shade(float n_dot_l) { return 0.25 + 0.75 * abs(n_dot_l); }
+// Blinn–Phong with a headlight (ĥ = l̂), constants and terms as compositing.h.
+const float kAmbient = 0.15, kDiffuse = 0.6, kSpecular = 0.25, kShininess = 32.0;
+
+vec3 blinn_phong(vec3 base, float n_dot_l) {
+  const float nl = abs(n_dot_l);
+  const float diffuse = kAmbient + kDiffuse * nl;
+  const float specular = nl > 0.0 ? kSpecular * pow(nl, kShininess) : 0.0;
+  return base * diffuse + specular;
+}
+
+// Coverage fade (compositing.h): smoothstep of C over [0, kCoverageFull].
+const float kCoverageFull = 0.5;
+
+float coverage_fade(float coverage) {
+  const float x = clamp(coverage / kCoverageFull, 0.0, 1.0);
+  return x * x * (3.0 - 2.0 * x);
+}
+
+float segment_opacity(float alpha, float c0, float c1) {
+  return alpha * coverage_fade(0.5 * (c0 + c1));
+}
+
+float crossing_opacity(float opacity, float c0, float c1, float f) {
+  return opacity * coverage_fade((1.0 - f) * c0 + f * c1);
+}

@@ -37,7 +37,7 @@ TEST(Program, ErrorsNameTheShader) {
   // The kernel include without KERNEL_TYPE must fail to compile, naming the file and the log.
   try {
     runtime::gl::Program p({"resample_scatter.comp"},
-                           "#define NORMALIZE 0\n#define ATOMIC_FLOAT 0\n");
+                           "#define DENOMINATOR 0\n#define ATOMIC_FLOAT 0\n");
     FAIL() << "expected a compile error";
   } catch (const std::runtime_error& e) {
     const std::string what = e.what();

@@ -2,6 +2,7 @@
 // discretisation (same perspective grid, same baked transfer function).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "gl/gl_fixture.h"
@@ -102,6 +103,63 @@ TEST(VolumeModes, CameraInsideDataWithStraddlingParticles) {
   const ImageDiff d = compare(gl.image, ref.image);
   EXPECT_LT(d.rel_l2, 1e-4);  // as in DvrMatchesReference
   EXPECT_LT(d.max_rel_peak, 5e-4);
+}
+
+// A signed field: the Plummer sphere's InternalEnergy minus its median, so that half the particles
+// are negative and empty space (field 0) lies inside the range.
+const formats::ParticleBatch& signed_plummer() {
+  static const formats::ParticleBatch b = [] {
+    formats::ParticleBatch c = plummer(20000);
+    std::vector<double>& u = c.fields.at("InternalEnergy");
+    std::vector<double> sorted = u;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    for (double& x : u) x -= median;
+    return c;
+  }();
+  return b;
+}
+
+// The coverage (compositing.h) in both backends: DVR with viridis (field 0 at t ≈ 1/2, opacity
+// ≈ 1/2 there) and with the auto diverging map, iso-surfaces at 0 and at a negative value, within
+// the tolerances above; empty space is transparent in both.
+TEST(VolumeModes, CoverageOfASignedFieldMatchesReference) {
+  for (const char* tf : {"viridis", "auto"}) {
+    runtime::RenderSettings s = volume_settings(runtime::RenderMode::Dvr);
+    s.field.name = "InternalEnergy";
+    s.log_scale = false;
+    s.tf = tf;
+    // From z = 20 the sphere (truncated at r = 4, supports of its outskirts within r < 8) leaves
+    // the image's corners empty.
+    auto f = prepare(signed_plummer(), make_camera(96, 80, {0.0, 0.0, 20.0}), s);
+    ASSERT_TRUE(f->settings.coverage) << tf;
+    const auto gl = gl_renderer().render(f->frame());
+    const auto ref = runtime::ReferenceRenderer().render(f->frame());
+    const ImageDiff d = compare(gl.image, ref.image);
+    EXPECT_LT(d.rel_l2, 1e-4) << tf;
+    EXPECT_LT(d.max_rel_peak, 5e-4) << tf;
+    EXPECT_EQ(gl.image.at(0, 0, 3), 0.0f) << tf;
+    EXPECT_EQ(ref.image.at(0, 0, 3), 0.0f) << tf;
+    EXPECT_GT(ref.image.at(48, 40, 3), 0.1f) << tf;  // the centre shows the field
+  }
+  for (const auto mode : {runtime::RenderMode::Iso, runtime::RenderMode::Mixed}) {
+    runtime::RenderSettings s = volume_settings(mode);
+    s.field.name = "InternalEnergy";
+    s.log_scale = false;
+    const std::vector<double>& u = signed_plummer().fields.at("InternalEnergy");
+    s.iso_values = {0.0, 0.3 * *std::min_element(u.begin(), u.end())};
+    auto f = prepare(signed_plummer(), make_camera(96, 80), s);
+    ASSERT_TRUE(f->settings.coverage) << runtime::mode_name(mode);
+    const auto gl = gl_renderer().render(f->frame());
+    const auto ref = runtime::ReferenceRenderer().render(f->frame());
+    const ImageDiff d = compare(gl.image, ref.image, 1e-2);
+    EXPECT_LT(d.frac_above, 0.01) << runtime::mode_name(mode);
+    EXPECT_LT(d.mean_abs, 1e-3) << runtime::mode_name(mode);
+    int opaque = 0;
+    for (int j = 0; j < ref.image.height; ++j)
+      for (int i = 0; i < ref.image.width; ++i) opaque += ref.image.at(i, j, 3) > 0.3;
+    EXPECT_GT(opaque, ref.image.width * ref.image.height / 50) << runtime::mode_name(mode);
+  }
 }
 
 TEST(VolumeModes, EmptyFrustumGivesBlackImageFast) {

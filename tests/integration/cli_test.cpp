@@ -194,6 +194,36 @@ TEST_P(RealSnapshotColumn, IntegratesToTheMassInView) {
   EXPECT_NEAR(m.image_integral / m.expected, 1.0, 1e-3);
 }
 
+// The default DVR of the GADGET box (log density, default camera) takes its absorption from the
+// particles (opacity_length.h) instead of 4/(far − near): the box (the pixels it covers, alpha >
+// 0.01) is mostly opaque and lit. Measured at 64²: the box covers 26% of the image, mean opacity
+// there 0.77, mean luminance 0.18 (under the old rule, absorption 12.5 times smaller: 0.18 and
+// 0.048).
+TEST(Cli, DefaultDvrOfTheBoxShowsTheGas) {
+  TempDir dir;
+  const std::string npy = dir.file("dvr.npy");
+  const CommandResult r =
+      run_sphstream("render '" + kData + "/gadget2-lcdm-gas-z0.hdf5' --mode dvr --log --width 64 " +
+                    "--height 64 --raw '" + npy + "' -o '" + dir.file("dvr.png") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const runtime::Image img = runtime::read_npy(npy);
+  ASSERT_EQ(img.channels, 4);
+  int covered = 0;
+  double alpha = 0.0, luma = 0.0;
+  for (int j = 0; j < img.height; ++j)
+    for (int i = 0; i < img.width; ++i) {
+      if (!(img.at(i, j, 3) > 0.01f)) continue;
+      ++covered;
+      alpha += img.at(i, j, 3);
+      luma += 0.2126 * img.at(i, j, 0) + 0.7152 * img.at(i, j, 1) + 0.0722 * img.at(i, j, 2);
+    }
+  ASSERT_GT(covered, img.width * img.height / 10);
+  std::printf("box dvr: covers %d pixels, mean opacity %.3f, mean luminance %.3f\n", covered,
+              alpha / covered, luma / covered);
+  EXPECT_GT(alpha / covered, 0.5);
+  EXPECT_GT(luma / covered, 0.1);
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Data, RealSnapshotColumn,
     ::testing::Combine(

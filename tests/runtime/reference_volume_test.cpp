@@ -94,11 +94,13 @@ TEST_F(SingleParticleIso, HitDepthOnTheCentralRay) {
     EXPECT_NEAR(ray.hit_depths[side], z_true, tol) << "side " << side;
   }
   // Two surfaces of opacity 0.5 leave T = 1/4. The normal is along the central ray (the lateral
-  // differences cancel by symmetry), so shade = 1 in front and behind:
-  // C = 0.5·c + 0.25·0.5·... = 0.5·c + 0.5·0.5·c with c = t(v) = v/0.1.
+  // differences cancel by symmetry), so |n̂·l̂| = 1 in front and behind and the shaded colour is
+  // c·(ka + kd) + ks (Blinn–Phong at the highlight's peak), c = t(v) = v/0.1:
+  // C = 0.5·shaded + 0.5·0.5·shaded.
   EXPECT_NEAR(ray.transmittance, 0.25, 1e-15);
   const double c = s.iso_values[0] / 0.1;
-  EXPECT_NEAR(ray.r, 0.75 * c, 1e-6);  // 1e-6: the float baked table
+  const double shaded = c * (kAmbient + kDiffuse) + kSpecular;
+  EXPECT_NEAR(ray.r, 0.75 * shaded, 1e-6);  // 1e-6: the float baked table
   EXPECT_NEAR(ray.g, ray.b, 1e-15);
 }
 
@@ -133,18 +135,21 @@ TEST_F(SingleParticleIso, SilhouetteHasTheAnalyticRadius) {
   // of a disc of radius ρ is πρ² within a few perimeter-pixels, so ρ within 0.5 px.
   const double rho = kRiso / std::sqrt(kZ0 * kZ0 - kRiso * kRiso) / (2.0 * kTan / kSize);
   EXPECT_NEAR(std::sqrt(hits / std::numbers::pi), rho, 0.5);
-  // Central pixel: facing the light, colour t(v).
-  EXPECT_NEAR(res.image.at(kSize / 2, kSize / 2, 0), s.iso_values[0] / 0.1, 1e-6);
+  // Central pixel: facing the light, colour t(v)·(ka + kd) + ks.
+  EXPECT_NEAR(res.image.at(kSize / 2, kSize / 2, 0),
+              s.iso_values[0] / 0.1 * (kAmbient + kDiffuse) + kSpecular, 1e-6);
   EXPECT_EQ(res.image.at(kSize / 2, kSize / 2, 3), 1.0f);
 }
 
 // Shading uses the gradient from central differences in grid index space mapped through
 // J^{-T}: on the sphere the normal is radial, so a ray at distance R from the centre sees
-// |n̂·l̂| = √(r_iso² − R²)/r_iso and the colour t(v)·(0.25 + 0.75 |n̂·l̂|). Errors: the central
-// difference over one cell (Δ ≈ 0.077) of a profile varying on the scale 2 − q = 0.8, relative
-// ~(Δ/0.8)²/6 ≈ 2e-3 in the gradient, and the interpolation of the normal between vertices,
-// ~(Δ/r_iso)²; away from grazing rays (R <= 0.85 r_iso) the shade is good to 0.01. A wrong
-// mapping (J^{-1} or none) tilts the normals by the columns' slope |u| ≈ 0.1 and fails this.
+// |n̂·l̂| = √(r_iso² − R²)/r_iso and the Blinn–Phong colour t(v)·(ka + kd|n̂·l̂|) + ks|n̂·l̂|^32.
+// Errors: the central difference over one cell (Δ ≈ 0.077) of a profile varying on the scale
+// 2 − q = 0.8, relative ~(Δ/0.8)²/6 ≈ 2e-3 in the gradient, and the interpolation of the normal
+// between vertices, ~(Δ/r_iso)²; away from grazing rays (R <= 0.85 r_iso) the shade is good to
+// 0.01 (the highlight's slope 32·ks·|n̂·l̂|^31 times the error sin θ·δθ of |n̂·l̂| stays below
+// ~2e-3 of the colour). A wrong mapping (J^{-1} or none) tilts the normals by the columns' slope
+// |u| ≈ 0.1 and fails this.
 TEST_F(SingleParticleIso, ShadingUsesPerspectivelyCorrectNormals) {
   const RenderResult res = ReferenceRenderer().render({view, p, depth, s});
   const double c = s.iso_values[0] / 0.1;
@@ -156,7 +161,7 @@ TEST_F(SingleParticleIso, ShadingUsesPerspectivelyCorrectNormals) {
       const double R = glm::length(centre - glm::dot(centre, dir) * dir);
       if (R > 0.85 * kRiso) continue;
       const double n_dot_l = std::sqrt(kRiso * kRiso - R * R) / kRiso;
-      EXPECT_NEAR(res.image.at(i, j, 0) / c, headlight_shade(n_dot_l), 0.01)
+      EXPECT_NEAR(res.image.at(i, j, 0) / c, blinn_phong({c, c, c}, n_dot_l)[0] / c, 0.01)
           << i << "," << j << " R = " << R;
       ++checked;
     }
