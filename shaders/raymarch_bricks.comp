@@ -3,7 +3,9 @@
 // per tile (so a group shares its brick and level), marching the brick of its tile at the brick's
 // lattice exactly as runtime/core/brick_march.h (and reference_adaptive.cpp) define: samples at
 // the lattice slices, bilinear between lattice columns; segments composited as compositing.glsl;
-// iso normals only at crossings. Empty bricks are skipped. MODE: 1 dvr, 2 iso, 3 mixed.
+// iso normals only at crossings (Blinn–Phong, deferred below). Empty bricks are skipped.
+// MODE: 1 dvr, 2 iso, 3 mixed. NORMALIZE: field = num/den. COVERAGE: den is the coverage C,
+// fading segment and surface opacities (compositing.glsl).
 layout(local_size_x = 16, local_size_y = 16) in;
 
 layout(std430, binding = 2) readonly buffer Numerator { float num[]; };
@@ -26,34 +28,86 @@ uniform int u_iso_count;
 uniform float u_iso[8];
 uniform float u_iso_opacity;
 
-float sample_ray(int level, int i, int j, int K) {
+// The field at lattice slice K of the ray's brick and, with COVERAGE, the coverage (else 1).
+float sample_ray(int level, int i, int j, int K, out float cov) {
   const int k = u_k0 + K * (1 << level);
+#if COVERAGE
+  cov = 0.0;
+#else
+  cov = 1.0;
+#endif
   if (outside_box(i, j, k)) return 0.0;
-  return field_of_sums(lattice_sums(level, float(i), float(j), float(K << level)));
+  const vec2 sums = lattice_bilinear(level, float(i), float(j), K);
+#if COVERAGE
+  cov = sums.y;
+#endif
+  return field_of_sums(sums);
 }
 
-void volume(inout vec4 ray, float value, float len) {
+void volume(inout vec4 ray, float value, float c0, float c1, float len) {
   const vec4 c = tf_sample(tf_coordinate(value));
-  composite_segment(ray, u_emission * c.a * c.rgb, u_absorption * c.a, len);
+#if COVERAGE
+  const float alpha = segment_opacity(c.a, c0, c1);
+#else
+  const float alpha = c.a;
+#endif
+  composite_segment(ray, u_emission * alpha * c.rgb, u_absorption * alpha, len);
 }
 
 #if MODE != 1
-// Lateral index-space differences of the adaptive field at (i, j, slab-local slice k), step st
-// (one-sided where i ± st leaves the padded grid).
-vec2 lateral_difference(int i, int j, float k, int st) {
-  const int ci = kTile * u_tiles.x, cj = kTile * u_tiles.y;
-  float di = 0.0, dj = 0.0;
-  const bool il = i - st >= 0, ih = i + st <= ci, jl = j - st >= 0, jh = j + st <= cj;
-  const float fi = float(i), fj = float(j), s = float(st);
-  if (il && ih) di = (adaptive_field(fi + s, fj, k) - adaptive_field(fi - s, fj, k)) / (2.0 * s);
-  else if (ih) di = (adaptive_field(fi + s, fj, k) - adaptive_field(fi, fj, k)) / s;
-  else if (il) di = (adaptive_field(fi, fj, k) - adaptive_field(fi - s, fj, k)) / s;
-  if (jl && jh) dj = (adaptive_field(fi, fj + s, k) - adaptive_field(fi, fj - s, k)) / (2.0 * s);
-  else if (jh) dj = (adaptive_field(fi, fj + s, k) - adaptive_field(fi, fj, k)) / s;
-  else if (jl) dj = (adaptive_field(fi, fj, k) - adaptive_field(fi, fj - s, k)) / s;
-  return vec2(di, dj);
+// The adaptive field at column (x, y) and lattice slice K of the ray's brick (level, tile t):
+// inside that brick's closed box from its own lattice (4 reads), elsewhere from the brick there.
+float field_near(int level, ivec2 t, int x, int y, int K) {
+  if (x >= kTile * t.x && x <= kTile * (t.x + 1) && y >= kTile * t.y && y <= kTile * (t.y + 1))
+    return field_of_sums(lattice_bilinear(level, float(x), float(y), K));
+  return adaptive_field(float(x), float(y), float(K << level));
 }
 
+// Lateral index-space differences of the adaptive field at (i, j) and lattice slice K, step
+// st = 2^level (one-sided where i ± st leaves the padded grid), as brick_march.h defines them.
+vec2 lateral_difference(int i, int j, int K, int level) {
+  const int st = 1 << level;
+  const ivec2 t = ivec2(i / kTile, j / kTile);
+  const ivec2 hi = ivec2(kTile * u_tiles.x, kTile * u_tiles.y);
+  vec2 g = vec2(0.0);
+  for (int axis = 0; axis < 2; ++axis) {
+    const ivec2 e = axis == 0 ? ivec2(st, 0) : ivec2(0, st);
+    const int x = axis == 0 ? i : j;
+    const bool lo_ok = x - st >= 0, hi_ok = x + st <= (axis == 0 ? hi.x : hi.y);
+    const ivec2 a = lo_ok ? ivec2(i, j) - e : ivec2(i, j);
+    const ivec2 b = hi_ok ? ivec2(i, j) + e : ivec2(i, j);
+    const int steps = (lo_ok ? 1 : 0) + (hi_ok ? 1 : 0);
+    if (steps == 0) continue;
+    const float diff = field_near(level, t, b.x, b.y, K) - field_near(level, t, a.x, a.y, K);
+    g[axis] = diff / float(steps * st);
+  }
+  return g;
+}
+
+// Deferred shading: a surface's contribution T·α·blinn_phong(colour, n̂·l̂) is linear in its shade
+// and its transmittance step does not depend on the normal, so a crossing is held (colour,
+// weight T·α; slab-local slice of the segment start, f, ∂s/∂k) and shaded after the march, or
+// when the next crossing comes. The lanes of a SIMD group (llvmpipe runs 8 in lockstep) then
+// evaluate their normals together once, instead of every step in which some lane crosses running
+// the gradient for the whole group. One held crossing in scalars: private arrays indexed at run
+// time are spilled to memory on llvmpipe, which costs more than the divergence.
+vec4 held_colour = vec4(0.0);
+vec3 held_where = vec3(0.0);
+bool held = false;
+
+void shade_held(inout vec4 ray, int i, int j, int st, vec3 light) {
+  if (!held) return;
+  const int level = findLSB(st), K = int(held_where.x) >> level;
+  const vec2 da = lateral_difference(i, j, K, level);
+  const vec2 db = lateral_difference(i, j, K + 1, level);
+  const vec2 glat = mix(da, db, held_where.y);
+  const vec2 zd = depth_and_derivative(float(u_k0) + held_where.x + held_where.y * float(st),
+                                       u_z_uniform, u_delta, u_log_ratio);
+  const vec3 nrm = index_to_view_gradient(i, j, zd, vec3(glat, held_where.z));
+  const float nl = length(nrm);
+  ray.rgb += held_colour.a * blinn_phong(held_colour.rgb, nl > 0.0 ? dot(nrm / nl, light) : 1.0);
+  held = false;
+}
 #endif
 
 void main() {
@@ -73,15 +127,17 @@ void main() {
   const vec3 light = -d / dlen;
   // Blocked summation as in raymarch_slab.comp: the slab's colour from zero, added once.
   vec4 ray = vec4(0.0, 0.0, 0.0, carried.a);
-  float sa = sample_ray(level, ij.x, ij.y, 0);
+  float ca;
+  float sa = sample_ray(level, ij.x, ij.y, 0, ca);
   for (int m = 1; m <= nk; ++m) {
     const int ka = u_k0 + (m - 1) * st, kb = ka + st;
     if (ka >= last) break;
-    const float sb = sample_ray(level, ij.x, ij.y, m);
+    float cb;
+    const float sb = sample_ray(level, ij.x, ij.y, m, cb);
     const float len = dlen * (slice_depth[kb].x - slice_depth[ka].x);
     const float mean = 0.5 * (sa + sb);
 #if MODE == 1
-    volume(ray, mean, len);
+    volume(ray, mean, ca, cb, len);
 #else
     float fs[8];
     float vs[8];
@@ -99,35 +155,34 @@ void main() {
       fs[q] = f;
       vs[q] = v;
     }
-    if (n == 0) {
+    float done = 0.0;
+    for (int c = 0; c < n; ++c) {
 #if MODE == 3
-      volume(ray, mean, len);
+      volume(ray, mean, ca, cb, (fs[c] - done) * len);
+      done = fs[c];
 #endif
-    } else {
-      const vec2 da = lateral_difference(ij.x, ij.y, float((m - 1) * st), st);
-      const vec2 db = lateral_difference(ij.x, ij.y, float(m * st), st);
-      float done = 0.0;
-      for (int c = 0; c < n; ++c) {
-#if MODE == 3
-        volume(ray, mean, (fs[c] - done) * len);
-        done = fs[c];
+#if COVERAGE
+      const float opacity = crossing_opacity(u_iso_opacity, ca, cb, fs[c]);
+#else
+      const float opacity = u_iso_opacity;
 #endif
-        const vec2 glat = mix(da, db, fs[c]);
-        const vec2 zd = depth_and_derivative(float(ka) + fs[c] * float(st), u_z_uniform, u_delta,
-                                             u_log_ratio);
-        const vec3 nrm = index_to_view_gradient(ij.x, ij.y, zd, vec3(glat, (sb - sa) / float(st)));
-        const float nl = length(nrm);
-        const float shade = headlight_shade(nl > 0.0 ? dot(nrm / nl, light) : 1.0);
-        composite_surface(ray, tf_sample(tf_coordinate(vs[c])).rgb * shade, u_iso_opacity);
-      }
-#if MODE == 3
-      volume(ray, mean, (1.0 - done) * len);
-#endif
+      shade_held(ray, ij.x, ij.y, st, light);
+      held_colour = vec4(tf_sample(tf_coordinate(vs[c])).rgb, ray.a * opacity);
+      held_where = vec3(float((m - 1) * st), fs[c], (sb - sa) / float(st));
+      held = true;
+      ray.a *= 1.0 - opacity;
     }
+#if MODE == 3
+    volume(ray, mean, ca, cb, (1.0 - done) * len);
+#endif
 #endif
     sa = sb;
+    ca = cb;
     if (ray.a < u_min_transmittance) break;  // early ray termination
   }
+#if MODE != 1
+  shade_held(ray, ij.x, ij.y, st, light);
+#endif
   ray_state[r] = vec4(carried.rgb + ray.rgb, ray.a);
   if (ray.a >= u_min_transmittance) atomicCounterIncrement(active_rays);
 }

@@ -33,7 +33,7 @@ void main() {
   const int f = (J * st) * padded_columns() + I * st;
   const int idx = lattice_index(u_level, ivec3(I, J, 0));
   num[idx] = face_num[f];
-#if NORMALIZE
+#if DENOMINATOR
   den[idx] = face_den[f];
 #endif
 #elif PASS == 2
@@ -61,7 +61,7 @@ void main() {
   const vec2 s = lattice_sums(coarse, float(i), float(j), float(K * st));
   const int idx = lattice_index(u_level, ivec3(I, J, K));
   num[idx] = s.x;
-#if NORMALIZE
+#if DENOMINATOR
   den[idx] = s.y;
 #endif
 #else

@@ -28,7 +28,7 @@ inline constexpr double kIsoResampleMaxRadius = 16.0;
 
 // Adaptive grid: lattice cell <= c · h_min (brick_grid.h). Chosen from the measured error
 // against time (README, "The grid follows the data").
-inline constexpr double kDefaultGridCellFactor = 1.0;
+inline constexpr double kDefaultGridCellFactor = 0.75;
 
 struct RenderSettings {
   RenderMode mode = RenderMode::Column;

@@ -50,7 +50,7 @@ struct LevelParticles {
 };
 
 std::vector<LevelParticles> level_particles(const Frame& frame, const BrickGrid& bg,
-                                            const std::vector<double>& h, bool normalize) {
+                                            const std::vector<double>& h, bool denominator) {
   const ViewParticles& p = frame.particles;
   const PerspectiveGrid& grid = bg.grid();
   std::vector<std::vector<std::pair<int, std::uint32_t>>> order(2 * kLevels);
@@ -85,7 +85,7 @@ std::vector<LevelParticles> level_particles(const Frame& frame, const BrickGrid&
         lp.pos_h[4 * k + 2] = float(p.z[i]);
         lp.pos_h[4 * k + 3] = float(h[i]);
         lp.weights[2 * k + 0] = float(p.q[i]);
-        lp.weights[2 * k + 1] = normalize ? float(p.w[i]) : 0.0f;
+        lp.weights[2 * k + 1] = denominator ? float(p.w[i]) : 0.0f;
         lp.slab_lo[k] = o[k].first;
         lp.slab_hi_prefix[k] = bg.slab_hi(i);
       }
@@ -132,6 +132,8 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   const RenderSettings s = resolve_settings(frame.settings, frame.particles, frame.depth);
   const ViewParticles& p = frame.particles;
   const bool normalize = s.field.normalize && !p.w.empty();
+  const bool denominator = (s.field.normalize || s.coverage) && !p.w.empty();
+  const bool coverage = s.coverage && denominator;
   auto t0 = Clock::now();
   const PerspectiveGrid grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0,
                              frame.depth.z_uniform);
@@ -139,7 +141,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   for (std::size_t n = 0; n < p.size(); ++n)
     h[n] = widened_h(p.h[n], p.z[n], grid.kappa(), s.min_h_cells);
   const BrickGrid bg(grid, p, h, s.slab_slices, {s.grid_cell_factor, BrickGrid::kMaxLevel});
-  const std::vector<LevelParticles> classes = level_particles(frame, bg, h, normalize);
+  const std::vector<LevelParticles> classes = level_particles(frame, bg, h, denominator);
   stats.stage_seconds["bricks"] = seconds_since(t0);
   stats.grid_columns = grid.columns();
   stats.grid_rows = grid.rows();
@@ -160,7 +162,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
         "GL renderer: the adaptive grid's slab exceeds the SSBO block size (lower "
         "--slab-slices or use --grid full)");
   Buffer num = make_buffer(total * sizeof(float), &rc.tally());
-  Buffer den = make_buffer(normalize ? total * sizeof(float) : 4, &rc.tally());
+  Buffer den = make_buffer(denominator ? total * sizeof(float) : 4, &rc.tally());
   const std::size_t face_floats = std::size_t(bg.padded_columns()) * bg.padded_rows();
   Buffer face_num[2] = {make_buffer(face_floats * 4, &rc.tally()),
                         make_buffer(face_floats * 4, &rc.tally())};
@@ -184,10 +186,14 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   Texture tf = make_texture_1d(GL_RGBA32F, TransferFunction::kBakedSize, GL_RGBA, baked.data(),
                                &rc.tally(), 16);
 
-  const std::string norm = "#define NORMALIZE " + std::to_string(int(normalize)) + "\n";
-  const std::string scatter_defines = "#define KERNEL_TYPE " + std::to_string(int(s.kernel)) +
-                                      "\n" + norm + "#define ATOMIC_FLOAT " +
-                                      std::to_string(int(rc.atomic_float())) + "\n";
+  auto define = [](const char* name, int v) {
+    return std::string("#define ") + name + " " + std::to_string(v) + "\n";
+  };
+  const std::string norm = define("NORMALIZE", normalize) + define("DENOMINATOR", denominator) +
+                           define("COVERAGE", coverage);
+  const std::string scatter_defines = define("KERNEL_TYPE", int(s.kernel)) +
+                                      define("DENOMINATOR", denominator) +
+                                      define("ATOMIC_FLOAT", rc.atomic_float());
   struct Scatter {
     const LevelParticles* particles;
     std::unique_ptr<ParticleWindow> window;
@@ -244,7 +250,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       const GLintptr at = GLintptr(offsets[level]) * 4;
       const GLsizeiptr bytes = GLsizeiptr(d.x) * d.y * d.z * 4;
       glClearNamedBufferSubData(num.id(), GL_R32F, at, bytes, GL_RED, GL_FLOAT, nullptr);
-      if (normalize)
+      if (denominator)
         glClearNamedBufferSubData(den.id(), GL_R32F, at, bytes, GL_RED, GL_FLOAT, nullptr);
     }
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);

@@ -59,7 +59,7 @@ class AdaptiveSlab {
       if (b.level == BrickGrid::kEmpty) return;
       const std::size_t nv = bg_.brick_vertices(b.level);
       b.num.assign(nv, 0.0);
-      if (field_.normalize) b.den.assign(nv, 0.0);
+      if (field_.denominator()) b.den.assign(nv, 0.0);
       const PerspectiveGrid& g = bg_.grid();
       const int st = 1 << b.level, n = bg_.lattice_cells(b.level), nk = bg_.depth_cells(b.level);
       for (const std::uint32_t* it = bg_.begin(t); it != bg_.end(t); ++it) {
@@ -79,7 +79,7 @@ class AdaptiveSlab {
               const double W = kernel_w(field_.kernel, r * inv_h) * inv_h3;
               const std::size_t v = (std::size_t(c) * (n + 1) + bj) * (n + 1) + ai;
               b.num[v] += f.q * W;
-              if (field_.normalize) b.den[v] += f.w * W;
+              if (field_.denominator()) b.den[v] += f.w * W;
             }
           }
         }
@@ -98,7 +98,7 @@ class AdaptiveSlab {
         for (int ai = 0; ai <= n; ++ai) {
           const std::size_t f = std::size_t(kTile * b.ty + bj * st) * pc + kTile * b.tx + ai * st;
           b.num[std::size_t(bj) * (n + 1) + ai] = num[f];
-          if (field_.normalize) b.den[std::size_t(bj) * (n + 1) + ai] = den[f];
+          if (field_.denominator()) b.den[std::size_t(bj) * (n + 1) + ai] = den[f];
         }
     });
   }
@@ -121,7 +121,7 @@ class AdaptiveSlab {
               double num, den;
               interpolate(*coarse, i, j, k0_ + c * st, num, den);
               b.num[v] = num;
-              if (field_.normalize) b.den[v] = den;
+              if (field_.denominator()) b.den[v] = den;
             }
           }
       });
@@ -157,7 +157,7 @@ class AdaptiveSlab {
       if (w == 0.0) continue;
       const std::size_t v = (std::size_t(c + dc) * (n + 1) + bb + db) * (n + 1) + a + da;
       num += w * b.num[v];
-      if (field_.normalize) den += w * b.den[v];
+      if (field_.denominator()) den += w * b.den[v];
     }
   }
 
@@ -208,7 +208,7 @@ struct MarchContext {
   const RenderSettings& s;
   const std::vector<float>& baked;
   const ClipBox& clip;
-  bool normalize;
+  bool normalize, coverage;
 };
 
 // Index-space lateral differences D_i, D_j of the adaptive field at (i, j, k) with step st.
@@ -239,27 +239,33 @@ void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, 
   const int st = 1 << b.level, nk = bg.depth_cells(b.level), last = g.slices() - 1;
   const glm::dvec3 d{g.u(i), g.v(j), 1.0};
   const double dlen = glm::length(d);
-  auto sample = [&](int k) {
+  // The field and the coverage (1 without RenderSettings::coverage) at lattice slice k.
+  auto sample = [&](int k, double& cov) {
+    cov = c.coverage ? 0.0 : 1.0;
     if (c.clip.enabled && !c.clip.contains(g.vertex(i, j, k))) return 0.0;
     double num, den;
     slab.interpolate(b, i, j, k, num, den);
+    if (c.coverage) cov = den;
     return field_value(num, den, c.normalize);
   };
-  double sa = sample(slab.k0());
+  double ca;
+  double sa = sample(slab.k0(), ca);
   std::vector<Crossing> crossings;
   for (int m = 1; m <= nk; ++m) {
     const int ka = slab.k0() + (m - 1) * st, kb = ka + st;
     if (ka >= last) break;
-    const double sb = sample(kb);
+    double cb;
+    const double sb = sample(kb, cb);
     ++samples;
     const double L = dlen * (g.slice_depth(kb) - g.slice_depth(ka));
     double er = 0.0, eg = 0.0, eb = 0.0, sigma = 0.0;
     if (volume) {
       const Rgba cl = sample_baked(c.baked, tf_coordinate(0.5 * (sa + sb), c.s));
-      er = c.s.emission * cl[3] * cl[0];
-      eg = c.s.emission * cl[3] * cl[1];
-      eb = c.s.emission * cl[3] * cl[2];
-      sigma = c.s.absorption * cl[3];
+      const double alpha = c.coverage ? segment_opacity(cl[3], ca, cb) : cl[3];
+      er = c.s.emission * alpha * cl[0];
+      eg = c.s.emission * alpha * cl[1];
+      eb = c.s.emission * alpha * cl[2];
+      sigma = c.s.absorption * alpha;
     }
     crossings.clear();
     if (surfaces)
@@ -285,12 +291,15 @@ void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, 
         const double n_len = glm::length(n);
         const double n_dot_l = n_len > 0.0 ? glm::dot(n / n_len, -d / dlen) : 1.0;
         const Rgba cl = sample_baked(c.baked, tf_coordinate(x.value, c.s));
-        const double shade = headlight_shade(n_dot_l);
-        composite_surface(ray, cl[0] * shade, cl[1] * shade, cl[2] * shade, c.s.iso_opacity);
+        const auto shaded = blinn_phong({cl[0], cl[1], cl[2]}, n_dot_l);
+        const double alpha =
+            c.coverage ? crossing_opacity(c.s.iso_opacity, ca, cb, x.f) : c.s.iso_opacity;
+        composite_surface(ray, shaded[0], shaded[1], shaded[2], alpha);
       }
       if (volume) composite_segment(ray, er, eg, eb, sigma, (1.0 - f_prev) * L);
     }
     sa = sb;
+    ca = cb;
     if (ray.transmittance < c.s.min_transmittance) break;
   }
 }
@@ -302,7 +311,8 @@ struct AdaptiveSetup {
         h(widened_smoothing(frame.particles, grid.kappa(), frame.settings.min_h_cells)),
         bg(grid, frame.particles, h, frame.settings.slab_slices,
            {frame.settings.grid_cell_factor, BrickGrid::kMaxLevel}),
-        field(frame.particles, h, grid, frame.settings.kernel, check(frame)) {}
+        field(frame.particles, h, grid, frame.settings.kernel, check(frame),
+              frame.settings.coverage && frame.particles.w.size() == frame.particles.size()) {}
   static bool check(const Frame& frame) {
     const bool normalize = frame.settings.field.normalize;
     if (normalize && frame.particles.w.size() != frame.particles.size())
@@ -356,7 +366,7 @@ RenderResult render_adaptive_reference(const Frame& frame) {
   const ColumnField& field = setup.field;
   const bool normalize = field.normalize;
   const std::vector<float> baked = TransferFunction::from_spec(s.tf).bake();
-  const MarchContext ctx{bg, s, baked, frame.particles.clip, normalize};
+  const MarchContext ctx{bg, s, baked, frame.particles.clip, normalize, field.coverage};
   RenderResult result;
   result.image = Image(grid.columns(), grid.rows(), 4);
   std::vector<RayState> rays(std::size_t(grid.columns()) * grid.rows());

@@ -3,7 +3,9 @@
 // [K][J][I] (I fastest) with (16·tiles_x >> L) + 1 columns, (16·tiles_y >> L) + 1 rows and
 // (slab_slices >> L) + 1 slices; lattice vertex (I, J, K) of level L is grid vertex
 // (I·2^L, J·2^L, k0 + K·2^L). brick_level holds the slab's brick levels [ty][tx], −1 = empty.
-// Needs `num` and `den` (float arrays) declared before it is included.
+// Needs `num` and `den` (float arrays) declared before it is included; den holds Σ w W (the
+// Shepard denominator, which is the coverage) when DENOMINATOR, and field_of_sums divides by it
+// when NORMALIZE.
 const int kTile = 16;
 
 layout(std430, binding = 9) readonly buffer BrickLevels { int brick_level[]; };
@@ -43,13 +45,30 @@ vec2 lattice_sums(int level, float i, float j, float k) {
     const float w = w3.x * w3.y * w3.z;
     if (w == 0.0) continue;
     const int idx = lattice_index(level, c + o);
-#if NORMALIZE
+#if DENOMINATOR
     s += w * vec2(num[idx], den[idx]);
 #else
     s.x += w * num[idx];
 #endif
   }
   return s;
+}
+
+// The same at a lattice slice K of the level (k = K·2^L): bilinear, 4 reads.
+vec2 lattice_bilinear(int level, float i, float j, int K) {
+  const float st = float(1 << level);
+  const ivec3 d = lattice_dims(level);
+  const vec2 u = vec2(i, j) / st;
+  const ivec2 c = clamp(ivec2(floor(u)), ivec2(0), d.xy - 2);
+  const vec2 t = clamp(u - vec2(c), 0.0, 1.0);
+  const int i00 = lattice_index(level, ivec3(c, K)), i01 = i00 + d.x;
+#if DENOMINATOR
+  const vec2 a = mix(vec2(num[i00], den[i00]), vec2(num[i00 + 1], den[i00 + 1]), t.x);
+  const vec2 b = mix(vec2(num[i01], den[i01]), vec2(num[i01 + 1], den[i01 + 1]), t.x);
+  return mix(a, b, t.y);
+#else
+  return vec2(mix(mix(num[i00], num[i00 + 1], t.x), mix(num[i01], num[i01 + 1], t.x), t.y), 0.0);
+#endif
 }
 
 float field_of_sums(vec2 s) {

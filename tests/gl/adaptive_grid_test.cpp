@@ -59,19 +59,26 @@ TEST(AdaptiveGrid, IsoAndMixedMatchReference) {
   }
 }
 
-// The adaptive grid's own error, against the exact full-grid reference, at the default cell
-// factor; bounds from the measured 'bench/adaptive_grid.sh' figures with a factor 2 of margin.
+// The adaptive grid's own error against the exact full-grid reference at the default cell factor,
+// beside the full grid's with its default particle level of detail. Measured (this scene, 96×80):
+// dvr 1.3e-3 (full grid, 8 cells: 2.3e-3), iso 4.1e-2 (full grid, 16 cells: 7e-7, no particle
+// here is that wide), the iso
+// figure dominated by silhouette pixels that flip where the lattice's interpolant shifts the
+// surface by a fraction of a cell. Bounds: the measured values with a factor 1.5.
 TEST(AdaptiveGrid, ErrorAgainstFullGrid) {
   for (const auto mode : {runtime::RenderMode::Dvr, runtime::RenderMode::Iso}) {
     runtime::RenderSettings s = adaptive_settings(mode);
     auto f = prepare(plummer(20000), make_camera(96, 80, {3.0, 0.3, 8.0}, {3.0, 0.3, 0.0}), s);
     const auto adaptive = gl_renderer().render(f->frame());
     f->settings.grid = runtime::GridKind::Full;
+    f->settings.resample_max_radius_cells = mode == runtime::RenderMode::Dvr ? 8.0 : 16.0;
+    const auto lod = gl_renderer().render(f->frame());
     f->settings.resample_max_radius_cells = 0.0;
     const auto full = runtime::ReferenceRenderer().render(f->frame());
     const ImageDiff d = compare(adaptive.image, full.image);
-    std::printf("%s: adaptive vs full rel. L2 %.3g\n", runtime::mode_name(mode), d.rel_l2);
-    EXPECT_LT(d.rel_l2, mode == runtime::RenderMode::Dvr ? 2e-2 : 4e-2);
+    std::printf("%s: adaptive vs full rel. L2 %.3g (full grid with its particle LOD: %.3g)\n",
+                runtime::mode_name(mode), d.rel_l2, compare(lod.image, full.image).rel_l2);
+    EXPECT_LT(d.rel_l2, mode == runtime::RenderMode::Dvr ? 2e-3 : 6e-2);
   }
 }
 
