@@ -55,19 +55,22 @@ void volume(inout vec4 ray, float value, float c0, float c1, float len) {
 }
 
 #if MODE != 1
-// The adaptive field at column (x, y) and lattice slice K of the ray's brick (level, tile t):
-// inside that brick's closed box from its own lattice (4 reads), elsewhere from the brick there.
-float field_near(int level, ivec2 t, int x, int y, int K) {
-  if (x >= kTile * t.x && x <= kTile * (t.x + 1) && y >= kTile * t.y && y <= kTile * (t.y + 1))
-    return field_of_sums(lattice_bilinear(level, float(x), float(y), K));
-  return adaptive_field(float(x), float(y), float(K << level));
+// The adaptive field at column (x, y) and lattice slice K of the ray's level: from the brick
+// containing (x, y) — bilinearly (4 reads) when it has the ray's level, as is usual, else
+// trilinearly in its own lattice (the field is continuous, so which containing brick answers
+// does not matter).
+float field_near(int level, int x, int y, int K) {
+  const int other = level_of_tile(tile_of_index(float(x), u_tiles.x),
+                                  tile_of_index(float(y), u_tiles.y));
+  if (other < 0) return 0.0;
+  if (other == level) return field_of_sums(lattice_bilinear(level, float(x), float(y), K));
+  return field_of_sums(lattice_sums(other, float(x), float(y), float(K << level)));
 }
 
 // Lateral index-space differences of the adaptive field at (i, j) and lattice slice K, step
 // st = 2^level (one-sided where i ± st leaves the padded grid), as brick_march.h defines them.
 vec2 lateral_difference(int i, int j, int K, int level) {
   const int st = 1 << level;
-  const ivec2 t = ivec2(i / kTile, j / kTile);
   const ivec2 hi = ivec2(kTile * u_tiles.x, kTile * u_tiles.y);
   vec2 g = vec2(0.0);
   for (int axis = 0; axis < 2; ++axis) {
@@ -78,7 +81,7 @@ vec2 lateral_difference(int i, int j, int K, int level) {
     const ivec2 b = hi_ok ? ivec2(i, j) + e : ivec2(i, j);
     const int steps = (lo_ok ? 1 : 0) + (hi_ok ? 1 : 0);
     if (steps == 0) continue;
-    const float diff = field_near(level, t, b.x, b.y, K) - field_near(level, t, a.x, a.y, K);
+    const float diff = field_near(level, b.x, b.y, K) - field_near(level, a.x, a.y, K);
     g[axis] = diff / float(steps * st);
   }
   return g;
@@ -139,36 +142,39 @@ void main() {
 #if MODE == 1
     volume(ray, mean, ca, cb, len);
 #else
-    float fs[8];
-    float vs[8];
-    int n = 0;
-    for (int c = 0; c < u_iso_count; ++c) {
-      const float v = u_iso[c], a = sa - v, b = sb - v;
-      if (!((a < 0.0 && b >= 0.0) || (a > 0.0 && b <= 0.0))) continue;
-      const float f = (v - sa) / (sb - sa);
-      int q = n++;
-      while (q > 0 && fs[q - 1] > f) {
-        fs[q] = fs[q - 1];
-        vs[q] = vs[q - 1];
-        --q;
+    // Crossings in order of (f, index) — the reference's stable sort by f — picked one at a time
+    // (private arrays indexed at run time are spilled to memory on llvmpipe).
+    float done = 0.0, f_last = -1.0;
+    int c_last = -1;
+    for (;;) {
+      float f_best = 2.0, v_best = 0.0;
+      int c_best = -1;
+      for (int c = 0; c < u_iso_count; ++c) {
+        const float v = u_iso[c], a = sa - v, b = sb - v;
+        if (!((a < 0.0 && b >= 0.0) || (a > 0.0 && b <= 0.0))) continue;
+        const float f = (v - sa) / (sb - sa);
+        const bool after = f > f_last || (f == f_last && c > c_last);
+        if (after && (f < f_best || (f == f_best && c < c_best))) {
+          f_best = f;
+          v_best = v;
+          c_best = c;
+        }
       }
-      fs[q] = f;
-      vs[q] = v;
-    }
-    float done = 0.0;
-    for (int c = 0; c < n; ++c) {
+      if (c_best < 0) break;
+      f_last = f_best;
+      c_last = c_best;
 #if MODE == 3
-      volume(ray, mean, ca, cb, (fs[c] - done) * len);
-      done = fs[c];
+      volume(ray, mean, ca, cb, (f_best - done) * len);
+      done = f_best;
 #endif
 #if COVERAGE
-      const float opacity = crossing_opacity(u_iso_opacity, ca, cb, fs[c]);
+      const float opacity = crossing_opacity(u_iso_opacity, ca, cb, f_best);
 #else
       const float opacity = u_iso_opacity;
 #endif
       shade_held(ray, ij.x, ij.y, st, light);
-      held_colour = vec4(tf_sample(tf_coordinate(vs[c])).rgb, ray.a * opacity);
-      held_where = vec3(float((m - 1) * st), fs[c], (sb - sa) / float(st));
+      held_colour = vec4(tf_sample(tf_coordinate(v_best)).rgb, ray.a * opacity);
+      held_where = vec3(float((m - 1) * st), f_best, (sb - sa) / float(st));
       held = true;
       ray.a *= 1.0 - opacity;
     }

@@ -29,7 +29,7 @@ double seconds_since(Clock::time_point t0) {
 constexpr int kLevels = BrickGrid::kMaxLevel + 1;
 // Supports wider than this many cells of their level take the work-group-per-(particle, slice)
 // variant of resample_scatter.comp (as in slab_renderer.cpp).
-constexpr double kLargeRadiusCells = 4.0;
+constexpr double kLargeRadiusCells = 16.0;
 
 // The particles reaching bricks of one level, in one size class, ordered by their first slab:
 // the candidates of slab s are the contiguous range whose slab_lo <= s and running maximum of
@@ -150,12 +150,15 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   describe_brick_grid(bg, stats);
 
   t0 = Clock::now();
+  // Lattices only for the levels some brick of the frame has (level 0 alone is the size of a
+  // full-grid slab).
+  const std::vector<std::uint64_t> per_level = bg.bricks_per_level();
   GLint offsets[kLevels];
   std::size_t total = 0;
   for (int level = 0; level < kLevels; ++level) {
     const glm::ivec3 d = lattice_dims(bg, level);
     offsets[level] = GLint(total);
-    total += std::size_t(d.x) * d.y * d.z;
+    if (per_level[level] > 0) total += std::size_t(d.x) * d.y * d.z;
   }
   if (total * sizeof(float) > std::size_t(std::max(rc.max_ssbo_block(), 0)))
     throw std::runtime_error(
