@@ -8,7 +8,8 @@
 # with its default settings, its error against its own exact reference.
 # Scenes: `generate dambreak` (25k particles, 640x360, a few column heights away) in iso, mixed
 # and dvr; a 1e5-particle Plummer sphere seen from outside at 384² in dvr.
-# Usage: bench/adaptive_grid.sh [SCENE...=water plummer]   (needs build/sphstream)
+# Usage: bench/adaptive_grid.sh [SCENE...=water plummer]   (needs build/sphstream; RADII and
+#   CELLS override the R and c values tried)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${BUILD:-build}/sphstream
@@ -24,7 +25,7 @@ py=/usr/bin/python3
 frame() {
   local tag=$1 b=$2 input=$3; shift 3
   $b fly "$input" --path "$out/still.json" --frames 3 "$@" -o "$out/$tag-%02d.png" \
-    --stats "$out/$tag.json" >/dev/null 2>&1
+    --stats "$out/$tag.json" >"$out/$tag.log" 2>&1 || { echo "$tag failed: $(tail -1 "$out/$tag.log")" >&2; exit 1; }
   $py - "$out/$tag.json" <<'EOF'
 import json, sys
 frames = [f.get("render", f) for f in json.load(open(sys.argv[1]))["frames"]]
@@ -70,11 +71,11 @@ run_scene() {  # name input mode WIDTH HEIGHT camera... (the still path holds th
       read -r t rs rc v sm < <(frame "$name-$mode-base" "$BASE/sphstream" "$input" "${size[@]}" "${look[@]}" --raw "$out/$name-$mode-base-%02d.npy")
       echo "base $t $rs $rc $v $sm $(error "$out/$name-$mode-base-00.npy" "$out/$name-$mode-base-exact.npy")"
     fi
-    for r in 0 8 16; do
+    for r in ${RADII:-0 8 16}; do
       read -r t rs rc v sm < <(frame "$name-$mode-full$r" "$bin" "$input" "${size[@]}" "${look[@]}" --grid full --resample-max-radius $r --raw "$out/$name-$mode-full$r-%02d.npy")
       echo "full,R=$r $t $rs $rc $v $sm $(error "$out/$name-$mode-full$r-00.npy" "$out/$name-$mode-exact.npy")"
     done
-    for c in 0.35 0.5 0.75 1 1.5 2 3; do
+    for c in ${CELLS:-0.35 0.5 0.75 1 1.5 2 3}; do
       read -r t rs rc v sm < <(frame "$name-$mode-c$c" "$bin" "$input" "${size[@]}" "${look[@]}" --grid adaptive --grid-cell $c --raw "$out/$name-$mode-c$c-%02d.npy")
       echo "adaptive,c=$c $t $rs $rc $v $sm $(error "$out/$name-$mode-c$c-00.npy" "$out/$name-$mode-exact.npy")"
     done
@@ -85,12 +86,13 @@ run_scene() {  # name input mode WIDTH HEIGHT camera... (the still path holds th
 for scene in "${scenes[@]}"; do
   case $scene in
     water)
-      echo '{"keyframes": [{"time": 0, "eye": [3.5, 2.5, 6.5], "look_at": [0.5, 1, 0.26], "up": [0, 1, 0], "fov": 30}, {"time": 1}]}' >"$out/still.json"
+      echo '{"keyframes": [{"time": 0, "eye": [3.5, 2.5, 6.5], "look_at": [0.5, 1, 0.26], "up": [0, 1, 0], "fov": 30}, {"time": 1, "eye": [3.5, 2.5, 6.5]}]}' >"$out/still.json"
       for mode in iso mixed dvr; do
         run_scene water "$out/water.hdf5" $mode 640 360 --eye 3.5,2.5,6.5 --look-at 0.5,1,0.26 --fov 30
       done ;;
     plummer)
-      echo '{"keyframes": [{"time": 0, "eye": [0, 3, 11], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov": 50}, {"time": 1}]}' >"$out/still.json"
-      run_scene plummer "$out/plummer.hdf5" dvr 384 384 --eye 0,3,11 --look-at 0,0,0 --fov 50 ;;
+      echo '{"keyframes": [{"time": 0, "eye": [0, 3, 11], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov": 50}, {"time": 1, "eye": [0, 3, 11]}]}' >"$out/still.json"
+      # R = 0 (exact resampling of the outskirts' huge particles) takes ~100 s a frame here.
+      RADII="8 16" CELLS="0.35 0.75 1.5 3" run_scene plummer "$out/plummer.hdf5" dvr 384 384 --eye 0,3,11 --look-at 0,0,0 --fov 50 ;;
   esac
 done

@@ -16,6 +16,7 @@ layout(std430, binding = 8) readonly buffer SourceDen { float sden[]; };
 
 uniform ivec3 u_target;  // target lattice columns, rows, slices
 uniform ivec3 u_source;  // source lattice columns, rows, slices (covers the target: 2(n−1) >= m−1)
+uniform int u_target_base, u_source_base;  // index of each lattice's vertex 0 in its buffer
 
 void main() {
   const ivec3 t = ivec3(gl_GlobalInvocationID.xy, gl_WorkGroupID.z);
@@ -32,13 +33,13 @@ void main() {
     const ivec3 pick = ivec3(c & 1, (c >> 1) & 1, c >> 2);
     if (any(greaterThan(pick, odd))) continue;
     const ivec3 v = mix(a, b, bvec3(pick));
-    const int idx = (v.z * u_source.y + v.y) * u_source.x + v.x;
+    const int idx = u_source_base + (v.z * u_source.y + v.y) * u_source.x + v.x;
     n += snum[idx];
 #if DENOMINATOR
     d += sden[idx];
 #endif
   }
-  const int ti = (t.z * u_target.y + t.y) * u_target.x + t.x;
+  const int ti = u_target_base + (t.z * u_target.y + t.y) * u_target.x + t.x;
   tnum[ti] += w * n;
 #if DENOMINATOR
   tden[ti] += w * d;

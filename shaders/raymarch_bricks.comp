@@ -132,6 +132,7 @@ void main() {
   vec4 ray = vec4(0.0, 0.0, 0.0, carried.a);
   float ca;
   float sa = sample_ray(level, ij.x, ij.y, 0, ca);
+  float s_before = sa;  // the sample before sa (sa itself at the brick's first slice)
   for (int m = 1; m <= nk; ++m) {
     const int ka = u_k0 + (m - 1) * st, kb = ka + st;
     if (ka >= last) break;
@@ -173,8 +174,13 @@ void main() {
       const float opacity = u_iso_opacity;
 #endif
       shade_held(ray, ij.x, ij.y, st, light);
+      // Depth differences at both samples: central inside the brick, one-sided at its faces.
+      float c_after;
+      const float s_after = m < nk ? sample_ray(level, ij.x, ij.y, m + 1, c_after) : sb;
+      const float dka = m > 1 ? (sb - s_before) / (2.0 * float(st)) : (sb - sa) / float(st);
+      const float dkb = m < nk ? (s_after - sa) / (2.0 * float(st)) : (sb - sa) / float(st);
       held_colour = vec4(tf_sample(tf_coordinate(v_best)).rgb, ray.a * opacity);
-      held_where = vec3(float((m - 1) * st), f_best, (sb - sa) / float(st));
+      held_where = vec3(float((m - 1) * st), f_best, mix(dka, dkb, f_best));
       held = true;
       ray.a *= 1.0 - opacity;
     }
@@ -182,6 +188,7 @@ void main() {
     volume(ray, mean, ca, cb, (1.0 - done) * len);
 #endif
 #endif
+    s_before = sa;
     sa = sb;
     ca = cb;
     if (ray.a < u_min_transmittance) break;  // early ray termination

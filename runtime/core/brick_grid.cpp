@@ -61,11 +61,20 @@ BrickGrid::BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p,
       const double rad = kKernelSupport * h_eff[m], z = p.z[m];
       if (!(z + rad > 0.0)) continue;
       Reach& re = reach_[m];
+      if (options.particle_lod_cells > 0.0) {
+        const double far =
+            std::max(std::min(z + rad, grid.slice_depth(grid.slices() - 1)), grid.z_near());
+        const double cells = rad / (grid.kappa() * far);
+        while (re.level < kMaxLevel && cells > options.particle_lod_cells * double(1 << re.level))
+          ++re.level;
+      }
+      // One index of slack, plus one level-P cell for an interpolated particle.
+      const double slack = 1.0 + double(re.level > 0 ? 1 << re.level : 0);
       const double klo = z - rad > grid.z_near() ? grid.slice_of_depth(z - rad) : 0.0;
       const double khi = grid.slice_of_depth(std::max(z + rad, grid.z_near()));
-      if (klo - 1.0 > padded_k) continue;
-      re.s_lo = int(std::clamp(std::floor((klo - 1.0) / slab_slices_), 0.0, slabs_ - 1.0));
-      re.s_hi = int(std::clamp(std::floor((khi + 1.0) / slab_slices_), 0.0, slabs_ - 1.0));
+      if (klo - slack > padded_k) continue;
+      re.s_lo = int(std::clamp(std::floor((klo - slack) / slab_slices_), 0.0, slabs_ - 1.0));
+      re.s_hi = int(std::clamp(std::floor((khi + slack) / slab_slices_), 0.0, slabs_ - 1.0));
       double lo, hi;
       double ia = -1e9, ib = 1e9, ja = -1e9, jb = 1e9;
       if (disc_slope_range(p.x[m], z, rad, lo, hi)) {
@@ -76,8 +85,8 @@ BrickGrid::BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p,
         ja = (1.0 - hi / tan_y) * 0.5 * rows - 0.5;  // rows grow downwards
         jb = (1.0 - lo / tan_y) * 0.5 * rows - 0.5;
       }
-      tile_range(ia, ib, tiles_x_, re.tx0, re.tx1);
-      tile_range(ja, jb, tiles_y_, re.ty0, re.ty1);
+      tile_range(ia - (slack - 1.0), ib + (slack - 1.0), tiles_x_, re.tx0, re.tx1);
+      tile_range(ja - (slack - 1.0), jb + (slack - 1.0), tiles_y_, re.ty0, re.ty1);
       if (re.tx1 < re.tx0 || re.ty1 < re.ty0) re.s_hi = re.s_lo - 1;
     }
   });

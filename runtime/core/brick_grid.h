@@ -38,6 +38,14 @@ namespace sphstream::runtime {
 struct BrickGridOptions {
   double cell_factor = 1.0;  // c above
   int max_level = 4;         // <= BrickGrid::kMaxLevel
+  // Particle level of detail (RenderSettings::resample_max_radius_cells R, 0 = off): a particle
+  // whose support radius spans more than R·2^P pixels at the far side of its support has level
+  // P >= 1 (the smallest such P, at most kMaxLevel). In a brick of level L < P it is not sampled
+  // exactly but interpolated trilinearly from its exact samples on the brick's level-P lattice,
+  // so that a few huge particles over small ones (a halo's outskirts over its core) cost what
+  // their size in the image warrants; in bricks of level L >= P it is sampled exactly. Its reach
+  // is widened by one level-P cell (2^P indices and slices), where that interpolant still lives.
+  double particle_lod_cells = 0.0;
 };
 
 class BrickGrid {
@@ -75,6 +83,8 @@ class BrickGrid {
   int slab_hi(std::uint32_t n) const { return reach_[n].s_hi; }  // inclusive; < s_lo: none
   // Bit L set when the particle may reach a brick of level L.
   std::uint32_t level_mask(std::uint32_t n) const { return reach_[n].mask; }
+  // Its particle level P (BrickGridOptions::particle_lod_cells).
+  int particle_level(std::uint32_t n) const { return reach_[n].level; }
 
   // Brick lattice of level L: lattice_cells(L) + 1 columns and rows, depth_cells(L) + 1 slices.
   int lattice_cells(int level) const { return kTile >> level; }
@@ -94,6 +104,7 @@ class BrickGrid {
     int tx0 = 0, tx1 = -1, ty0 = 0, ty1 = -1;  // inclusive tile range
     int s_lo = 0, s_hi = -1;                   // inclusive slab range
     std::uint32_t mask = 0;
+    int level = 0;  // particle level P
   };
 
   const PerspectiveGrid& grid_;

@@ -26,9 +26,10 @@ const char* mode_name(RenderMode m);
 // 1.3e-6 in 28.0 s (reference 31.5 s).
 inline constexpr double kIsoResampleMaxRadius = 16.0;
 
-// Adaptive grid: lattice cell <= c · h_min (brick_grid.h). Chosen from the measured error
-// against time (README, "The grid follows the data").
-inline constexpr double kDefaultGridCellFactor = 0.75;
+// Adaptive grid: lattice cell <= c · h_min (brick_grid.h). Measured (bench/adaptive_grid.sh, the
+// dam-break column at 640x360): c = 0.35 keeps iso at 3.8e-3 and dvr at 1e-6 rel. L2 of the exact
+// image; c = 0.75 is 2.5-3x faster again at 3.0e-2 (iso, silhouette pixels) and 1.3e-2 (dvr).
+inline constexpr double kDefaultGridCellFactor = 0.35;
 
 struct RenderSettings {
   RenderMode mode = RenderMode::Column;

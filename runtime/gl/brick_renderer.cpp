@@ -37,6 +37,7 @@ constexpr double kLargeRadiusCells = 16.0;
 struct LevelParticles {
   int level = 0;
   bool large = false;
+  bool lod = false;  // interpolated: scattered into the level's LOD lattice (brick_grid.h)
   std::vector<float> pos_h, weights;  // view x, y, z, h_eff; q, w
   std::vector<int> slab_lo, slab_hi_prefix;
   std::size_t size() const { return slab_lo.size(); }
@@ -53,25 +54,32 @@ std::vector<LevelParticles> level_particles(const Frame& frame, const BrickGrid&
                                             const std::vector<double>& h, bool denominator) {
   const ViewParticles& p = frame.particles;
   const PerspectiveGrid& grid = bg.grid();
-  std::vector<std::vector<std::pair<int, std::uint32_t>>> order(2 * kLevels);
+  // Class (lod·kLevels + level)·2 + large: exact in the bricks of each level L >= P it reaches,
+  // and in the LOD lattice of level P when it also reaches bricks finer than P.
+  std::vector<std::vector<std::pair<int, std::uint32_t>>> order(4 * kLevels);
   for (std::size_t n = 0; n < p.size(); ++n) {
     const std::uint32_t mask = bg.level_mask(std::uint32_t(n));
     if (!mask) continue;
+    const int P = bg.particle_level(std::uint32_t(n));
     const double nearest = std::max(p.z[n] - kKernelSupport * h[n], grid.z_near());
-    for (int level = 0; level < kLevels; ++level) {
-      if (!(mask & (1u << level))) continue;
+    auto add = [&](int level, bool lod) {
       const bool large =
           kKernelSupport * h[n] > kLargeRadiusCells * double(1 << level) * grid.kappa() * nearest;
-      order[2 * level + large].emplace_back(bg.slab_lo(std::uint32_t(n)), std::uint32_t(n));
-    }
+      order[(int(lod) * kLevels + level) * 2 + large].emplace_back(bg.slab_lo(std::uint32_t(n)),
+                                                                   std::uint32_t(n));
+    };
+    for (int level = P; level < kLevels; ++level)
+      if (mask & (1u << level)) add(level, false);
+    if (mask & ((1u << P) - 1u)) add(P, true);
   }
-  std::vector<LevelParticles> out(2 * kLevels);
-  for (int c = 0; c < 2 * kLevels; ++c) {
+  std::vector<LevelParticles> out(4 * kLevels);
+  for (int c = 0; c < 4 * kLevels; ++c) {
     auto& o = order[c];
     tbb::parallel_sort(o.begin(), o.end());
     LevelParticles& lp = out[c];
-    lp.level = c / 2;
+    lp.level = (c / 2) % kLevels;
     lp.large = c % 2 == 1;
+    lp.lod = c >= 2 * kLevels;
     const std::size_t m = o.size();
     lp.pos_h.resize(4 * m);
     lp.weights.resize(2 * m);
@@ -140,7 +148,8 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   std::vector<double> h(p.size());
   for (std::size_t n = 0; n < p.size(); ++n)
     h[n] = widened_h(p.h[n], p.z[n], grid.kappa(), s.min_h_cells);
-  const BrickGrid bg(grid, p, h, s.slab_slices, {s.grid_cell_factor, BrickGrid::kMaxLevel});
+  const BrickGrid bg(grid, p, h, s.slab_slices,
+                     {s.grid_cell_factor, BrickGrid::kMaxLevel, s.resample_max_radius_cells});
   const std::vector<LevelParticles> classes = level_particles(frame, bg, h, denominator);
   stats.stage_seconds["bricks"] = seconds_since(t0);
   stats.grid_columns = grid.columns();
@@ -164,6 +173,24 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     throw std::runtime_error(
         "GL renderer: the adaptive grid's slab exceeds the SSBO block size (lower "
         "--slab-slices or use --grid full)");
+  // LOD lattices (levels 1 … 4) for the interpolated particles, laid out as the brick lattices.
+  bool lod_level[kLevels] = {};
+  for (const LevelParticles& lp : classes)
+    if (lp.lod && lp.size() > 0) lod_level[lp.level] = true;
+  int lod_top = 0;  // coarsest LOD level
+  for (int level = 1; level < kLevels; ++level)
+    if (lod_level[level]) lod_top = level;
+  GLint lod_offsets[kLevels] = {};
+  std::size_t lod_total = 0;
+  for (int level = 1; level <= lod_top; ++level) {
+    const glm::ivec3 d = lattice_dims(bg, level);
+    lod_offsets[level] = GLint(lod_total);
+    lod_total += std::size_t(d.x) * d.y * d.z;
+  }
+  if (lod_total * sizeof(float) > std::size_t(std::max(rc.max_ssbo_block(), 0)))
+    throw std::runtime_error("GL renderer: the adaptive grid's LOD lattices exceed the SSBO block");
+  Buffer lod_num = make_buffer(lod_total * sizeof(float), &rc.tally());
+  Buffer lod_den = make_buffer(denominator ? lod_total * sizeof(float) : 4, &rc.tally());
   Buffer num = make_buffer(total * sizeof(float), &rc.tally());
   Buffer den = make_buffer(denominator ? total * sizeof(float) : 4, &rc.tally());
   const std::size_t face_floats = std::size_t(bg.padded_columns()) * bg.padded_rows();
@@ -213,6 +240,24 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
          &rc.programs().get({"resample_scatter.comp"}, scatter_defines + "#define LARGE " +
                                                            std::to_string(int(lp.large)) + "\n")});
   }
+  const Program& upsample =
+      rc.programs().get({"lod_upsample.comp"}, define("DENOMINATOR", denominator));
+  // Adds the interpolant of source level `from` (LOD buffer) to target level from − 1 of
+  // (tnum, tden) at target_base.
+  auto upsample_level = [&](int from, GLuint tnum, GLuint tden, GLint target_base) {
+    const glm::ivec3 t = lattice_dims(bg, from - 1), src = lattice_dims(bg, from);
+    upsample.use();
+    glUniform3i(upsample.uniform("u_target"), t.x, t.y, t.z);
+    glUniform3i(upsample.uniform("u_source"), src.x, src.y, src.z);
+    glUniform1i(upsample.uniform("u_target_base"), target_base);
+    glUniform1i(upsample.uniform("u_source_base"), lod_offsets[from]);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, tnum);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, tden);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, lod_num.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 8, lod_den.id());
+    glDispatchCompute(GLuint((t.x + 7) / 8), GLuint((t.y + 7) / 8), GLuint(t.z));
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+  };
   const Program* stitch[3];
   for (int pass = 0; pass < 3; ++pass)
     stitch[pass] = &rc.programs().get({"stitch_bricks.comp"},
@@ -256,10 +301,14 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       if (denominator)
         glClearNamedBufferSubData(den.id(), GL_R32F, at, bytes, GL_RED, GL_FLOAT, nullptr);
     }
+    if (lod_top > 0) {
+      glClearNamedBufferData(lod_num.id(), GL_R32F, GL_RED, GL_FLOAT, nullptr);
+      if (denominator) glClearNamedBufferData(lod_den.id(), GL_R32F, GL_RED, GL_FLOAT, nullptr);
+    }
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     for (Scatter& sc : scatters) {
       const int level = sc.particles->level;
-      if (!present[level]) continue;
+      if (!sc.particles->lod && !present[level]) continue;
       const auto [lo, hi] = sc.particles->candidates(slab);
       if (lo == hi) continue;
       candidates += hi - lo;
@@ -270,9 +319,10 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       glUniform1i(prog.uniform("u_k0"), k0);
       glUniform1i(prog.uniform("u_step"), 1 << level);
       glUniform2i(prog.uniform("u_dims"), d.x, d.y);
-      glUniform1i(prog.uniform("u_base"), offsets[level]);
-      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, num.id());
-      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, den.id());
+      const bool lod = sc.particles->lod;
+      glUniform1i(prog.uniform("u_base"), lod ? lod_offsets[level] : offsets[level]);
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, lod ? lod_num.id() : num.id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, lod ? lod_den.id() : den.id());
       for (std::size_t a = lo; a < hi; a += sc.window->capacity()) {
         const std::size_t b = std::min(hi, a + sc.window->capacity());
         const std::size_t first = sc.window->bind(a, b);
@@ -283,6 +333,18 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       }
     }
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    // Interpolated particles: the LOD levels summed coarsest first (level P − 1 += the
+    // interpolant of level P), then each brick level L gets the interpolant of level L + 1, which
+    // by then holds every LOD level above L (the cascade equals direct interpolation from each,
+    // lod_upsample.comp).
+    if (lod_top > 0) {
+      for (int level = lod_top; level >= 2; --level)
+        upsample_level(level, lod_num.id(), lod_den.id(), lod_offsets[level - 1]);
+      for (int level = 0; level < lod_top; ++level)
+        if (present[level]) upsample_level(level + 1, num.id(), den.id(), offsets[level]);
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, num.id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, den.id());
+    }
     glFinish();
     resample_s += seconds_since(t0);
 

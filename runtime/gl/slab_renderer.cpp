@@ -250,6 +250,8 @@ class SlabResampler {
       const glm::ivec3 t = dims[level - 1], s = dims[level];
       glUniform3i(upsample_->uniform("u_target"), t.x, t.y, t.z);
       glUniform3i(upsample_->uniform("u_source"), s.x, s.y, s.z);
+      glUniform1i(upsample_->uniform("u_target_base"), 0);
+      glUniform1i(upsample_->uniform("u_source_base"), 0);
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2,
                        level > 1 ? lod_num_[level - 2].id() : num_.id());
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3,

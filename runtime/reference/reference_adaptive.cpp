@@ -52,6 +52,32 @@ class AdaptiveSlab {
   int k0() const { return k0_; }
   const Brick& brick(int tx, int ty) const { return bricks_[ty * bg_.tiles_x() + tx]; }
 
+  // Adds particle f's exact kernel values at the vertices of brick b's level-`level` lattice
+  // (a brick-aligned lattice: (16/2^level + 1)² × (S/2^level + 1) vertices) to num, den.
+  void add_exact(const Brick& b, const FieldParticle& f, int level, double* num,
+                 double* den) const {
+    const PerspectiveGrid& g = bg_.grid();
+    const int st = 1 << level, n = bg_.lattice_cells(level), nk = bg_.depth_cells(level);
+    const double rad = kKernelSupport * f.h, inv_h = 1.0 / f.h;
+    const double inv_h3 = inv_h * inv_h * inv_h;
+    for (int c = 0; c <= nk; ++c) {
+      const double z = g.slice_depth(k0_ + c * st), dz = z - f.z;
+      if (std::fabs(dz) >= rad) continue;
+      for (int bj = 0; bj <= n; ++bj) {
+        const double dy = g.v(kTile * b.ty + bj * st) * z - f.y;
+        for (int ai = 0; ai <= n; ++ai) {
+          const double dx = g.u(kTile * b.tx + ai * st) * z - f.x;
+          const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+          if (r >= rad) continue;
+          const double W = kernel_w(field_.kernel, r * inv_h) * inv_h3;
+          const std::size_t v = (std::size_t(c) * (n + 1) + bj) * (n + 1) + ai;
+          num[v] += f.q * W;
+          if (field_.denominator()) den[v] += f.w * W;
+        }
+      }
+    }
+  }
+
   // Step 1: exact samples at every lattice vertex of the non-empty bricks.
   void resample() {
     tbb::parallel_for(0, bg_.tile_count(), [&](int t) {
@@ -60,29 +86,45 @@ class AdaptiveSlab {
       const std::size_t nv = bg_.brick_vertices(b.level);
       b.num.assign(nv, 0.0);
       if (field_.denominator()) b.den.assign(nv, 0.0);
-      const PerspectiveGrid& g = bg_.grid();
-      const int st = 1 << b.level, n = bg_.lattice_cells(b.level), nk = bg_.depth_cells(b.level);
+      const int n = bg_.lattice_cells(b.level), nk = bg_.depth_cells(b.level);
+      std::vector<double> coarse_q, coarse_w;
       for (const std::uint32_t* it = bg_.begin(t); it != bg_.end(t); ++it) {
         if (bg_.slab_lo(*it) > s_ || bg_.slab_hi(*it) < s_) continue;
         const FieldParticle& f = field_.particles[*it];
-        const double rad = kKernelSupport * f.h, inv_h = 1.0 / f.h;
-        const double inv_h3 = inv_h * inv_h * inv_h;
-        for (int c = 0; c <= nk; ++c) {
-          const double z = g.slice_depth(k0_ + c * st), dz = z - f.z;
-          if (std::fabs(dz) >= rad) continue;
-          for (int bj = 0; bj <= n; ++bj) {
-            const double dy = g.v(kTile * b.ty + bj * st) * z - f.y;
-            for (int ai = 0; ai <= n; ++ai) {
-              const double dx = g.u(kTile * b.tx + ai * st) * z - f.x;
-              const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-              if (r >= rad) continue;
-              const double W = kernel_w(field_.kernel, r * inv_h) * inv_h3;
-              const std::size_t v = (std::size_t(c) * (n + 1) + bj) * (n + 1) + ai;
-              b.num[v] += f.q * W;
-              if (field_.denominator()) b.den[v] += f.w * W;
-            }
-          }
+        const int P = bg_.particle_level(*it);
+        if (P <= b.level) {
+          add_exact(b, f, b.level, b.num.data(), b.den.data());
+          continue;
         }
+        // Interpolated from its exact samples on the brick's level-P lattice (brick_grid.h).
+        const std::size_t np = bg_.brick_vertices(P);
+        coarse_q.assign(np, 0.0);
+        coarse_w.assign(np, 0.0);
+        add_exact(b, f, P, coarse_q.data(), coarse_w.data());
+        const int ratio = 1 << (P - b.level), nP = bg_.lattice_cells(P);
+        const int nkP = bg_.depth_cells(P);
+        for (int c = 0; c <= nk; ++c)
+          for (int bj = 0; bj <= n; ++bj)
+            for (int ai = 0; ai <= n; ++ai) {
+              int A, B, C;
+              double fa, fb, fc;
+              lattice_coordinate(ai, 0, ratio, nP, A, fa);
+              lattice_coordinate(bj, 0, ratio, nP, B, fb);
+              lattice_coordinate(c, 0, ratio, nkP, C, fc);
+              double q = 0.0, w = 0.0;
+              for (int corner = 0; corner < 8; ++corner) {
+                const int da = corner & 1, db = (corner >> 1) & 1, dc = corner >> 2;
+                const double wt =
+                    (da ? fa : 1.0 - fa) * (db ? fb : 1.0 - fb) * (dc ? fc : 1.0 - fc);
+                if (wt == 0.0) continue;
+                const std::size_t v = (std::size_t(C + dc) * (nP + 1) + B + db) * (nP + 1) + A + da;
+                q += wt * coarse_q[v];
+                w += wt * coarse_w[v];
+              }
+              const std::size_t v = (std::size_t(c) * (n + 1) + bj) * (n + 1) + ai;
+              b.num[v] += q;
+              if (field_.denominator()) b.den[v] += w;
+            }
       }
     });
   }
@@ -250,6 +292,7 @@ void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, 
   };
   double ca;
   double sa = sample(slab.k0(), ca);
+  double s_before = sa;  // the sample before sa (sa itself at the brick's first slice)
   std::vector<Crossing> crossings;
   for (int m = 1; m <= nk; ++m) {
     const int ka = slab.k0() + (m - 1) * st, kb = ka + st;
@@ -280,12 +323,17 @@ void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, 
                        [](const Crossing& x, const Crossing& y) { return x.f < y.f; });
       const glm::dvec2 da = lateral_difference(slab, bg, i, j, ka, st);
       const glm::dvec2 db = lateral_difference(slab, bg, i, j, kb, st);
+      // Depth differences at both samples: central inside the brick, one-sided at its faces.
+      double c_after;
+      const double s_after = m < nk ? sample(kb + st, c_after) : sb;
+      const double dka = m > 1 ? (sb - s_before) / (2.0 * st) : (sb - sa) / st;
+      const double dkb = m < nk ? (s_after - sa) / (2.0 * st) : (sb - sa) / st;
       double f_prev = 0.0;
       for (const Crossing& x : crossings) {
         if (volume) composite_segment(ray, er, eg, eb, sigma, (x.f - f_prev) * L);
         f_prev = x.f;
         const glm::dvec2 gl = (1.0 - x.f) * da + x.f * db;
-        const glm::dvec3 gi{gl.x, gl.y, (sb - sa) / st};
+        const glm::dvec3 gi{gl.x, gl.y, (1.0 - x.f) * dka + x.f * dkb};
         const glm::dmat3 J = g.jacobian(i, j, ka + x.f * st);
         const glm::dvec3 n = glm::inverse(glm::transpose(J)) * gi;
         const double n_len = glm::length(n);
@@ -298,6 +346,7 @@ void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, 
       }
       if (volume) composite_segment(ray, er, eg, eb, sigma, (1.0 - f_prev) * L);
     }
+    s_before = sa;
     sa = sb;
     ca = cb;
     if (ray.transmittance < c.s.min_transmittance) break;
@@ -310,7 +359,8 @@ struct AdaptiveSetup {
       : grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0, frame.depth.z_uniform),
         h(widened_smoothing(frame.particles, grid.kappa(), frame.settings.min_h_cells)),
         bg(grid, frame.particles, h, frame.settings.slab_slices,
-           {frame.settings.grid_cell_factor, BrickGrid::kMaxLevel}),
+           {frame.settings.grid_cell_factor, BrickGrid::kMaxLevel,
+            frame.settings.resample_max_radius_cells}),
         field(frame.particles, h, grid, frame.settings.kernel, check(frame),
               frame.settings.coverage && frame.particles.w.size() == frame.particles.size()) {}
   static bool check(const Frame& frame) {

@@ -40,6 +40,7 @@ struct Scene {
     settings.range_max = 50.0;
     settings.absorption = settings.emission = 0.5;
     settings.grid = GridKind::Adaptive;
+    settings.grid_cell_factor = 1.0;  // coarser than the default: more levels and seams
   }
   Frame frame() const { return {view, p, depth, settings}; }
 };
@@ -118,6 +119,7 @@ TEST(BrickGrid, LevelZeroEverywhereIsTheFullGrid) {
     Scene sc;
     sc.settings.field.normalize = normalize;
     sc.settings.grid_cell_factor = 1e-9;
+    sc.settings.resample_max_radius_cells = 0.0;  // no interpolated particles either
     const RenderResult a = ReferenceRenderer().render(sc.frame());
     sc.settings.grid = GridKind::Full;
     const RenderResult f = ReferenceRenderer().render(sc.frame());
