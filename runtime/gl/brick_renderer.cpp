@@ -17,6 +17,7 @@
 #include "runtime/core/perspective_grid.h"
 #include "runtime/core/transfer_function.h"
 #include "runtime/gl/particle_window.h"
+#include "runtime/gl/volume_uniforms.h"
 
 namespace sphstream::runtime::gl {
 namespace {
@@ -114,19 +115,6 @@ void set_brick_uniforms(const Program& prog, const BrickGrid& bg, const GLint* o
   glUniform2i(prog.uniform("u_tiles"), bg.tiles_x(), bg.tiles_y());
   glUniform1i(prog.uniform("u_slab_slices"), bg.slab_slices());
   glUniform1iv(prog.uniform("u_lattice_offset"), kLevels, offsets);
-}
-
-void set_grid_uniforms(const Program& prog, const PerspectiveGrid& grid, const ClipBox& clip) {
-  glUniform2i(prog.uniform("u_grid"), grid.columns(), grid.rows());
-  glUniform2f(prog.uniform("u_tan"), float(grid.u(grid.columns() - 0.5)), float(grid.v(-0.5)));
-  glUniform1i(prog.uniform("u_box"), clip.enabled ? 1 : 0);
-  glUniform3f(prog.uniform("u_box_origin"), float(clip.origin.x), float(clip.origin.y),
-              float(clip.origin.z));
-  const float axes[9] = {float(clip.axis[0].x), float(clip.axis[0].y), float(clip.axis[0].z),
-                         float(clip.axis[1].x), float(clip.axis[1].y), float(clip.axis[1].z),
-                         float(clip.axis[2].x), float(clip.axis[2].y), float(clip.axis[2].z)};
-  glUniformMatrix3fv(prog.uniform("u_box_axes"), 1, GL_FALSE, axes);
-  glUniform1f(prog.uniform("u_box_size"), float(clip.size));
 }
 
 GLuint groups_for(std::size_t invocations) { return GLuint((invocations + 63) / 64); }
@@ -392,25 +380,10 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     cast.use();
     set_grid_uniforms(cast, grid, p.clip);
     set_brick_uniforms(cast, bg, offsets);
-    glUniform1i(cast.uniform("u_tf"), 0);
-    glUniform1i(cast.uniform("u_tf_size"), TransferFunction::kBakedSize);
-    glUniform1i(cast.uniform("u_tf_log"), s.log_scale ? 1 : 0);
-    const double lo = s.log_scale ? std::log10(s.range_min) : s.range_min;
-    const double hi = s.log_scale ? std::log10(s.range_max) : s.range_max;
-    glUniform1f(cast.uniform("u_tf_offset"), float(lo));
-    glUniform1f(cast.uniform("u_tf_scale"), float(1.0 / (hi - lo)));
+    set_tf_uniforms(cast, s);
     glBindTextureUnit(0, tf.id());
     glUniform1i(cast.uniform("u_k0"), k0);
-    glUniform1i(cast.uniform("u_slices"), grid.slices());
-    glUniform1f(cast.uniform("u_log_ratio"), float(std::log(grid.ratio())));
-    glUniform1f(cast.uniform("u_z_uniform"), float(grid.z_uniform()));
-    glUniform1f(cast.uniform("u_delta"), float(grid.uniform_spacing()));
-    glUniform1f(cast.uniform("u_emission"), float(s.emission));
-    glUniform1f(cast.uniform("u_absorption"), float(s.absorption));
-    glUniform1f(cast.uniform("u_min_transmittance"), float(s.min_transmittance));
-    glUniform1i(cast.uniform("u_iso_count"), GLint(iso.size()));
-    if (!iso.empty()) glUniform1fv(cast.uniform("u_iso"), GLsizei(iso.size()), iso.data());
-    glUniform1f(cast.uniform("u_iso_opacity"), float(s.iso_opacity));
+    set_march_uniforms(cast, grid, s, iso);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, ray_state.id());
     const GLuint zero = 0;
     glClearNamedBufferData(counter.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);

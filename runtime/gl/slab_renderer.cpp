@@ -15,6 +15,7 @@
 
 #include "runtime/core/transfer_function.h"
 #include "runtime/gl/particle_window.h"
+#include "runtime/gl/volume_uniforms.h"
 
 namespace sphstream::runtime::gl {
 
@@ -265,19 +266,8 @@ class SlabResampler {
   }
 
   void bind_grid_uniforms(const Program& prog) const {
-    glUniform2i(prog.uniform("u_grid"), grid_.columns(), grid_.rows());
-    // tan_x = u at the right image edge (i = columns − ½), tan_y = v at the top edge (j = −½).
-    const double tx = grid_.u(grid_.columns() - 0.5), ty = grid_.v(-0.5);
-    glUniform2f(prog.uniform("u_tan"), float(tx), float(ty));
+    set_grid_uniforms(prog, grid_, clip_);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, depths_.id());
-    glUniform1i(prog.uniform("u_box"), clip_.enabled ? 1 : 0);
-    glUniform3f(prog.uniform("u_box_origin"), float(clip_.origin.x), float(clip_.origin.y),
-                float(clip_.origin.z));
-    const float axes[9] = {float(clip_.axis[0].x), float(clip_.axis[0].y), float(clip_.axis[0].z),
-                           float(clip_.axis[1].x), float(clip_.axis[1].y), float(clip_.axis[1].z),
-                           float(clip_.axis[2].x), float(clip_.axis[2].y), float(clip_.axis[2].z)};
-    glUniformMatrix3fv(prog.uniform("u_box_axes"), 1, GL_FALSE, axes);
-    glUniform1f(prog.uniform("u_box_size"), float(clip_.size));
   }
 
  private:
@@ -314,16 +304,6 @@ int slab_slices_for(const RenderContext& rc, const PerspectiveGrid& grid, int wa
       int(std::min<std::size_t>(std::max(wanted, 1), fit > std::size_t(halo) ? fit - halo : 0));
   if (s < 1) throw std::runtime_error("GL renderer: one grid slice exceeds the SSBO block size");
   return s;
-}
-
-void set_tf_uniforms(const Program& prog, const RenderSettings& s) {
-  glUniform1i(prog.uniform("u_tf"), 0);
-  glUniform1i(prog.uniform("u_tf_size"), TransferFunction::kBakedSize);
-  glUniform1i(prog.uniform("u_tf_log"), s.log_scale ? 1 : 0);
-  const double lo = s.log_scale ? std::log10(s.range_min) : s.range_min;
-  const double hi = s.log_scale ? std::log10(s.range_max) : s.range_max;
-  glUniform1f(prog.uniform("u_tf_offset"), float(lo));
-  glUniform1f(prog.uniform("u_tf_scale"), float(1.0 / (hi - lo)));
 }
 
 }  // namespace
@@ -429,16 +409,7 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     glBindTextureUnit(0, tf.id());
     glUniform1i(cast.uniform("u_k0"), k0);
     glUniform1i(cast.uniform("u_k1"), k1);
-    glUniform1i(cast.uniform("u_slices"), grid.slices());
-    glUniform1f(cast.uniform("u_log_ratio"), float(std::log(grid.ratio())));
-    glUniform1f(cast.uniform("u_z_uniform"), float(grid.z_uniform()));
-    glUniform1f(cast.uniform("u_delta"), float(grid.uniform_spacing()));
-    glUniform1f(cast.uniform("u_emission"), float(s.emission));
-    glUniform1f(cast.uniform("u_absorption"), float(s.absorption));
-    glUniform1f(cast.uniform("u_min_transmittance"), float(s.min_transmittance));
-    glUniform1i(cast.uniform("u_iso_count"), GLint(iso.size()));
-    if (!iso.empty()) glUniform1fv(cast.uniform("u_iso"), GLsizei(iso.size()), iso.data());
-    glUniform1f(cast.uniform("u_iso_opacity"), float(s.iso_opacity));
+    set_march_uniforms(cast, grid, s, iso);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, resampler.num());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, resampler.den());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, ray_state.id());

@@ -28,6 +28,7 @@
 #include "runtime/reference/column_field.h"
 #include "runtime/reference/reference_modes.h"
 #include "runtime/reference/reference_renderer.h"
+#include "runtime/reference/segment_compositing.h"
 
 namespace sphstream::runtime {
 namespace {
@@ -241,10 +242,6 @@ double field_value(double num, double den, bool normalize) {
   return den > 0.0 ? num / den : 0.0;
 }
 
-struct Crossing {
-  double f, value;
-};
-
 struct MarchContext {
   const BrickGrid& bg;
   const RenderSettings& s;
@@ -275,9 +272,6 @@ void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, 
   const PerspectiveGrid& g = bg.grid();
   const Brick& b = slab.brick(i / BrickGrid::kTile, j / BrickGrid::kTile);
   if (b.level == BrickGrid::kEmpty) return;
-  const RenderMode mode = c.s.mode;
-  const bool volume = mode == RenderMode::Dvr || mode == RenderMode::Mixed;
-  const bool surfaces = mode == RenderMode::Iso || mode == RenderMode::Mixed;
   const int st = 1 << b.level, nk = bg.depth_cells(b.level), last = g.slices() - 1;
   const glm::dvec3 d{g.u(i), g.v(j), 1.0};
   const double dlen = glm::length(d);
@@ -293,59 +287,36 @@ void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, 
   double ca;
   double sa = sample(slab.k0(), ca);
   double s_before = sa;  // the sample before sa (sa itself at the brick's first slice)
-  std::vector<Crossing> crossings;
+  std::vector<IsoCrossing> crossings;
   for (int m = 1; m <= nk; ++m) {
     const int ka = slab.k0() + (m - 1) * st, kb = ka + st;
     if (ka >= last) break;
     double cb;
     const double sb = sample(kb, cb);
     ++samples;
-    const double L = dlen * (g.slice_depth(kb) - g.slice_depth(ka));
-    double er = 0.0, eg = 0.0, eb = 0.0, sigma = 0.0;
-    if (volume) {
-      const Rgba cl = sample_baked(c.baked, tf_coordinate(0.5 * (sa + sb), c.s));
-      const double alpha = c.coverage ? segment_opacity(cl[3], ca, cb) : cl[3];
-      er = c.s.emission * alpha * cl[0];
-      eg = c.s.emission * alpha * cl[1];
-      eb = c.s.emission * alpha * cl[2];
-      sigma = c.s.absorption * alpha;
-    }
-    crossings.clear();
-    if (surfaces)
-      for (double v : c.s.iso_values) {
-        const double x = sa - v, y = sb - v;
-        if ((x < 0.0 && y >= 0.0) || (x > 0.0 && y <= 0.0)) crossings.push_back({-x / (y - x), v});
-      }
-    if (crossings.empty()) {
-      if (volume) composite_segment(ray, er, eg, eb, sigma, L);
-    } else {
-      std::stable_sort(crossings.begin(), crossings.end(),
-                       [](const Crossing& x, const Crossing& y) { return x.f < y.f; });
-      const glm::dvec2 da = lateral_difference(slab, bg, i, j, ka, st);
-      const glm::dvec2 db = lateral_difference(slab, bg, i, j, kb, st);
-      // Depth differences at both samples: central inside the brick, one-sided at its faces.
-      double c_after;
-      const double s_after = m < nk ? sample(kb + st, c_after) : sb;
-      const double dka = m > 1 ? (sb - s_before) / (2.0 * st) : (sb - sa) / st;
-      const double dkb = m < nk ? (s_after - sa) / (2.0 * st) : (sb - sa) / st;
-      double f_prev = 0.0;
-      for (const Crossing& x : crossings) {
-        if (volume) composite_segment(ray, er, eg, eb, sigma, (x.f - f_prev) * L);
-        f_prev = x.f;
-        const glm::dvec2 gl = (1.0 - x.f) * da + x.f * db;
-        const glm::dvec3 gi{gl.x, gl.y, (1.0 - x.f) * dka + x.f * dkb};
-        const glm::dmat3 J = g.jacobian(i, j, ka + x.f * st);
-        const glm::dvec3 n = glm::inverse(glm::transpose(J)) * gi;
-        const double n_len = glm::length(n);
-        const double n_dot_l = n_len > 0.0 ? glm::dot(n / n_len, -d / dlen) : 1.0;
-        const Rgba cl = sample_baked(c.baked, tf_coordinate(x.value, c.s));
-        const auto shaded = blinn_phong({cl[0], cl[1], cl[2]}, n_dot_l);
-        const double alpha =
-            c.coverage ? crossing_opacity(c.s.iso_opacity, ca, cb, x.f) : c.s.iso_opacity;
-        composite_surface(ray, shaded[0], shaded[1], shaded[2], alpha);
-      }
-      if (volume) composite_segment(ray, er, eg, eb, sigma, (1.0 - f_prev) * L);
-    }
+    const SegmentEnds e{sa, sb, ca, cb, dlen * (g.slice_depth(kb) - g.slice_depth(ka))};
+    glm::dvec2 da, db;
+    double dka = 0.0, dkb = 0.0;
+    bool have_differences = false;
+    composite_ray_segment(
+        ray, c.s, c.baked, c.coverage, e, d / dlen, crossings,
+        [&](double f) {
+          if (!have_differences) {
+            da = lateral_difference(slab, bg, i, j, ka, st);
+            db = lateral_difference(slab, bg, i, j, kb, st);
+            // Depth differences at both samples: central inside the brick, one-sided at its
+            // faces.
+            double c_after;
+            const double s_after = m < nk ? sample(kb + st, c_after) : sb;
+            dka = m > 1 ? (sb - s_before) / (2.0 * st) : (sb - sa) / st;
+            dkb = m < nk ? (s_after - sa) / (2.0 * st) : (sb - sa) / st;
+            have_differences = true;
+          }
+          const glm::dvec2 gl = (1.0 - f) * da + f * db;
+          const glm::dvec3 gi{gl.x, gl.y, (1.0 - f) * dka + f * dkb};
+          return glm::inverse(glm::transpose(g.jacobian(i, j, ka + f * st))) * gi;
+        },
+        [](double, double) {});
     s_before = sa;
     sa = sb;
     ca = cb;

@@ -21,6 +21,7 @@
 #include "runtime/reference/column_field.h"
 #include "runtime/reference/reference_modes.h"
 #include "runtime/reference/reference_renderer.h"
+#include "runtime/reference/segment_compositing.h"
 
 namespace sphstream::runtime {
 namespace {
@@ -119,67 +120,33 @@ glm::dvec3 vertex_gradient(const VolumeContext& c, int t, int i, int j, int k, L
   return glm::inverse(glm::transpose(J)) * glm::dvec3(gi, gj, gk);
 }
 
-struct Crossing {
-  double f;
-  double value;
-};
-
 // Composites column (i, j); returns the last slice the ray used. Records the depth and value
 // of each iso crossing it composited into *hits when given.
 int cast_column(const VolumeContext& c, int t, int i, int j, LazyColumn& col, RayState& ray,
                 std::vector<std::pair<double, double>>* hits = nullptr) {
   const PerspectiveGrid& g = c.field.grid;
-  const RenderMode mode = c.s.mode;
-  const bool volume = mode == RenderMode::Dvr || mode == RenderMode::Mixed;
-  const bool surfaces = mode == RenderMode::Iso || mode == RenderMode::Mixed;
   const bool coverage = c.field.coverage;
   const glm::dvec3 dir = glm::normalize(glm::dvec3(g.u(i), g.v(j), 1.0));
-  std::vector<Crossing> crossings;
+  std::vector<IsoCrossing> crossings;
   int last = 0;
   for (int k = 0; k + 1 < g.slices(); ++k) {
-    const double L = g.segment_length(i, j, k);
-    const double sa = col[k], sb = col[k + 1];
-    const double ca = coverage ? col.coverage(k) : 1.0, cb = coverage ? col.coverage(k + 1) : 1.0;
-    double er = 0.0, eg = 0.0, eb = 0.0, sigma = 0.0;
-    if (volume) {
-      const Rgba cl = sample_baked(c.baked, tf_coordinate(0.5 * (sa + sb), c.s));
-      const double alpha = coverage ? segment_opacity(cl[3], ca, cb) : cl[3];
-      er = c.s.emission * alpha * cl[0];
-      eg = c.s.emission * alpha * cl[1];
-      eb = c.s.emission * alpha * cl[2];
-      sigma = c.s.absorption * alpha;
-    }
-    crossings.clear();
-    if (surfaces)
-      for (double v : c.s.iso_values) {
-        const double a = sa - v, b = sb - v;
-        if ((a < 0.0 && b >= 0.0) || (a > 0.0 && b <= 0.0)) crossings.push_back({-a / (b - a), v});
-      }
-    if (crossings.empty()) {
-      if (volume) composite_segment(ray, er, eg, eb, sigma, L);
-    } else {
-      std::stable_sort(crossings.begin(), crossings.end(),
-                       [](const Crossing& x, const Crossing& y) { return x.f < y.f; });
-      const glm::dvec3 ga = vertex_gradient(c, t, i, j, k, col);
-      const glm::dvec3 gb = vertex_gradient(c, t, i, j, k + 1, col);
-      double f_prev = 0.0;
-      for (const Crossing& x : crossings) {
-        if (volume) composite_segment(ray, er, eg, eb, sigma, (x.f - f_prev) * L);
-        f_prev = x.f;
-        const glm::dvec3 n = (1.0 - x.f) * ga + x.f * gb;
-        const double n_len = glm::length(n);
-        // A vanishing gradient (no defined normal) is shaded as if facing the light.
-        const double n_dot_l = n_len > 0.0 ? glm::dot(n / n_len, -dir) : 1.0;
-        const Rgba cl = sample_baked(c.baked, tf_coordinate(x.value, c.s));
-        const auto shaded = blinn_phong({cl[0], cl[1], cl[2]}, n_dot_l);
-        const double alpha =
-            coverage ? crossing_opacity(c.s.iso_opacity, ca, cb, x.f) : c.s.iso_opacity;
-        composite_surface(ray, shaded[0], shaded[1], shaded[2], alpha);
-        if (hits)
-          hits->emplace_back(c.field.z[k] + x.f * (c.field.z[k + 1] - c.field.z[k]), x.value);
-      }
-      if (volume) composite_segment(ray, er, eg, eb, sigma, (1.0 - f_prev) * L);
-    }
+    const SegmentEnds e{col[k], col[k + 1], coverage ? col.coverage(k) : 1.0,
+                        coverage ? col.coverage(k + 1) : 1.0, g.segment_length(i, j, k)};
+    glm::dvec3 ga, gb;
+    bool have_gradients = false;
+    composite_ray_segment(
+        ray, c.s, c.baked, coverage, e, dir, crossings,
+        [&](double f) {
+          if (!have_gradients) {
+            ga = vertex_gradient(c, t, i, j, k, col);
+            gb = vertex_gradient(c, t, i, j, k + 1, col);
+            have_gradients = true;
+          }
+          return (1.0 - f) * ga + f * gb;
+        },
+        [&](double f, double value) {
+          if (hits) hits->emplace_back(c.field.z[k] + f * (c.field.z[k + 1] - c.field.z[k]), value);
+        });
     last = k + 1;
     if (ray.transmittance < c.s.min_transmittance) break;
   }

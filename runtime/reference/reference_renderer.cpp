@@ -20,7 +20,7 @@ RenderResult ReferenceRenderer::render(const Frame& frame) {
       !(frame.depth.z_far > frame.depth.z_near)) {
     result.image = Image(cam.width, cam.height, column ? 1 : 4);  // black, A = 0
   } else {
-    result = column                                        ? render_column_reference(frame)
+    result = column                                      ? render_column_reference(frame)
              : frame.settings.grid == GridKind::Adaptive ? render_adaptive_reference(frame)
                                                          : render_volume_reference(frame);
   }
