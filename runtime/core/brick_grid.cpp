@@ -41,13 +41,29 @@ BrickGrid::BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p,
                      const BrickGridOptions& options)
     : grid_(grid) {
   if (h_eff.size() != p.size()) throw std::invalid_argument("BrickGrid: one h per particle");
-  const int step_max = 1 << kMaxLevel;
-  slab_slices_ = (std::max(slab_slices, 1) + step_max - 1) / step_max * step_max;
   tiles_x_ = (grid.columns() + kTile - 1) / kTile;
   tiles_y_ = (grid.rows() + kTile - 1) / kTile;
+  max_level_ = std::clamp(options.max_level, 0, kMaxLevel);
+  slab_slices_ = (std::max(slab_slices, 1) + (1 << max_level_) - 1) >> max_level_ << max_level_;
+  // Every level's lattice of one slab in kSlabBytes (brick_renderer.cpp holds them together).
+  auto slab_bytes = [&](int S, int top) {
+    std::size_t floats = 0;
+    for (int L = 0; L <= top; ++L)
+      floats +=
+          std::size_t((kTile * tiles_x_ >> L) + 1) * ((kTile * tiles_y_ >> L) + 1) * ((S >> L) + 1);
+    return floats * sizeof(float);
+  };
+  while (slab_slices_ > 1 && slab_bytes(slab_slices_, max_level_) > kSlabBytes) {
+    if (slab_slices_ > (1 << max_level_)) {
+      slab_slices_ -= 1 << max_level_;
+    } else {
+      --max_level_;
+      slab_slices_ = 1 << max_level_;
+    }
+  }
   // Slab s spans slices [sS, sS + S]; the last one reaches slices − 1.
   slabs_ = std::max(1, (grid.slices() - 1 + slab_slices_ - 1) / slab_slices_);
-  const int max_level = std::clamp(options.max_level, 0, kMaxLevel);
+  const int max_level = max_level_;
   const std::size_t bricks = std::size_t(tile_count()) * slabs_;
   const double tan_x = grid.u(grid.columns() - 0.5), tan_y = grid.v(-0.5);
   const double cols = grid.columns(), rows = grid.rows();
@@ -65,7 +81,7 @@ BrickGrid::BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p,
         const double far =
             std::max(std::min(z + rad, grid.slice_depth(grid.slices() - 1)), grid.z_near());
         const double cells = rad / (grid.kappa() * far);
-        while (re.level < kMaxLevel && cells > options.particle_lod_cells * double(1 << re.level))
+        while (re.level < max_level_ && cells > options.particle_lod_cells * double(1 << re.level))
           ++re.level;
       }
       // One index of slack, plus one level-P cell for an interpolated particle.
@@ -180,6 +196,7 @@ void describe_brick_grid(const BrickGrid& bg, RenderStats& stats) {
   j["vertices_resampled"] = bg.lattice_vertices();
   j["full_grid_vertices"] = std::uint64_t(g.columns()) * g.rows() * g.slices();
   j["slab_slices"] = bg.slab_slices();
+  j["max_level"] = bg.max_level();
   stats.extra["grid"] = j;
 }
 

@@ -27,6 +27,7 @@
 // this object, so they discretise identically.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -53,9 +54,11 @@ class BrickGrid {
   static constexpr int kTile = 16;     // columns and rows per brick
   static constexpr int kMaxLevel = 4;  // lattice step 16 = one brick
   static constexpr int kEmpty = -1;
+  static constexpr std::size_t kSlabBytes = std::size_t(128) << 20;
 
   // h_eff: the widened smoothing lengths the renderer resamples with. slab_slices is rounded up
-  // to a multiple of 2^kMaxLevel.
+  // to a multiple of 2^kMaxLevel, then lowered (and with it the coarsest level) until one slab's
+  // lattices of every level fit kSlabBytes, the SSBO size every GL 4.5 implementation supports.
   BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p, const std::vector<double>& h_eff,
             int slab_slices, const BrickGridOptions& options);
 
@@ -65,6 +68,7 @@ class BrickGrid {
   int tile_count() const { return tiles_x_ * tiles_y_; }
   int slabs() const { return slabs_; }
   int slab_slices() const { return slab_slices_; }
+  int max_level() const { return max_level_; }
   // Padded vertex counts: columns 0 … 16·tiles_x, rows 0 … 16·tiles_y.
   int padded_columns() const { return kTile * tiles_x_ + 1; }
   int padded_rows() const { return kTile * tiles_y_ + 1; }
@@ -108,7 +112,7 @@ class BrickGrid {
   };
 
   const PerspectiveGrid& grid_;
-  int tiles_x_ = 0, tiles_y_ = 0, slabs_ = 0, slab_slices_ = 0;
+  int tiles_x_ = 0, tiles_y_ = 0, slabs_ = 0, slab_slices_ = 0, max_level_ = kMaxLevel;
   std::vector<std::int8_t> levels_;
   std::vector<float> h_min_;
   std::vector<Reach> reach_;

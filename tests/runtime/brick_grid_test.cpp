@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <tuple>
 
 #include "runtime/core/brick_grid.h"
 #include "runtime/core/compositing.h"
@@ -195,6 +196,33 @@ TEST(BrickGrid, FieldIsContinuousAcrossSeams) {
   for (std::size_t n = 0; n < fa.size(); ++n)
     ASSERT_NEAR(fa[n], fb[n], 1e-6 * peak)
         << "seam at " << minus[n].x << "," << minus[n].y << "," << minus[n].z + 1e-7;
+}
+
+}  // namespace
+}  // namespace sphstream::runtime
+
+namespace sphstream::runtime {
+namespace {
+
+// Large images: the slab (and, below 16 slices, the coarsest level) shrinks until one slab's
+// lattices fit the SSBO size every GL 4.5 implementation supports.
+TEST(BrickGrid, LargeImagesShrinkTheSlabToFitOneBuffer) {
+  ViewParticles p;
+  test::add_particle(p, 0.0, 0.0, 5.0, 0.3, 1.0);
+  const DepthRange depth = fit_depth_range(p);
+  for (const auto& [w, h, slices, level] :
+       {std::tuple{640, 360, 32, 4}, {1024, 1024, 16, 4}, {2048, 1536, 8, 3}}) {
+    const ViewTransform view(test::axis_camera(w, h, 0.35));
+    const PerspectiveGrid grid(view, depth.z_near, depth.z_far);
+    const BrickGrid bg(grid, p, widened_smoothing(p, grid.kappa(), 1.0), 32, {});
+    EXPECT_EQ(bg.slab_slices(), slices) << w << "x" << h;
+    EXPECT_EQ(bg.max_level(), level) << w << "x" << h;
+    std::size_t floats = 0;
+    for (int L = 0; L <= bg.max_level(); ++L)
+      floats += std::size_t((16 * bg.tiles_x() >> L) + 1) * ((16 * bg.tiles_y() >> L) + 1) *
+                ((bg.slab_slices() >> L) + 1);
+    EXPECT_LE(floats * sizeof(float), BrickGrid::kSlabBytes);
+  }
 }
 
 }  // namespace
