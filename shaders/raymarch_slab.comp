@@ -102,15 +102,6 @@ void surface(inout vec4 ray, float v, vec3 n, vec3 light, float opacity) {
   composite_surface(ray, blinn_phong(tf_sample(tf_coordinate(v)).rgb, n_dot_l), opacity);
 }
 
-// Whether some iso value is crossed between s0 and s1 (the test segment() applies).
-bool crosses(float s0, float s1) {
-  for (int c = 0; c < u_iso_count; ++c) {
-    const float a = s0 - u_iso[c], b = s1 - u_iso[c];
-    if ((a < 0.0 && b >= 0.0) || (a > 0.0 && b <= 0.0)) return true;
-  }
-  return false;
-}
-
 void segment(inout vec4 ray, float s0, float s1, float c0, float c1, vec3 g0, vec3 g1, float len,
              vec3 light) {
   const float mean = 0.5 * (s0 + s1);
@@ -172,36 +163,15 @@ void main() {
   const vec3 d = vec3(grid_u(float(ij.x)), grid_v(float(ij.y)), 1.0);
   const float dlen = length(d);
   const vec3 light = -d / dlen;
-#if MODE != 1
-  // Gradients only where a segment crosses an iso value (and at the slab's last vertex, carried
-  // into the next slab): `last` holds the previous vertex's value and, when has_g, its gradient;
-  // before is the value one vertex further back.
-  bool has_g = true;
-  float before = 0.0;
-#endif
   for (int k = u_k0; k < u_k1; ++k) {
     const float s = field(ij.x, ij.y, k);
 #if MODE != 1
-    vec3 g = vec3(0.0);
-    bool with_g = false;
-    if (k > 0 && crosses(last.x, s)) {
-      if (!has_g) last.yzw = gradient(ij.x, ij.y, k - 1, last.x, before);
-      g = gradient(ij.x, ij.y, k, s, last.x);
-      with_g = true;
-    }
-    if (k == u_k1 - 1 && !with_g) {
-      g = gradient(ij.x, ij.y, k, s, last.x);
-      with_g = true;
-    }
+    const vec3 g = gradient(ij.x, ij.y, k, s, last.x);
 #else
     const vec3 g = vec3(0.0);
 #endif
     const float c = coverage(ij.x, ij.y, k);
     if (k > 0) segment(ray, last.x, s, last_c, c, last.yzw, g, slice_depth[k - 1].y * dlen, light);
-#if MODE != 1
-    before = last.x;
-    has_g = with_g;
-#endif
     last = vec4(s, g);
     last_c = c;
     if (ray.a < u_min_transmittance) break;  // early ray termination
