@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The demo: installs what is missing, builds, generates a Plummer sphere and renders it in every
-# mode with the GL renderer (Mesa llvmpipe when there is no GPU), converts it into a LOD store
+# mode with the GL renderer (Mesa llvmpipe when there is no GPU), a water column's free surface
+# and signed pressure, converts the sphere into a LOD store
 # and flies once around it from the store, then prints where the images and frames are.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,6 +22,14 @@ vol=("${cam[@]}" --width 512 --height 512)
   --iso-opacity 0.5 -o "$out/iso.png" --stats "$out/iso.json"
 ./build/sphstream render "$out/plummer.hdf5" "${vol[@]}" --mode mixed --log --tf viridis \
   --iso 0.2 --iso-opacity 0.6 -o "$out/mixed.png" --stats "$out/mixed.json"
+# A fluid: a water column at rest (25k particles), its free surface as an iso-surface and its
+# signed hydrostatic pressure in DVR, on the data-adaptive grid.
+./build/sphstream generate dambreak -o "$out/water.hdf5"
+wcam=(--eye 3.5,2.5,6.5 --look-at 0.5,1,0.26 --fov 30 --width 640 --height 360)
+./build/sphstream render "$out/water.hdf5" "${wcam[@]}" --mode iso --iso 500 \
+  -o "$out/water_iso.png" --stats "$out/water_iso.json"
+./build/sphstream render "$out/water.hdf5" "${wcam[@]}" --mode dvr --field Pressure \
+  -o "$out/water_pressure.png" --stats "$out/water_pressure.json"
 # The out-of-core path: a LOD store, and an orbit from it through the pager (16 frames).
 ./build/sphstream preprocess "$out/plummer.hdf5" -o "$out/plummer.sphstore" --memory 256M
 ./build/sphstream fly "$out/plummer.sphstore" --orbit --frames 16 --orbit-radius 12 \
@@ -28,5 +37,5 @@ vol=("${cam[@]}" --width 512 --height 512)
   --stats "$out/orbit.json"
 echo
 echo "demo images (with .json statistics beside them):"
-for f in column dvr iso mixed; do echo "  $(pwd)/$out/$f.png"; done
+for f in column dvr iso mixed water_iso water_pressure; do echo "  $(pwd)/$out/$f.png"; done
 echo "  $(pwd)/$out/orbit/f00.png … f15.png (a fly-around from the LOD store)"
