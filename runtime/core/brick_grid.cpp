@@ -46,14 +46,15 @@ BrickGrid::BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p,
   max_level_ = std::clamp(options.max_level, 0, kMaxLevel);
   slab_slices_ = (std::max(slab_slices, 1) + (1 << max_level_) - 1) >> max_level_ << max_level_;
   // Every level's lattice of one slab in kSlabBytes (brick_renderer.cpp holds them together).
-  auto slab_bytes = [&](int S, int top) {
+  auto slab_bytes = [&] {
     std::size_t floats = 0;
-    for (int L = 0; L <= top; ++L)
-      floats +=
-          std::size_t((kTile * tiles_x_ >> L) + 1) * ((kTile * tiles_y_ >> L) + 1) * ((S >> L) + 1);
+    for (int L = 0; L <= max_level_; ++L) {
+      const glm::ivec3 d = slab_lattice_dims(L);
+      floats += std::size_t(d.x) * d.y * d.z;
+    }
     return floats * sizeof(float);
   };
-  while (slab_slices_ > 1 && slab_bytes(slab_slices_, max_level_) > kSlabBytes) {
+  while (slab_slices_ > 1 && slab_bytes() > kSlabBytes) {
     if (slab_slices_ > (1 << max_level_)) {
       slab_slices_ -= 1 << max_level_;
     } else {

@@ -90,6 +90,13 @@ class BrickGrid {
   // Its particle level P (BrickGridOptions::particle_lod_cells).
   int particle_level(std::uint32_t n) const { return reach_[n].level; }
 
+  // One slab's lattice of level L over the whole padded grid (the GL renderer holds each level of
+  // a slab so, shaders/common/bricks.glsl): columns, rows, slices.
+  glm::ivec3 slab_lattice_dims(int level) const {
+    return {(kTile * tiles_x_ >> level) + 1, (kTile * tiles_y_ >> level) + 1,
+            (slab_slices_ >> level) + 1};
+  }
+
   // Brick lattice of level L: lattice_cells(L) + 1 columns and rows, depth_cells(L) + 1 slices.
   int lattice_cells(int level) const { return kTile >> level; }
   int depth_cells(int level) const { return slab_slices_ >> level; }

@@ -176,4 +176,10 @@ DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio, doub
   return range;
 }
 
+std::vector<double> widened_smoothing(const ViewParticles& p, double kappa, double min_h_cells) {
+  std::vector<double> h(p.size());
+  for (std::size_t n = 0; n < p.size(); ++n) h[n] = widened_h(p.h[n], p.z[n], kappa, min_h_cells);
+  return h;
+}
+
 }  // namespace sphstream::runtime

@@ -65,6 +65,8 @@ inline double widened_h(double h, double z, double kappa, double min_h_cells) {
   const double floor_h = min_h_cells * kappa * z;
   return h > floor_h ? h : floor_h;
 }
+// widened_h of every particle.
+std::vector<double> widened_smoothing(const ViewParticles& p, double kappa, double min_h_cells);
 
 struct DepthRange {
   double z_near = 0.0, z_far = 0.0;

@@ -89,12 +89,7 @@ std::vector<LevelParticles> level_particles(const Frame& frame, const BrickGrid&
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m), [&](const auto& r) {
       for (std::size_t k = r.begin(); k != r.end(); ++k) {
         const std::uint32_t i = o[k].second;
-        lp.pos_h[4 * k + 0] = float(p.x[i]);
-        lp.pos_h[4 * k + 1] = float(p.y[i]);
-        lp.pos_h[4 * k + 2] = float(p.z[i]);
-        lp.pos_h[4 * k + 3] = float(h[i]);
-        lp.weights[2 * k + 0] = float(p.q[i]);
-        lp.weights[2 * k + 1] = denominator ? float(p.w[i]) : 0.0f;
+        pack_particle(p, h, i, denominator, k, lp.pos_h.data(), lp.weights.data());
         lp.slab_lo[k] = o[k].first;
         lp.slab_hi_prefix[k] = bg.slab_hi(i);
       }
@@ -103,12 +98,6 @@ std::vector<LevelParticles> level_particles(const Frame& frame, const BrickGrid&
       lp.slab_hi_prefix[k] = std::max(lp.slab_hi_prefix[k], lp.slab_hi_prefix[k - 1]);
   }
   return out;
-}
-
-// Lattice dimensions of level L for one slab (bricks.glsl lattice_dims).
-glm::ivec3 lattice_dims(const BrickGrid& bg, int level) {
-  return {(BrickGrid::kTile * bg.tiles_x() >> level) + 1,
-          (BrickGrid::kTile * bg.tiles_y() >> level) + 1, (bg.slab_slices() >> level) + 1};
 }
 
 void set_brick_uniforms(const Program& prog, const BrickGrid& bg, const GLint* offsets) {
@@ -133,9 +122,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   auto t0 = Clock::now();
   const PerspectiveGrid grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0,
                              frame.depth.z_uniform);
-  std::vector<double> h(p.size());
-  for (std::size_t n = 0; n < p.size(); ++n)
-    h[n] = widened_h(p.h[n], p.z[n], grid.kappa(), s.min_h_cells);
+  const std::vector<double> h = widened_smoothing(p, grid.kappa(), s.min_h_cells);
   const BrickGrid bg(grid, p, h, s.slab_slices,
                      {s.grid_cell_factor, BrickGrid::kMaxLevel, s.resample_max_radius_cells});
   const std::vector<LevelParticles> classes = level_particles(frame, bg, h, denominator);
@@ -153,14 +140,14 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   GLint offsets[kLevels];
   std::size_t total = 0;
   for (int level = 0; level < kLevels; ++level) {
-    const glm::ivec3 d = lattice_dims(bg, level);
+    const glm::ivec3 d = bg.slab_lattice_dims(level);
     offsets[level] = GLint(total);
     if (per_level[level] > 0) total += std::size_t(d.x) * d.y * d.z;
   }
   if (total * sizeof(float) > std::size_t(std::max(rc.max_ssbo_block(), 0)))
     throw std::runtime_error(
         "GL renderer: the adaptive grid's slab exceeds the SSBO block size (lower "
-        "--slab-slices or use --grid full)");
+        "--slab or use --grid full)");
   // LOD lattices (levels 1 … 4) for the interpolated particles, laid out as the brick lattices.
   bool lod_level[kLevels] = {};
   for (const LevelParticles& lp : classes)
@@ -171,7 +158,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   GLint lod_offsets[kLevels] = {};
   std::size_t lod_total = 0;
   for (int level = 1; level <= lod_top; ++level) {
-    const glm::ivec3 d = lattice_dims(bg, level);
+    const glm::ivec3 d = bg.slab_lattice_dims(level);
     lod_offsets[level] = GLint(lod_total);
     lod_total += std::size_t(d.x) * d.y * d.z;
   }
@@ -233,7 +220,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   // Adds the interpolant of source level `from` (LOD buffer) to target level from − 1 of
   // (tnum, tden) at target_base.
   auto upsample_level = [&](int from, GLuint tnum, GLuint tden, GLint target_base) {
-    const glm::ivec3 t = lattice_dims(bg, from - 1), src = lattice_dims(bg, from);
+    const glm::ivec3 t = bg.slab_lattice_dims(from - 1), src = bg.slab_lattice_dims(from);
     upsample.use();
     glUniform3i(upsample.uniform("u_target"), t.x, t.y, t.z);
     glUniform3i(upsample.uniform("u_source"), src.x, src.y, src.z);
@@ -282,7 +269,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     glNamedBufferSubData(levels.id(), 0, GLsizeiptr(lv32.size() * sizeof(GLint)), lv32.data());
     for (int level = 0; level < kLevels; ++level) {
       if (!present[level]) continue;
-      const glm::ivec3 d = lattice_dims(bg, level);
+      const glm::ivec3 d = bg.slab_lattice_dims(level);
       const GLintptr at = GLintptr(offsets[level]) * 4;
       const GLsizeiptr bytes = GLsizeiptr(d.x) * d.y * d.z * 4;
       glClearNamedBufferSubData(num.id(), GL_R32F, at, bytes, GL_RED, GL_FLOAT, nullptr);
@@ -300,7 +287,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       const auto [lo, hi] = sc.particles->candidates(slab);
       if (lo == hi) continue;
       candidates += hi - lo;
-      const glm::ivec3 d = lattice_dims(bg, level);
+      const glm::ivec3 d = bg.slab_lattice_dims(level);
       const Program& prog = *sc.program;
       prog.use();
       set_grid_uniforms(prog, grid, p.clip);
@@ -345,7 +332,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       set_brick_uniforms(*stitch[0], bg, offsets);
       for (int level = 0; level < kLevels; ++level) {
         if (!present[level]) continue;
-        const glm::ivec3 d = lattice_dims(bg, level);
+        const glm::ivec3 d = bg.slab_lattice_dims(level);
         glUniform1i(stitch[0]->uniform("u_level"), level);
         glDispatchCompute(groups_for(std::size_t(d.x) * d.y), 1, 1);
       }
@@ -357,7 +344,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       if (!present[level] ||
           std::none_of(present + level + 1, present + kLevels, [](bool b) { return b; }))
         continue;
-      const glm::ivec3 d = lattice_dims(bg, level);
+      const glm::ivec3 d = bg.slab_lattice_dims(level);
       glUniform1i(stitch[1]->uniform("u_level"), level);
       glUniform1i(stitch[1]->uniform("u_axis"), 0);
       glDispatchCompute(groups_for(std::size_t(bg.tiles_x() + 1) * d.y * d.z), 1, 1);
@@ -413,13 +400,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   rc.egl().check("adaptive grid rendering");
 
   t0 = Clock::now();
-  std::vector<float> state(rays * 4);
-  glGetNamedBufferSubData(ray_state.id(), 0, GLsizeiptr(state.size() * sizeof(float)),
-                          state.data());
-  for (std::size_t r = 0; r < rays; ++r) {
-    for (int c = 0; c < 3; ++c) image.pixels[4 * r + c] = state[4 * r + c];
-    image.pixels[4 * r + 3] = 1.0f - state[4 * r + 3];
-  }
+  read_ray_image(ray_state, image);
   stats.particles_resampled = candidates;
   stats.extra["samples_marched_bound"] = samples_bound;
   double upload = 0.0;

@@ -112,12 +112,7 @@ std::vector<SlabParticles> prepare_particles(const Frame& frame, const Perspecti
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m), [&](const auto& r) {
       for (std::size_t k = r.begin(); k != r.end(); ++k) {
         const std::uint32_t i = o[k].second;
-        s.pos_h[4 * k + 0] = float(p.x[i]);
-        s.pos_h[4 * k + 1] = float(p.y[i]);
-        s.pos_h[4 * k + 2] = float(p.z[i]);
-        s.pos_h[4 * k + 3] = float(h[i]);
-        s.weights[2 * k + 0] = float(p.q[i]);
-        s.weights[2 * k + 1] = denominator ? float(p.w[i]) : 0.0f;
+        pack_particle(p, h, i, denominator, k, s.pos_h.data(), s.weights.data());
         s.zmin[k] = o[k].first;
         s.zmax_prefix[k] = p.z[i] + 2.0 * h[i];
       }
@@ -433,13 +428,7 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   rc.egl().check("slab rendering");
 
   t0 = Clock::now();
-  std::vector<float> state(rays * 4);
-  glGetNamedBufferSubData(ray_state.id(), 0, GLsizeiptr(state.size() * sizeof(float)),
-                          state.data());
-  for (std::size_t r = 0; r < rays; ++r) {
-    for (int c = 0; c < 3; ++c) image.pixels[4 * r + c] = state[4 * r + c];
-    image.pixels[4 * r + 3] = 1.0f - state[4 * r + 3];
-  }
+  read_ray_image(ray_state, image);
   stats.stage_seconds["readback"] = seconds_since(t0);
   stats.stage_seconds["upload"] = resampler.upload_seconds();
   stats.stage_seconds["setup"] = setup;

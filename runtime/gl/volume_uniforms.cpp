@@ -2,6 +2,7 @@
 #include "runtime/gl/volume_uniforms.h"
 
 #include <cmath>
+#include <vector>
 
 #include "runtime/core/transfer_function.h"
 
@@ -43,6 +44,17 @@ void set_march_uniforms(const Program& prog, const PerspectiveGrid& grid, const 
   glUniform1i(prog.uniform("u_iso_count"), GLint(iso.size()));
   if (!iso.empty()) glUniform1fv(prog.uniform("u_iso"), GLsizei(iso.size()), iso.data());
   glUniform1f(prog.uniform("u_iso_opacity"), float(s.iso_opacity));
+}
+
+void read_ray_image(const Buffer& ray_state, Image& image) {
+  const std::size_t rays = std::size_t(image.width) * image.height;
+  std::vector<float> state(rays * 4);
+  glGetNamedBufferSubData(ray_state.id(), 0, GLsizeiptr(state.size() * sizeof(float)),
+                          state.data());
+  for (std::size_t r = 0; r < rays; ++r) {
+    for (int c = 0; c < 3; ++c) image.pixels[4 * r + c] = state[4 * r + c];
+    image.pixels[4 * r + 3] = 1.0f - state[4 * r + 3];
+  }
 }
 
 }  // namespace sphstream::runtime::gl

@@ -56,8 +56,13 @@ class ColumnField {
 // extent misses slices [k0, k1).
 std::vector<double> slab_support_radii(const ColumnField& field, int k0, int k1);
 
-// Support radii 2·h_eff and the widened h for the grid's κ.
-std::vector<double> widened_smoothing(const ViewParticles& p, double kappa, double min_h_cells);
+// The field from its sums: num/den when normalising (0 where den = 0), else num.
+inline double field_value(double num, double den, bool normalize) {
+  if (!normalize) return num;
+  return den > 0.0 ? num / den : 0.0;
+}
+
+// Support radii 2·h_eff (widened_smoothing: view_particles.h).
 std::vector<double> support_radii(const std::vector<double>& h_eff);
 ScreenRays grid_rays(const PerspectiveGrid& grid);
 

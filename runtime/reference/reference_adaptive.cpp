@@ -210,8 +210,7 @@ class AdaptiveSlab {
     if (b.level == BrickGrid::kEmpty) return 0.0;
     double num, den;
     interpolate(b, i, j, k, num, den);
-    if (!field_.normalize) return num;
-    return den > 0.0 ? num / den : 0.0;
+    return field_value(num, den, field_.normalize);
   }
 
  private:
@@ -236,11 +235,6 @@ class AdaptiveSlab {
   int s_, k0_;
   std::vector<Brick> bricks_;
 };
-
-double field_value(double num, double den, bool normalize) {
-  if (!normalize) return num;
-  return den > 0.0 ? num / den : 0.0;
-}
 
 struct MarchContext {
   const BrickGrid& bg;

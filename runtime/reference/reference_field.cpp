@@ -12,12 +12,6 @@
 
 namespace sphstream::runtime {
 
-std::vector<double> widened_smoothing(const ViewParticles& p, double kappa, double min_h_cells) {
-  std::vector<double> h(p.size());
-  for (std::size_t n = 0; n < p.size(); ++n) h[n] = widened_h(p.h[n], p.z[n], kappa, min_h_cells);
-  return h;
-}
-
 std::vector<double> support_radii(const std::vector<double>& h_eff) {
   std::vector<double> r(h_eff.size());
   for (std::size_t n = 0; n < h_eff.size(); ++n) r[n] = kKernelSupport * h_eff[n];

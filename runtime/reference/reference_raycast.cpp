@@ -38,11 +38,6 @@ struct VolumeContext {
   }
 };
 
-double field_value(double num, double den, bool normalize) {
-  if (!normalize) return num;
-  return den > 0.0 ? num / den : 0.0;
-}
-
 // The field along one column, evaluated lazily a slab (settings.slab_slices slices) at a time as
 // the ray walks down, so that slabs behind the point of early termination are never computed.
 class LazyColumn {
