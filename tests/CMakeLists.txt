@@ -2,8 +2,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Tests find the real snapshots in ../shared/data and the program at build/sphstream.
-get_filename_component(SPHSTREAM_SHARED_DATA ${SPHSTREAM_ROOT}/../shared/data ABSOLUTE)
+# Tests find the real snapshots in tests/data (copies of the project's shared/data, so that a clone
+# anywhere passes) and the program at build/sphstream.
+set(SPHSTREAM_SHARED_DATA ${SPHSTREAM_ROOT}/tests/data)
 
 function(sphstream_test_suite name dir)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*_test.cpp)

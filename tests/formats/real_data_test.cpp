@@ -1,4 +1,4 @@
-// The readers against the real snapshots of /work/shared/data (see its README.md): GADGET-2 HDF5
+// The readers against the real snapshots of tests/data (see its README.md): GADGET-2 HDF5
 // (z = 0 and z = 2) and the Phantom Sedov blast written by SPLASH as GADGET format 1 with 8-byte
 // floats. Values are compared with an independent read: the HDF5 C API for the HDF5 files and
 // plain byte parsing for the GADGET file.

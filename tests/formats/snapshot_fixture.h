@@ -31,7 +31,7 @@ class TempDir {
   std::filesystem::path dir_;
 };
 
-// The real snapshots of /work/shared/data (SPHSTREAM_SHARED_DATA).
+// The real snapshots of tests/data, copies of the project's shared/data (SPHSTREAM_SHARED_DATA).
 std::string shared_data(const std::string& name);
 
 // A synthetic gas set whose particle g (global index) has these values, exact in float32 for

@@ -1,6 +1,6 @@
 // End-to-end tests of the sphstream program: bad input is refused with one line naming the file,
 // the field and the first bad index, a non-zero exit and nothing at the output path; the real
-// snapshots of ../shared/data render, and their column-density images integrate to the gas mass in
+// snapshots of tests/data render, and their column-density images integrate to the gas mass in
 // view.
 #include <gtest/gtest.h>
 

@@ -164,7 +164,7 @@ TEST_F(StoreRender, MemoryBudgetCoarsensTheCut) {
 namespace sphstream::test {
 namespace {
 
-// The GADGET cosmological box (shared/data): its BoxSize reaches the store, and a full-detail
+// The GADGET cosmological box (tests/data): its BoxSize reaches the store, and a full-detail
 // render from the store wraps and clips like the in-core render of the snapshot.
 TEST(PeriodicStore, CosmologicalBoxRendersLikeTheSnapshot) {
   const std::string snap = std::string(SPHSTREAM_SHARED_DATA) + "/gadget2-lcdm-gas-z0.hdf5";

@@ -1,4 +1,4 @@
-// A store built from a real GADGET-2 snapshot (../shared/data) holds every input particle with
+// A store built from a real GADGET-2 snapshot (tests/data) holds every input particle with
 // every attribute within the format's stated bounds, and passes verify.
 #include <gtest/gtest.h>
 
