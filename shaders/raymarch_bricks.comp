@@ -1,17 +1,25 @@
 #version 450
 // Ray casting of one slab of the data-adaptive grid: one invocation per pixel ray, one work group
-// per tile (so a group shares its brick and level), marching the brick of its tile at the brick's
+// per listed tile (so a group shares its brick and level), marching the brick of its tile at the brick's
 // lattice exactly as runtime/core/brick_march.h (and reference_adaptive.cpp) define: samples at
 // the lattice slices, bilinear between lattice columns; segments composited as compositing.glsl;
-// iso normals only at crossings (Blinn–Phong, deferred below). Empty bricks are skipped.
-// MODE: 1 dvr, 2 iso, 3 mixed. NORMALIZE: field = num/den. COVERAGE: den is the coverage C,
+// iso normals only at crossings (Blinn–Phong, deferred below). Only the tiles whose brick is
+// non-empty and which still have live rays are listed (tile_list): on llvmpipe a work group costs
+// some 60 µs even when it returns at once, so dispatching every tile of every slab cost as much
+// as the marching. Each group writes how many of its rays stay live (tile_live), which the host
+// sums to stop after the last live ray and uses to leave finished tiles out of later slabs.
+// MODE: 1 dvr, 2 iso, 3 mixed. UNIFORM_NEIGHBOURHOOD: the listed tiles' neighbours all have
+// their level or are empty. NORMALIZE: field = num/den. COVERAGE: den is the coverage C,
 // fading segment and surface opacities (compositing.glsl).
 layout(local_size_x = 16, local_size_y = 16) in;
 
 layout(std430, binding = 2) readonly buffer Numerator { float num[]; };
 layout(std430, binding = 3) readonly buffer Denominator { float den[]; };
 layout(std430, binding = 5) buffer RayColour { vec4 ray_state[]; };  // premultiplied rgb, T
-layout(binding = 0, offset = 0) uniform atomic_uint active_rays;
+layout(std430, binding = 12) readonly buffer TileList { int tile_list[]; };
+uniform int u_list_first;  // this dispatch's first entry of tile_list
+layout(std430, binding = 13) writeonly buffer TileLive { int tile_live[]; };
+shared uint group_live;
 
 #include "common/grid.glsl"
 #include "common/bricks.glsl"
@@ -81,7 +89,17 @@ vec2 lateral_difference(int i, int j, int K, int level) {
     const ivec2 b = hi_ok ? ivec2(i, j) + e : ivec2(i, j);
     const int steps = (lo_ok ? 1 : 0) + (hi_ok ? 1 : 0);
     if (steps == 0) continue;
+#if UNIFORM_NEIGHBOURHOOD
+    // Every brick beside the tile has its level or is empty (the host lists such tiles
+    // separately): field_near() is then the level's own lattice wherever a difference reaches,
+    // since an empty brick's part of it is 0 (no particle reaches the brick or its faces). A
+    // variant rather than a branch: llvmpipe runs both sides of a branch (its lanes step in
+    // lockstep), which doubled the cost of the normals.
+    const float diff = field_of_sums(lattice_bilinear(level, float(b.x), float(b.y), K)) -
+                       field_of_sums(lattice_bilinear(level, float(a.x), float(a.y), K));
+#else
     const float diff = field_near(level, b.x, b.y, K) - field_near(level, a.x, a.y, K);
+#endif
     g[axis] = diff / float(steps * st);
   }
   return g;
@@ -113,17 +131,12 @@ void shade_held(inout vec4 ray, int i, int j, int st, vec3 light) {
 }
 #endif
 
-void main() {
-  const ivec2 ij = ivec2(gl_GlobalInvocationID.xy);
-  if (ij.x >= u_grid.x || ij.y >= u_grid.y) return;
+// Marches ray ij through its (non-empty) brick of level `level`; true while the ray is live.
+bool march(const ivec2 ij, const int level) {
+  if (ij.x >= u_grid.x || ij.y >= u_grid.y) return false;
   const int r = ij.y * u_grid.x + ij.x;
   vec4 carried = ray_state[r];
-  if (carried.a < u_min_transmittance) return;  // terminated in an earlier slab
-  const int level = level_of_tile(ij.x / kTile, ij.y / kTile);
-  if (level < 0) {  // empty brick: nothing to composite
-    atomicCounterIncrement(active_rays);
-    return;
-  }
+  if (carried.a < u_min_transmittance) return false;  // terminated in an earlier slab
   const int st = 1 << level, nk = u_slab_slices >> level, last = u_slices - 1;
   const vec3 d = vec3(grid_u(float(ij.x)), grid_v(float(ij.y)), 1.0);
   const float dlen = length(d);
@@ -197,5 +210,16 @@ void main() {
   shade_held(ray, ij.x, ij.y, st, light);
 #endif
   ray_state[r] = vec4(carried.rgb + ray.rgb, ray.a);
-  if (ray.a >= u_min_transmittance) atomicCounterIncrement(active_rays);
+  return ray.a >= u_min_transmittance;
+}
+
+void main() {
+  const int tile = tile_list[u_list_first + int(gl_WorkGroupID.x)];
+  const ivec2 t = ivec2(tile % u_tiles.x, tile / u_tiles.x);
+  if (gl_LocalInvocationIndex == 0) group_live = 0u;
+  barrier();
+  if (march(t * kTile + ivec2(gl_LocalInvocationID.xy), level_of_tile(t.x, t.y)))
+    atomicAdd(group_live, 1u);
+  barrier();
+  if (gl_LocalInvocationIndex == 0) tile_live[tile] = int(group_live);
 }

@@ -106,6 +106,18 @@ void set_brick_uniforms(const Program& prog, const BrickGrid& bg, const GLint* o
   glUniform1iv(prog.uniform("u_lattice_offset"), kLevels, offsets);
 }
 
+// Whether every tile beside tile t (of slab levels lv) is empty or has t's level
+// (UNIFORM_NEIGHBOURHOOD in raymarch_bricks.comp).
+bool uniform_neighbourhood(const BrickGrid& bg, const std::int8_t* lv, int t) {
+  const int tx = t % bg.tiles_x(), ty = t / bg.tiles_x();
+  for (int y = std::max(ty - 1, 0); y <= std::min(ty + 1, bg.tiles_y() - 1); ++y)
+    for (int x = std::max(tx - 1, 0); x <= std::min(tx + 1, bg.tiles_x() - 1); ++x) {
+      const int other = lv[y * bg.tiles_x() + x];
+      if (other != BrickGrid::kEmpty && other != lv[t]) return false;
+    }
+  return true;
+}
+
 GLuint groups_for(std::size_t invocations) { return GLuint((invocations + 63) / 64); }
 
 }  // namespace
@@ -186,7 +198,18 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   Buffer ray_state = make_buffer(rays * 16, &rc.tally());
   const float init_state[4] = {0.0f, 0.0f, 0.0f, 1.0f};
   glClearNamedBufferData(ray_state.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, init_state);
-  Buffer counter = make_buffer(4, &rc.tally());
+  // Live rays per tile (tile_live in raymarch_bricks.comp): a tile leaves the ray casting once
+  // all its rays have terminated. The list of the tiles one slab marches.
+  std::vector<GLint> live(std::size_t(bg.tile_count()));
+  for (int t = 0; t < bg.tile_count(); ++t) {
+    const int tx = t % bg.tiles_x(), ty = t / bg.tiles_x();
+    live[t] = std::min(BrickGrid::kTile, grid.columns() - BrickGrid::kTile * tx) *
+              std::min(BrickGrid::kTile, grid.rows() - BrickGrid::kTile * ty);
+  }
+  Buffer tile_live = make_buffer(live.size() * sizeof(GLint), &rc.tally(), live.data());
+  Buffer tile_list = make_buffer(live.size() * sizeof(GLint), &rc.tally());
+  std::vector<GLint> marched;
+  marched.reserve(live.size());
   const std::vector<float> baked = TransferFunction::from_spec(s.tf).bake();
   Texture tf = make_texture_1d(GL_RGBA32F, TransferFunction::kBakedSize, GL_RGBA, baked.data(),
                                &rc.tally(), 16);
@@ -239,8 +262,12 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
                                       norm + "#define PASS " + std::to_string(pass + 1) + "\n");
   const RenderMode mode = s.mode;
   const int mode_id = mode == RenderMode::Dvr ? 1 : mode == RenderMode::Iso ? 2 : 3;
-  const Program& cast = rc.programs().get({"raymarch_bricks.comp"},
-                                          norm + "#define MODE " + std::to_string(mode_id) + "\n");
+  // [0]: tiles with a brick of another level beside them; [1]: the rest (UNIFORM_NEIGHBOURHOOD).
+  const Program* cast[2];
+  for (int uniform = 0; uniform < 2; ++uniform)
+    cast[uniform] = &rc.programs().get(
+        {"raymarch_bricks.comp"},
+        norm + define("MODE", mode_id) + define("UNIFORM_NEIGHBOURHOOD", mode_id != 1 && uniform));
   std::vector<float> iso(s.iso_values.begin(), s.iso_values.end());
   if (iso.size() > 8) throw std::invalid_argument("GL renderer: at most 8 iso values");
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, num.id());
@@ -249,7 +276,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 9, levels.id());
   glFinish();
   double setup = seconds_since(t0), resample_s = 0.0, stitch_s = 0.0, raycast_s = 0.0;
-  std::uint64_t candidates = 0, samples_bound = 0;
+  std::uint64_t candidates = 0, samples_bound = 0, tiles_marched = 0, tiles_mixed = 0;
 
   for (int slab = 0; slab < bg.slabs(); ++slab) {
     const std::int8_t* lv = bg.slab_levels(slab);
@@ -364,27 +391,46 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     stitch_s += seconds_since(t0);
 
     t0 = Clock::now();
-    cast.use();
-    set_grid_uniforms(cast, grid, p.clip);
-    set_brick_uniforms(cast, bg, offsets);
-    set_tf_uniforms(cast, s);
     glBindTextureUnit(0, tf.id());
-    glUniform1i(cast.uniform("u_k0"), k0);
-    set_march_uniforms(cast, grid, s, iso);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, ray_state.id());
-    const GLuint zero = 0;
-    glClearNamedBufferData(counter.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
-    glBindBufferBase(GL_ATOMIC_COUNTER_BUFFER, 0, counter.id());
-    glDispatchCompute(GLuint(bg.tiles_x()), GLuint(bg.tiles_y()), 1);
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_ATOMIC_COUNTER_BARRIER_BIT |
-                    GL_BUFFER_UPDATE_BARRIER_BIT);
-    GLuint active = 0;
-    glGetNamedBufferSubData(counter.id(), 0, 4, &active);
+    // The tiles to march: non-empty and with live rays, those with a uniform neighbourhood
+    // (every brick beside of the same level or empty) after the others.
+    marched.clear();
+    for (int t = 0; t < bg.tile_count(); ++t)
+      if (lv[t] != BrickGrid::kEmpty && live[t] > 0 && !uniform_neighbourhood(bg, lv, t))
+        marched.push_back(t);
+    const std::size_t mixed = marched.size();
+    tiles_mixed += mixed;
+    for (int t = 0; t < bg.tile_count(); ++t)
+      if (lv[t] != BrickGrid::kEmpty && live[t] > 0 && uniform_neighbourhood(bg, lv, t))
+        marched.push_back(t);
+    tiles_marched += marched.size();
+    if (!marched.empty()) {
+      glNamedBufferSubData(tile_list.id(), 0, GLsizeiptr(marched.size() * sizeof(GLint)),
+                           marched.data());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 12, tile_list.id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 13, tile_live.id());
+      const std::size_t range[3] = {0, mixed, marched.size()};
+      for (int uniform = 0; uniform < 2; ++uniform) {
+        if (range[uniform] == range[uniform + 1]) continue;
+        const Program& prog = *cast[uniform];
+        prog.use();
+        set_grid_uniforms(prog, grid, p.clip);
+        set_brick_uniforms(prog, bg, offsets);
+        set_tf_uniforms(prog, s);
+        glUniform1i(prog.uniform("u_k0"), k0);
+        set_march_uniforms(prog, grid, s, iso);
+        glUniform1i(prog.uniform("u_list_first"), GLint(range[uniform]));
+        glDispatchCompute(GLuint(range[uniform + 1] - range[uniform]), 1, 1);
+      }
+      glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+      glGetNamedBufferSubData(tile_live.id(), 0, GLsizeiptr(live.size() * sizeof(GLint)),
+                              live.data());
+    }
     raycast_s += seconds_since(t0);
     ++stats.slabs_processed;
     const int last = grid.slices() - 1;
-    for (int t = 0; t < bg.tile_count(); ++t) {
-      if (lv[t] == BrickGrid::kEmpty) continue;
+    for (const int t : marched) {
       const int tx = t % bg.tiles_x(), ty = t / bg.tiles_x();
       const int px = std::min(BrickGrid::kTile, grid.columns() - BrickGrid::kTile * tx);
       const int py = std::min(BrickGrid::kTile, grid.rows() - BrickGrid::kTile * ty);
@@ -392,7 +438,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       const int steps = std::min(bg.slab_slices(), std::max(0, last - k0) + st - 1) / st;
       samples_bound += std::uint64_t(px) * py * steps;
     }
-    if (active == 0) {
+    if (std::all_of(live.begin(), live.end(), [](GLint n) { return n == 0; })) {
       stats.slabs_skipped += bg.slabs() - slab - 1;
       break;
     }
@@ -403,6 +449,9 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   read_ray_image(ray_state, image);
   stats.particles_resampled = candidates;
   stats.extra["samples_marched_bound"] = samples_bound;
+  // Bricks marched (tiles × slabs), and those beside a brick of another level.
+  stats.extra["bricks_marched"] = tiles_marched;
+  stats.extra["bricks_marched_at_seams"] = tiles_mixed;
   double upload = 0.0;
   for (const Scatter& sc : scatters) upload += sc.window->upload_seconds();
   stats.stage_seconds["readback"] = seconds_since(t0);

@@ -50,6 +50,10 @@ TEST(AdaptiveGrid, IsoAndMixedMatchReference) {
                      adaptive_settings(mode));
     const auto gl = gl_renderer().render(f->frame());
     const auto ref = runtime::ReferenceRenderer().render(f->frame());
+    // Both ray-casting variants ran: bricks beside another level's, and the others.
+    const auto seams = gl.stats.extra["bricks_marched_at_seams"].get<int>();
+    EXPECT_GT(seams, 0);
+    EXPECT_LT(seams, gl.stats.extra["bricks_marched"].get<int>());
     const ImageDiff d = compare(gl.image, ref.image, 1e-2);
     EXPECT_LT(d.frac_above, 0.01) << runtime::mode_name(mode);
     EXPECT_LT(d.mean_abs, 1e-3) << runtime::mode_name(mode);
