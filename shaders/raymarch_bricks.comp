@@ -38,7 +38,7 @@ uniform float u_iso_opacity;
 
 // The field at lattice slice K of the ray's brick and, with COVERAGE, the coverage (else 1).
 float sample_ray(int level, int i, int j, int K, out float cov) {
-  const int k = u_k0 + K * (1 << level);
+  const int k = u_k0 + (K << depth_level(level));
 #if COVERAGE
   cov = 0.0;
 #else
@@ -72,7 +72,7 @@ float field_near(int level, int x, int y, int K) {
                                   tile_of_index(float(y), u_tiles.y));
   if (other < 0) return 0.0;
   if (other == level) return field_of_sums(lattice_bilinear(level, float(x), float(y), K));
-  return field_of_sums(lattice_sums(other, float(x), float(y), float(K << level)));
+  return field_of_sums(lattice_sums(other, float(x), float(y), float(K << depth_level(level))));
 }
 
 // Lateral index-space differences of the adaptive field at (i, j) and lattice slice K, step
@@ -116,13 +116,13 @@ vec4 held_colour = vec4(0.0);
 vec3 held_where = vec3(0.0);
 bool held = false;
 
-void shade_held(inout vec4 ray, int i, int j, int st, vec3 light) {
+void shade_held(inout vec4 ray, int i, int j, int level, vec3 light) {
   if (!held) return;
-  const int level = findLSB(st), K = int(held_where.x) >> level;
+  const int dl = depth_level(level), K = int(held_where.x) >> dl;
   const vec2 da = lateral_difference(i, j, K, level);
   const vec2 db = lateral_difference(i, j, K + 1, level);
   const vec2 glat = mix(da, db, held_where.y);
-  const vec2 zd = depth_and_derivative(float(u_k0) + held_where.x + held_where.y * float(st),
+  const vec2 zd = depth_and_derivative(float(u_k0) + held_where.x + held_where.y * float(1 << dl),
                                        u_z_uniform, u_delta, u_log_ratio);
   const vec3 nrm = index_to_view_gradient(i, j, zd, vec3(glat, held_where.z));
   const float nl = length(nrm);
@@ -137,7 +137,9 @@ bool march(const ivec2 ij, const int level) {
   const int r = ij.y * u_grid.x + ij.x;
   vec4 carried = ray_state[r];
   if (carried.a < u_min_transmittance) return false;  // terminated in an earlier slab
-  const int st = 1 << level, nk = u_slab_slices >> level, last = u_slices - 1;
+  // Depth step sz (brick_grid.h: finer than the lateral step 2^level).
+  const int sz = 1 << depth_level(level), nk = u_slab_slices / sz;
+  const int last = u_slices - 1;
   const vec3 d = vec3(grid_u(float(ij.x)), grid_v(float(ij.y)), 1.0);
   const float dlen = length(d);
   const vec3 light = -d / dlen;
@@ -147,7 +149,7 @@ bool march(const ivec2 ij, const int level) {
   float sa = sample_ray(level, ij.x, ij.y, 0, ca);
   float s_before = sa;  // the sample before sa (sa itself at the brick's first slice)
   for (int m = 1; m <= nk; ++m) {
-    const int ka = u_k0 + (m - 1) * st, kb = ka + st;
+    const int ka = u_k0 + (m - 1) * sz, kb = ka + sz;
     if (ka >= last) break;
     float cb;
     const float sb = sample_ray(level, ij.x, ij.y, m, cb);
@@ -186,14 +188,14 @@ bool march(const ivec2 ij, const int level) {
 #else
       const float opacity = u_iso_opacity;
 #endif
-      shade_held(ray, ij.x, ij.y, st, light);
+      shade_held(ray, ij.x, ij.y, level, light);
       // Depth differences at both samples: central inside the brick, one-sided at its faces.
       float c_after;
       const float s_after = m < nk ? sample_ray(level, ij.x, ij.y, m + 1, c_after) : sb;
-      const float dka = m > 1 ? (sb - s_before) / (2.0 * float(st)) : (sb - sa) / float(st);
-      const float dkb = m < nk ? (s_after - sa) / (2.0 * float(st)) : (sb - sa) / float(st);
+      const float dka = m > 1 ? (sb - s_before) / (2.0 * float(sz)) : (sb - sa) / float(sz);
+      const float dkb = m < nk ? (s_after - sa) / (2.0 * float(sz)) : (sb - sa) / float(sz);
       held_colour = vec4(tf_sample(tf_coordinate(v_best)).rgb, ray.a * opacity);
-      held_where = vec3(float((m - 1) * st), f_best, mix(dka, dkb, f_best));
+      held_where = vec3(float((m - 1) * sz), f_best, mix(dka, dkb, f_best));
       held = true;
       ray.a *= 1.0 - opacity;
     }
@@ -207,7 +209,7 @@ bool march(const ivec2 ij, const int level) {
     if (ray.a < u_min_transmittance) break;  // early ray termination
   }
 #if MODE != 1
-  shade_held(ray, ij.x, ij.y, st, light);
+  shade_held(ray, ij.x, ij.y, level, light);
 #endif
   ray_state[r] = vec4(carried.rgb + ray.rgb, ray.a);
   return ray.a >= u_min_transmittance;

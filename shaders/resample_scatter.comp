@@ -10,7 +10,7 @@
 // Level of detail: the lattice is every u_step-th column, row and slice of the grid (u_step = 2^L;
 // 1 = the slab itself), u_dims its columns and rows, stored from index u_base on; lattice vertex
 // (i, j, s) is grid vertex
-// (i·u_step, j·u_step, u_k0 + s·u_step), at its true position (columns beyond the image included).
+// (i·u_step, j·u_step, u_k0 + s·u_step_z), at its true position (columns beyond the image included).
 // LARGE = 0: one invocation per (particle, slice), for supports a few cells wide.
 // LARGE = 1: one work group per (particle, slice), its 64 invocations striding over the vertices
 //            of the disc's box, so a particle spanning thousands of vertices keeps every SIMD
@@ -39,6 +39,7 @@ uniform int u_first;  // first candidate in the resident particle window
 uniform int u_count;  // candidates
 uniform int u_k0;     // grid slice of held slice 0
 uniform int u_step;   // lattice step in grid indices (2^L)
+uniform int u_step_z; // lattice step in slices (u_step, or finer on the adaptive grid)
 uniform ivec2 u_dims; // lattice columns, rows
 uniform int u_base;   // index of lattice vertex 0 in num/den (the adaptive grid's level offset)
 
@@ -67,7 +68,7 @@ void main() {
   if (p >= u_count) return;
   const vec4 ph = pos_h[u_first + p];
   const float h = ph.w, rho = 2.0 * h;
-  const float zk = slice_depth[u_k0 + s * u_step].x;
+  const float zk = slice_depth[u_k0 + s * u_step_z].x;
   const float dz = zk - ph.z;
   if (abs(dz) >= rho) return;
   // The support meets plane z = zk in a disc of radius rk around (x, y): vertex index ranges.

@@ -58,7 +58,7 @@ void main() {
     coarse = max(coarse, l);
   }
   if (own == 0 || coarse <= u_level) return;
-  const vec2 s = lattice_sums(coarse, float(i), float(j), float(K * st));
+  const vec2 s = lattice_sums(coarse, float(i), float(j), float(K << depth_level(u_level)));
   const int idx = lattice_index(u_level, ivec3(I, J, K));
   num[idx] = s.x;
 #if DENOMINATOR

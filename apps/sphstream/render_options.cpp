@@ -107,6 +107,11 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
                 "length reaching them")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  c->add_option("--grid-depth-finer", o.settings.grid_depth_finer,
+                "Adaptive grid: each brick's lattice is 2^N times finer in depth (along the rays) "
+                "than across, down to every slice")
+      ->check(CLI::Range(0, 4))
+      ->capture_default_str();
   c->add_option("--resample-max-radius", o.resample_max_radius,
                 "dvr/iso/mixed: particles wider than this many grid cells are resampled into a "
                 "coarser level of the perspective grid and interpolated (0 = off, exact; default "

@@ -44,6 +44,7 @@ BrickGrid::BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p,
   tiles_x_ = (grid.columns() + kTile - 1) / kTile;
   tiles_y_ = (grid.rows() + kTile - 1) / kTile;
   max_level_ = std::clamp(options.max_level, 0, kMaxLevel);
+  depth_finer_ = std::clamp(options.depth_finer, 0, kMaxLevel);
   slab_slices_ = (std::max(slab_slices, 1) + (1 << max_level_) - 1) >> max_level_ << max_level_;
   // Every level's lattice of one slab in kSlabBytes (brick_renderer.cpp holds them together).
   auto slab_bytes = [&] {
@@ -198,6 +199,14 @@ void describe_brick_grid(const BrickGrid& bg, RenderStats& stats) {
   j["full_grid_vertices"] = std::uint64_t(g.columns()) * g.rows() * g.slices();
   j["slab_slices"] = bg.slab_slices();
   j["max_level"] = bg.max_level();
+  j["depth_finer"] = bg.depth_finer();
+  // Particles interpolated from their level-P lattice in some finer brick (particle LOD).
+  std::uint64_t interpolated = 0;
+  for (std::uint32_t n = 0; n < bg.particle_count(); ++n) {
+    const int P = bg.particle_level(n);
+    interpolated += P > 0 && (bg.level_mask(n) & ((1u << P) - 1u)) != 0;
+  }
+  j["interpolated_particles"] = interpolated;
   stats.extra["grid"] = j;
 }
 

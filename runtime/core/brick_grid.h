@@ -14,7 +14,13 @@
 //     resolve the smallest smoothing length reaching the brick:
 //         2^L · max(κ z, ∂z/∂k) <= c · h_min      (at the brick's far end, where cells are widest)
 //     c = cell_factor (README: c against error and time). L = 0 is the pixel footprint: the grid
-//     is never finer than the image.
+//     is never finer than the image. In depth the level-L lattice is finer: every 2^D-th slice,
+//     D = max(L − depth_finer, 0). Rays run along the depth axis, so it is their sampling: where
+//     a ray grazes an iso-surface (a silhouette) a crossing between two samples 2^L slices apart
+//     is missed or invented, and every such pixel flips. Measured on the water column at
+//     c = 0.75 (level 1, reference renderer): exact lattice columns with 2-slice depth steps left
+//     16 of its 19 flipped pixels (iso 2.7e-2 rel. L2, dvr 6.4e-3), bilinear 2-pixel columns
+//     with every slice left 5 (dvr 8.5e-3).
 // Levels along each tile's column of bricks never grow with depth behind a non-empty brick
 // (L(s+1) <= L(s)): a brick's near face then takes the field of the brick in front of it (which
 // has already been marched), so depth seams need no look-ahead. Lateral seams inside a slab are
@@ -47,6 +53,9 @@ struct BrickGridOptions {
   // their size in the image warrants; in bricks of level L >= P it is sampled exactly. Its reach
   // is widened by one level-P cell (2^P indices and slices), where that interpolant still lives.
   double particle_lod_cells = 0.0;
+  // The depth lattice of level L is 2^depth_finer times finer than its columns (at most every
+  // slice): D above (RenderSettings::grid_depth_finer).
+  int depth_finer = 1;
 };
 
 class BrickGrid {
@@ -83,6 +92,7 @@ class BrickGrid {
   // Particles listed in tile t = ty·tiles_x + tx, ascending; their slab ranges.
   const std::uint32_t* begin(int t) const { return items_.data() + offsets_[t]; }
   const std::uint32_t* end(int t) const { return items_.data() + offsets_[t + 1]; }
+  std::uint32_t particle_count() const { return std::uint32_t(reach_.size()); }
   int slab_lo(std::uint32_t n) const { return reach_[n].s_lo; }
   int slab_hi(std::uint32_t n) const { return reach_[n].s_hi; }  // inclusive; < s_lo: none
   // Bit L set when the particle may reach a brick of level L.
@@ -94,12 +104,27 @@ class BrickGrid {
   // a slab so, shaders/common/bricks.glsl): columns, rows, slices.
   glm::ivec3 slab_lattice_dims(int level) const {
     return {(kTile * tiles_x_ >> level) + 1, (kTile * tiles_y_ >> level) + 1,
-            (slab_slices_ >> level) + 1};
+            (slab_slices_ >> depth_level(level)) + 1};
   }
 
-  // Brick lattice of level L: lattice_cells(L) + 1 columns and rows, depth_cells(L) + 1 slices.
+  // Brick lattice of level L: lattice_cells(L) + 1 columns and rows every 2^L indices,
+  // depth_cells(L) + 1 slices every depth_step(L) = 2^depth_level(L) slices.
   int lattice_cells(int level) const { return kTile >> level; }
-  int depth_cells(int level) const { return slab_slices_ >> level; }
+  int depth_level(int level) const { return level > depth_finer_ ? level - depth_finer_ : 0; }
+  int depth_step(int level) const { return 1 << depth_level(level); }
+  int depth_finer() const { return depth_finer_; }
+  int depth_cells(int level) const { return slab_slices_ >> depth_level(level); }
+  // The particle LOD lattice of level P (BrickGridOptions::particle_lod_cells): every 2^P-th
+  // column, row and slice, isotropic, since its particles span more than R of its cells every
+  // way; per slab over the padded grid, and per brick.
+  glm::ivec3 lod_lattice_dims(int level) const {
+    return {(kTile * tiles_x_ >> level) + 1, (kTile * tiles_y_ >> level) + 1,
+            (slab_slices_ >> level) + 1};
+  }
+  std::size_t lod_brick_vertices(int level) const {
+    const std::size_t n = lattice_cells(level) + 1;
+    return n * n * std::size_t((slab_slices_ >> level) + 1);
+  }
   std::size_t brick_vertices(int level) const {
     const std::size_t n = lattice_cells(level) + 1;
     return n * n * std::size_t(depth_cells(level) + 1);
@@ -120,6 +145,7 @@ class BrickGrid {
 
   const PerspectiveGrid& grid_;
   int tiles_x_ = 0, tiles_y_ = 0, slabs_ = 0, slab_slices_ = 0, max_level_ = kMaxLevel;
+  int depth_finer_ = 1;
   std::vector<std::int8_t> levels_;
   std::vector<float> h_min_;
   std::vector<Reach> reach_;

@@ -26,10 +26,12 @@ const char* mode_name(RenderMode m);
 // 1.3e-6 in 28.0 s (reference 31.5 s).
 inline constexpr double kIsoResampleMaxRadius = 16.0;
 
-// Adaptive grid: lattice cell <= c · h_min (brick_grid.h). Measured (bench/adaptive_grid.sh, the
-// dam-break column at 640x360): c = 0.35 keeps iso at 3.8e-3 and dvr at 1e-6 rel. L2 of the exact
-// image; c = 0.75 is 2.5-3x faster again at 3.0e-2 (iso, silhouette pixels) and 1.3e-2 (dvr).
-inline constexpr double kDefaultGridCellFactor = 0.35;
+// Adaptive grid: lattice cell <= c · h_min (brick_grid.h), depth lattice one level finer.
+// Measured (bench/adaptive_grid.sh, rel. L2 against the exact image): on the dam-break column at
+// 640x360, c = 0.75 (level 1) gives iso 1.6e-2, mixed 1.6e-2, dvr 8.5e-3, within the bounds the
+// project set (2e-2, 1e-2); on the 1e5 Plummer sphere, dvr 3.2e-3. c = 0.35 (level 0 on the
+// column) is 2-3x slower at 6e-4.
+inline constexpr double kDefaultGridCellFactor = 0.75;
 
 struct RenderSettings {
   RenderMode mode = RenderMode::Column;
@@ -48,6 +50,9 @@ struct RenderSettings {
   // GL backend; the library default stays the exact full grid.
   GridKind grid = GridKind::Full;
   double grid_cell_factor = kDefaultGridCellFactor;
+  // Adaptive grid: a brick's depth lattice is 2^grid_depth_finer times finer than its columns
+  // (at most every slice), for the rays' sampling along depth (brick_grid.h).
+  int grid_depth_finer = 1;
 
   // Column mode, 2D level of detail (DESIGN.md "Leave out what a scene does not need"): a
   // particle whose footprint radius exceeds this many pixels is splatted into a coarser image

@@ -104,6 +104,7 @@ void set_brick_uniforms(const Program& prog, const BrickGrid& bg, const GLint* o
   glUniform2i(prog.uniform("u_tiles"), bg.tiles_x(), bg.tiles_y());
   glUniform1i(prog.uniform("u_slab_slices"), bg.slab_slices());
   glUniform1iv(prog.uniform("u_lattice_offset"), kLevels, offsets);
+  glUniform1i(prog.uniform("u_depth_finer"), bg.depth_finer());
 }
 
 // Whether every tile beside tile t (of slab levels lv) is empty or has t's level
@@ -135,8 +136,9 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   const PerspectiveGrid grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0,
                              frame.depth.z_uniform);
   const std::vector<double> h = widened_smoothing(p, grid.kappa(), s.min_h_cells);
-  const BrickGrid bg(grid, p, h, s.slab_slices,
-                     {s.grid_cell_factor, BrickGrid::kMaxLevel, s.resample_max_radius_cells});
+  const BrickGrid bg(
+      grid, p, h, s.slab_slices,
+      {s.grid_cell_factor, BrickGrid::kMaxLevel, s.resample_max_radius_cells, s.grid_depth_finer});
   const std::vector<LevelParticles> classes = level_particles(frame, bg, h, denominator);
   stats.stage_seconds["bricks"] = seconds_since(t0);
   stats.grid_columns = grid.columns();
@@ -170,7 +172,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   GLint lod_offsets[kLevels] = {};
   std::size_t lod_total = 0;
   for (int level = 1; level <= lod_top; ++level) {
-    const glm::ivec3 d = bg.slab_lattice_dims(level);
+    const glm::ivec3 d = bg.lod_lattice_dims(level);
     lod_offsets[level] = GLint(lod_total);
     lod_total += std::size_t(d.x) * d.y * d.z;
   }
@@ -240,15 +242,20 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   }
   const Program& upsample =
       rc.programs().get({"lod_upsample.comp"}, define("DENOMINATOR", denominator));
-  // Adds the interpolant of source level `from` (LOD buffer) to target level from − 1 of
-  // (tnum, tden) at target_base.
-  auto upsample_level = [&](int from, GLuint tnum, GLuint tden, GLint target_base) {
-    const glm::ivec3 t = bg.slab_lattice_dims(from - 1), src = bg.slab_lattice_dims(from);
+  // Adds the interpolant of LOD level `from` to level from − 1 of (tnum, tden) at target_base:
+  // the LOD lattice of that level, or the brick lattice (finer in depth) when into_bricks.
+  auto upsample_level = [&](int from, GLuint tnum, GLuint tden, GLint target_base,
+                            bool into_bricks) {
+    const glm::ivec3 src = bg.lod_lattice_dims(from);
+    const glm::ivec3 t =
+        into_bricks ? bg.slab_lattice_dims(from - 1) : bg.lod_lattice_dims(from - 1);
     upsample.use();
     glUniform3i(upsample.uniform("u_target"), t.x, t.y, t.z);
     glUniform3i(upsample.uniform("u_source"), src.x, src.y, src.z);
     glUniform1i(upsample.uniform("u_target_base"), target_base);
     glUniform1i(upsample.uniform("u_source_base"), lod_offsets[from]);
+    glUniform1i(upsample.uniform("u_depth_shift"),
+                from - (into_bricks ? bg.depth_level(from - 1) : from - 1));
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, tnum);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, tden);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, lod_num.id());
@@ -314,14 +321,15 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       const auto [lo, hi] = sc.particles->candidates(slab);
       if (lo == hi) continue;
       candidates += hi - lo;
-      const glm::ivec3 d = bg.slab_lattice_dims(level);
+      const bool lod = sc.particles->lod;
+      const glm::ivec3 d = lod ? bg.lod_lattice_dims(level) : bg.slab_lattice_dims(level);
       const Program& prog = *sc.program;
       prog.use();
       set_grid_uniforms(prog, grid, p.clip);
       glUniform1i(prog.uniform("u_k0"), k0);
       glUniform1i(prog.uniform("u_step"), 1 << level);
+      glUniform1i(prog.uniform("u_step_z"), lod ? 1 << level : bg.depth_step(level));
       glUniform2i(prog.uniform("u_dims"), d.x, d.y);
-      const bool lod = sc.particles->lod;
       glUniform1i(prog.uniform("u_base"), lod ? lod_offsets[level] : offsets[level]);
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, lod ? lod_num.id() : num.id());
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, lod ? lod_den.id() : den.id());
@@ -341,9 +349,9 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     // lod_upsample.comp).
     if (lod_top > 0) {
       for (int level = lod_top; level >= 2; --level)
-        upsample_level(level, lod_num.id(), lod_den.id(), lod_offsets[level - 1]);
+        upsample_level(level, lod_num.id(), lod_den.id(), lod_offsets[level - 1], false);
       for (int level = 0; level < lod_top; ++level)
-        if (present[level]) upsample_level(level + 1, num.id(), den.id(), offsets[level]);
+        if (present[level]) upsample_level(level + 1, num.id(), den.id(), offsets[level], true);
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, num.id());
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, den.id());
     }
@@ -434,8 +442,8 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       const int tx = t % bg.tiles_x(), ty = t / bg.tiles_x();
       const int px = std::min(BrickGrid::kTile, grid.columns() - BrickGrid::kTile * tx);
       const int py = std::min(BrickGrid::kTile, grid.rows() - BrickGrid::kTile * ty);
-      const int st = 1 << lv[t];
-      const int steps = std::min(bg.slab_slices(), std::max(0, last - k0) + st - 1) / st;
+      const int sz = bg.depth_step(lv[t]);
+      const int steps = std::min(bg.slab_slices(), std::max(0, last - k0) + sz - 1) / sz;
       samples_bound += std::uint64_t(px) * py * steps;
     }
     if (std::all_of(live.begin(), live.end(), [](GLint n) { return n == 0; })) {

@@ -224,6 +224,7 @@ class SlabResampler {
       bind_grid_uniforms(*c.program);
       glUniform1i(c.program->uniform("u_k0"), k0);
       glUniform1i(c.program->uniform("u_step"), step);
+      glUniform1i(c.program->uniform("u_step_z"), step);
       glUniform2i(c.program->uniform("u_dims"), d.x, d.y);
       glUniform1i(c.program->uniform("u_base"), 0);
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2,
@@ -248,6 +249,7 @@ class SlabResampler {
       glUniform3i(upsample_->uniform("u_source"), s.x, s.y, s.z);
       glUniform1i(upsample_->uniform("u_target_base"), 0);
       glUniform1i(upsample_->uniform("u_source_base"), 0);
+      glUniform1i(upsample_->uniform("u_depth_shift"), 1);
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2,
                        level > 1 ? lod_num_[level - 2].id() : num_.id());
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3,

@@ -53,16 +53,17 @@ class AdaptiveSlab {
   int k0() const { return k0_; }
   const Brick& brick(int tx, int ty) const { return bricks_[ty * bg_.tiles_x() + tx]; }
 
-  // Adds particle f's exact kernel values at the vertices of brick b's level-`level` lattice
-  // (a brick-aligned lattice: (16/2^level + 1)² × (S/2^level + 1) vertices) to num, den.
-  void add_exact(const Brick& b, const FieldParticle& f, int level, double* num,
+  // Adds particle f's exact kernel values at the vertices of a brick-aligned lattice of brick b
+  // with lateral step 2^level and depth step sz ((16/2^level + 1)² × (S/sz + 1) vertices) to num,
+  // den.
+  void add_exact(const Brick& b, const FieldParticle& f, int level, int sz, double* num,
                  double* den) const {
     const PerspectiveGrid& g = bg_.grid();
-    const int st = 1 << level, n = bg_.lattice_cells(level), nk = bg_.depth_cells(level);
+    const int st = 1 << level, n = bg_.lattice_cells(level), nk = bg_.slab_slices() / sz;
     const double rad = kKernelSupport * f.h, inv_h = 1.0 / f.h;
     const double inv_h3 = inv_h * inv_h * inv_h;
     for (int c = 0; c <= nk; ++c) {
-      const double z = g.slice_depth(k0_ + c * st), dz = z - f.z;
+      const double z = g.slice_depth(k0_ + c * sz), dz = z - f.z;
       if (std::fabs(dz) >= rad) continue;
       for (int bj = 0; bj <= n; ++bj) {
         const double dy = g.v(kTile * b.ty + bj * st) * z - f.y;
@@ -94,16 +95,16 @@ class AdaptiveSlab {
         const FieldParticle& f = field_.particles[*it];
         const int P = bg_.particle_level(*it);
         if (P <= b.level) {
-          add_exact(b, f, b.level, b.num.data(), b.den.data());
+          add_exact(b, f, b.level, bg_.depth_step(b.level), b.num.data(), b.den.data());
           continue;
         }
         // Interpolated from its exact samples on the brick's level-P lattice (brick_grid.h).
-        const std::size_t np = bg_.brick_vertices(P);
+        const std::size_t np = bg_.lod_brick_vertices(P);
         coarse_q.assign(np, 0.0);
         coarse_w.assign(np, 0.0);
-        add_exact(b, f, P, coarse_q.data(), coarse_w.data());
+        add_exact(b, f, P, 1 << P, coarse_q.data(), coarse_w.data());
         const int ratio = 1 << (P - b.level), nP = bg_.lattice_cells(P);
-        const int nkP = bg_.depth_cells(P);
+        const int ratio_z = (1 << P) / bg_.depth_step(b.level), nkP = bg_.slab_slices() >> P;
         for (int c = 0; c <= nk; ++c)
           for (int bj = 0; bj <= n; ++bj)
             for (int ai = 0; ai <= n; ++ai) {
@@ -111,7 +112,7 @@ class AdaptiveSlab {
               double fa, fb, fc;
               lattice_coordinate(ai, 0, ratio, nP, A, fa);
               lattice_coordinate(bj, 0, ratio, nP, B, fb);
-              lattice_coordinate(c, 0, ratio, nkP, C, fc);
+              lattice_coordinate(c, 0, ratio_z, nkP, C, fc);
               double q = 0.0, w = 0.0;
               for (int corner = 0; corner < 8; ++corner) {
                 const int da = corner & 1, db = (corner >> 1) & 1, dc = corner >> 2;
@@ -153,6 +154,7 @@ class AdaptiveSlab {
         Brick& b = bricks_[t];
         if (b.level != level) return;
         const int st = 1 << level, n = bg_.lattice_cells(level), nk = bg_.depth_cells(level);
+        const int sz = bg_.depth_step(level);
         for (int bj = 0; bj <= n; ++bj)
           for (int ai = 0; ai <= n; ++ai) {
             if (ai != 0 && ai != n && bj != 0 && bj != n) continue;
@@ -162,7 +164,7 @@ class AdaptiveSlab {
             for (int c = 0; c <= nk; ++c) {
               const std::size_t v = (std::size_t(c) * (n + 1) + bj) * (n + 1) + ai;
               double num, den;
-              interpolate(*coarse, i, j, k0_ + c * st, num, den);
+              interpolate(*coarse, i, j, k0_ + c * sz, num, den);
               b.num[v] = num;
               if (field_.denominator()) b.den[v] = den;
             }
@@ -192,7 +194,7 @@ class AdaptiveSlab {
     double fa, fb, fc;
     lattice_coordinate(i, kTile * b.tx, st, n, a, fa);
     lattice_coordinate(j, kTile * b.ty, st, n, bb, fb);
-    lattice_coordinate(k, k0_, st, nk, c, fc);
+    lattice_coordinate(k, k0_, bg_.depth_step(b.level), nk, c, fc);
     num = den = 0.0;
     for (int corner = 0; corner < 8; ++corner) {
       const int da = corner & 1, db = (corner >> 1) & 1, dc = corner >> 2;
@@ -266,7 +268,9 @@ void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, 
   const PerspectiveGrid& g = bg.grid();
   const Brick& b = slab.brick(i / BrickGrid::kTile, j / BrickGrid::kTile);
   if (b.level == BrickGrid::kEmpty) return;
-  const int st = 1 << b.level, nk = bg.depth_cells(b.level), last = g.slices() - 1;
+  // Lateral step st, depth step sz (brick_grid.h).
+  const int st = 1 << b.level, sz = bg.depth_step(b.level), nk = bg.depth_cells(b.level);
+  const int last = g.slices() - 1;
   const glm::dvec3 d{g.u(i), g.v(j), 1.0};
   const double dlen = glm::length(d);
   // The field and the coverage (1 without RenderSettings::coverage) at lattice slice k.
@@ -283,7 +287,7 @@ void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, 
   double s_before = sa;  // the sample before sa (sa itself at the brick's first slice)
   std::vector<IsoCrossing> crossings;
   for (int m = 1; m <= nk; ++m) {
-    const int ka = slab.k0() + (m - 1) * st, kb = ka + st;
+    const int ka = slab.k0() + (m - 1) * sz, kb = ka + sz;
     if (ka >= last) break;
     double cb;
     const double sb = sample(kb, cb);
@@ -301,14 +305,14 @@ void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, 
             // Depth differences at both samples: central inside the brick, one-sided at its
             // faces.
             double c_after;
-            const double s_after = m < nk ? sample(kb + st, c_after) : sb;
-            dka = m > 1 ? (sb - s_before) / (2.0 * st) : (sb - sa) / st;
-            dkb = m < nk ? (s_after - sa) / (2.0 * st) : (sb - sa) / st;
+            const double s_after = m < nk ? sample(kb + sz, c_after) : sb;
+            dka = m > 1 ? (sb - s_before) / (2.0 * sz) : (sb - sa) / sz;
+            dkb = m < nk ? (s_after - sa) / (2.0 * sz) : (sb - sa) / sz;
             have_differences = true;
           }
           const glm::dvec2 gl = (1.0 - f) * da + f * db;
           const glm::dvec3 gi{gl.x, gl.y, (1.0 - f) * dka + f * dkb};
-          return glm::inverse(glm::transpose(g.jacobian(i, j, ka + f * st))) * gi;
+          return glm::inverse(glm::transpose(g.jacobian(i, j, ka + f * sz))) * gi;
         },
         [](double, double) {});
     s_before = sa;
@@ -325,7 +329,7 @@ struct AdaptiveSetup {
         h(widened_smoothing(frame.particles, grid.kappa(), frame.settings.min_h_cells)),
         bg(grid, frame.particles, h, frame.settings.slab_slices,
            {frame.settings.grid_cell_factor, BrickGrid::kMaxLevel,
-            frame.settings.resample_max_radius_cells}),
+            frame.settings.resample_max_radius_cells, frame.settings.grid_depth_finer}),
         field(frame.particles, h, grid, frame.settings.kernel, check(frame),
               frame.settings.coverage && frame.particles.w.size() == frame.particles.size()) {}
   static bool check(const Frame& frame) {

@@ -1,8 +1,8 @@
 // The data-adaptive grid of one slab (runtime/core/brick_grid.h, brick_march.h): every level's
 // lattice of the slab in one buffer pair num/den, level L from u_lattice_offset[L] on, laid out
 // [K][J][I] (I fastest) with (16·tiles_x >> L) + 1 columns, (16·tiles_y >> L) + 1 rows and
-// (slab_slices >> L) + 1 slices; lattice vertex (I, J, K) of level L is grid vertex
-// (I·2^L, J·2^L, k0 + K·2^L). brick_level holds the slab's brick levels [ty][tx], −1 = empty.
+// (slab_slices >> D) + 1 slices, D = depth_level(L); lattice vertex (I, J, K) of level L is grid
+// vertex (I·2^L, J·2^L, k0 + K·2^D) (brick_grid.h: the depth lattice is finer). brick_level holds the slab's brick levels [ty][tx], −1 = empty.
 // Needs `num` and `den` (float arrays) declared before it is included; den holds Σ w W (the
 // Shepard denominator, which is the coverage) when DENOMINATOR, and field_of_sums divides by it
 // when NORMALIZE.
@@ -13,10 +13,13 @@ layout(std430, binding = 9) readonly buffer BrickLevels { int brick_level[]; };
 uniform ivec2 u_tiles;           // tiles_x, tiles_y
 uniform int u_slab_slices;       // S
 uniform int u_lattice_offset[5]; // per level
+uniform int u_depth_finer;       // BrickGrid::depth_finer()
+
+int depth_level(int level) { return max(level - u_depth_finer, 0); }
 
 ivec3 lattice_dims(int level) {
   return ivec3((kTile * u_tiles.x >> level) + 1, (kTile * u_tiles.y >> level) + 1,
-               (u_slab_slices >> level) + 1);
+               (u_slab_slices >> depth_level(level)) + 1);
 }
 
 int lattice_index(int level, ivec3 v) {
@@ -35,7 +38,7 @@ int level_of_tile(int tx, int ty) { return brick_level[ty * u_tiles.x + tx]; }
 vec2 lattice_sums(int level, float i, float j, float k) {
   const float st = float(1 << level);
   const ivec3 d = lattice_dims(level);
-  const vec3 u = vec3(i, j, k) / st;
+  const vec3 u = vec3(i / st, j / st, k / float(1 << depth_level(level)));
   const ivec3 c = clamp(ivec3(floor(u)), ivec3(0), d - 2);
   const vec3 t = clamp(u - vec3(c), 0.0, 1.0);
   vec2 s = vec2(0.0);

@@ -22,17 +22,22 @@ runtime::RenderSettings adaptive_settings(runtime::RenderMode mode) {
 // The sphere fills the left of this view: its bricks take several levels and a good part of
 // them are empty (asserted), so every kind of seam and the skipping are exercised. Bounds as for
 // the full grid (volume_modes_test: float resampling and compositing, ~1e-6 measured).
+// The depth lattices finer than the columns by 1 (the default), 0 and 2 levels: the particle LOD
+// lattices (isotropic) reach brick lattices 1, 2, 4 or 8 times finer in depth (lod_upsample.comp).
 TEST(AdaptiveGrid, DvrMatchesReference) {
-  for (const bool normalize : {false, true}) {
+  for (const auto& [normalize, finer] : {std::pair{false, 1}, {true, 1}, {false, 0}, {false, 2}}) {
     runtime::RenderSettings s = adaptive_settings(runtime::RenderMode::Dvr);
     s.field.normalize = normalize;
+    s.grid_depth_finer = finer;
     auto f = prepare(plummer(20000), make_camera(96, 80, {3.0, 0.3, 8.0}, {3.0, 0.3, 0.0}), s);
     const auto gl = gl_renderer().render(f->frame());
     const auto ref = runtime::ReferenceRenderer().render(f->frame());
     const ImageDiff d = compare(gl.image, ref.image);
-    EXPECT_LT(d.rel_l2, 1e-4) << "normalize " << normalize;
-    EXPECT_LT(d.max_rel_peak, 5e-4) << "normalize " << normalize;
+    EXPECT_LT(d.rel_l2, 1e-4) << "normalize " << normalize << " finer " << finer;
+    EXPECT_LT(d.max_rel_peak, 5e-4) << "normalize " << normalize << " finer " << finer;
     const auto& g = gl.stats.extra["grid"];
+    EXPECT_EQ(g["depth_finer"].get<int>(), finer);
+    EXPECT_GT(g["interpolated_particles"].get<int>(), 0);  // the particle LOD takes part
     EXPECT_EQ(g, ref.stats.extra["grid"]);
     int levels = 0;
     for (const auto& n : g["bricks_per_level"]) levels += n.get<int>() > 0;
@@ -64,11 +69,11 @@ TEST(AdaptiveGrid, IsoAndMixedMatchReference) {
   }
 }
 
-// The adaptive grid's own error against the exact full-grid reference at the default cell factor,
-// beside the full grid's with its default particle level of detail. Measured (this scene, 96×80):
-// dvr 2.3e-3 (full grid, 8 cells: 2.3e-3; both are the particle LOD's), iso 4.1e-2 (full grid, 16
-// cells: 7e-7, no particle here is that wide), the iso figure dominated by silhouette pixels that
-// flip where the lattice's interpolant shifts the surface by a fraction of a cell. Bounds: the
+// The adaptive grid's own error against the exact full-grid reference at c = 1, beside the full
+// grid's with its default particle level of detail. Measured (this scene, 96×80): dvr 2.9e-3
+// (full grid, 8 cells: 2.3e-3; mostly the particle LOD's), iso 7.7e-3 (full grid, 16 cells:
+// 7e-7, no particle here is that wide), the iso figure dominated by silhouette pixels that flip
+// where the lattice's interpolant shifts the surface by a fraction of a cell. Bounds: the
 // measured values with a factor 1.5.
 TEST(AdaptiveGrid, ErrorAgainstFullGrid) {
   for (const auto mode : {runtime::RenderMode::Dvr, runtime::RenderMode::Iso}) {
@@ -83,7 +88,7 @@ TEST(AdaptiveGrid, ErrorAgainstFullGrid) {
     const ImageDiff d = compare(adaptive.image, full.image);
     std::printf("%s: adaptive vs full rel. L2 %.3g (full grid with its particle LOD: %.3g)\n",
                 runtime::mode_name(mode), d.rel_l2, compare(lod.image, full.image).rel_l2);
-    EXPECT_LT(d.rel_l2, mode == runtime::RenderMode::Dvr ? 3.5e-3 : 6e-2);
+    EXPECT_LT(d.rel_l2, mode == runtime::RenderMode::Dvr ? 4.3e-3 : 1.2e-2);
   }
 }
 

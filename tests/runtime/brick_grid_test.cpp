@@ -211,7 +211,7 @@ TEST(BrickGrid, LargeImagesShrinkTheSlabToFitOneBuffer) {
   test::add_particle(p, 0.0, 0.0, 5.0, 0.3, 1.0);
   const DepthRange depth = fit_depth_range(p);
   for (const auto& [w, h, slices, level] :
-       {std::tuple{640, 360, 32, 4}, {1024, 1024, 16, 4}, {2048, 1536, 8, 3}}) {
+       {std::tuple{640, 360, 32, 4}, {1024, 1024, 16, 4}, {2048, 1536, 4, 2}}) {
     const ViewTransform view(test::axis_camera(w, h, 0.35));
     const PerspectiveGrid grid(view, depth.z_near, depth.z_far);
     const BrickGrid bg(grid, p, widened_smoothing(p, grid.kappa(), 1.0), 32, {});
@@ -220,7 +220,7 @@ TEST(BrickGrid, LargeImagesShrinkTheSlabToFitOneBuffer) {
     std::size_t floats = 0;
     for (int L = 0; L <= bg.max_level(); ++L)
       floats += std::size_t((16 * bg.tiles_x() >> L) + 1) * ((16 * bg.tiles_y() >> L) + 1) *
-                ((bg.slab_slices() >> L) + 1);
+                ((bg.slab_slices() >> bg.depth_level(L)) + 1);
     EXPECT_LE(floats * sizeof(float), BrickGrid::kSlabBytes);
   }
 }
