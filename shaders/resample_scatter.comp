@@ -43,6 +43,25 @@ uniform int u_step_z; // lattice step in slices (u_step, or finer on the adaptiv
 uniform ivec2 u_dims; // lattice columns, rows
 uniform int u_base;   // index of lattice vertex 0 in num/den (the adaptive grid's level offset)
 
+#ifdef CULL_LEVEL
+// The adaptive grid (brick_renderer.cpp) reads a level's lattice only inside the bricks of that
+// level, so a particle whose disc on this slice meets none of them (the slab's other levels,
+// retired or empty tiles) adds nothing that is read and returns at once.
+layout(std430, binding = 9) readonly buffer BrickLevels { int brick_level[]; };
+uniform ivec2 u_tiles;
+uniform int u_level;
+
+bool meets_level(int ilo, int ihi, int jlo, int jhi) {
+  // Tiles containing the box's vertices: a vertex on a tile boundary belongs to both sides.
+  const int x0 = max(ilo * u_step - 1, 0) / 16, x1 = min(ihi * u_step / 16, u_tiles.x - 1);
+  const int y0 = max(jlo * u_step - 1, 0) / 16, y1 = min(jhi * u_step / 16, u_tiles.y - 1);
+  for (int ty = y0; ty <= y1; ++ty)
+    for (int tx = x0; tx <= x1; ++tx)
+      if (brick_level[ty * u_tiles.x + tx] == u_level) return true;
+  return false;
+}
+#endif
+
 #if !ATOMIC_FLOAT
 // GLSL cannot pass buffer arrays to functions, so the CAS loop is a macro per buffer.
 #define atomic_add_bits(buf, idx, value)                                             \
@@ -84,6 +103,9 @@ void main() {
   const int j0 = int(ceil(clamp(ja, -1.0, lrows))), j1 = int(floor(clamp(jb, -1.0, lrows)));
   const int ilo = max(i0, 0), ihi = min(i1, u_dims.x - 1);
   const int jlo = max(j0, 0), jhi = min(j1, u_dims.y - 1);
+#ifdef CULL_LEVEL
+  if (!meets_level(ilo, ihi, jlo, jhi)) return;
+#endif
   const vec2 qw = weight[u_first + p];
   const float inv_h3 = 1.0 / (h * h * h);
 #if LARGE

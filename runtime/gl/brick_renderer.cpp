@@ -119,6 +119,15 @@ bool uniform_neighbourhood(const BrickGrid& bg, const std::int8_t* lv, int t) {
   return true;
 }
 
+// Whether every ray of tile t and of the tiles within two of it has terminated (live counts).
+bool retired(const BrickGrid& bg, const std::vector<GLint>& live, int t) {
+  const int tx = t % bg.tiles_x(), ty = t / bg.tiles_x();
+  for (int y = std::max(ty - 2, 0); y <= std::min(ty + 2, bg.tiles_y() - 1); ++y)
+    for (int x = std::max(tx - 2, 0); x <= std::min(tx + 2, bg.tiles_x() - 1); ++x)
+      if (live[std::size_t(y) * bg.tiles_x() + x] > 0) return false;
+  return true;
+}
+
 GLuint groups_for(std::size_t invocations) { return GLuint((invocations + 63) / 64); }
 
 }  // namespace
@@ -212,6 +221,8 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   Buffer tile_list = make_buffer(live.size() * sizeof(GLint), &rc.tally());
   std::vector<GLint> marched;
   marched.reserve(live.size());
+  std::vector<std::int8_t> effective(live.size());  // the slab's levels, retired tiles empty
+  std::uint64_t bricks_retired = 0;
   const std::vector<float> baked = TransferFunction::from_spec(s.tf).bake();
   Texture tf = make_texture_1d(GL_RGBA32F, TransferFunction::kBakedSize, GL_RGBA, baked.data(),
                                &rc.tally(), 16);
@@ -237,8 +248,9 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
          std::make_unique<ParticleWindow>(
              std::vector<HostArray>{{0, 4, lp.pos_h.data()}, {1, 2, lp.weights.data()}}, lp.size(),
              &rc.tally(), lp.large ? 65535 : ParticleWindow::kMaxCapacity),
-         &rc.programs().get({"resample_scatter.comp"}, scatter_defines + "#define LARGE " +
-                                                           std::to_string(int(lp.large)) + "\n")});
+         &rc.programs().get({"resample_scatter.comp"},
+                            scatter_defines + define("LARGE", lp.large) +
+                                (lp.lod ? std::string() : std::string("#define CULL_LEVEL\n")))});
   }
   const Program& upsample =
       rc.programs().get({"lod_upsample.comp"}, define("DENOMINATOR", denominator));
@@ -286,7 +298,18 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   std::uint64_t candidates = 0, samples_bound = 0, tiles_marched = 0, tiles_mixed = 0;
 
   for (int slab = 0; slab < bg.slabs(); ++slab) {
-    const std::int8_t* lv = bg.slab_levels(slab);
+    // Retired tiles: every ray within two tiles has terminated. Their bricks are left out from
+    // here on as if empty (neither resampled, stitched nor marched), which changes no live ray:
+    // live rays read their own and the adjacent tiles' lattices only (normals), those tiles
+    // share no vertex with a retired one, and a brick's values come from particles, from its
+    // faces' coarser neighbours and from the brick in front, never from further away.
+    std::copy(bg.slab_levels(slab), bg.slab_levels(slab) + bg.tile_count(), effective.begin());
+    for (int t = 0; t < bg.tile_count(); ++t)
+      if (effective[t] != BrickGrid::kEmpty && retired(bg, live, t)) {
+        effective[t] = BrickGrid::kEmpty;
+        ++bricks_retired;
+      }
+    const std::int8_t* lv = effective.data();
     bool present[kLevels] = {};
     for (int t = 0; t < bg.tile_count(); ++t)
       if (lv[t] != BrickGrid::kEmpty) present[lv[t]] = true;
@@ -331,6 +354,10 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       glUniform1i(prog.uniform("u_step_z"), lod ? 1 << level : bg.depth_step(level));
       glUniform2i(prog.uniform("u_dims"), d.x, d.y);
       glUniform1i(prog.uniform("u_base"), lod ? lod_offsets[level] : offsets[level]);
+      if (!lod) {
+        glUniform2i(prog.uniform("u_tiles"), bg.tiles_x(), bg.tiles_y());
+        glUniform1i(prog.uniform("u_level"), level);
+      }
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, lod ? lod_num.id() : num.id());
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, lod ? lod_den.id() : den.id());
       for (std::size_t a = lo; a < hi; a += sc.window->capacity()) {
@@ -460,6 +487,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   // Bricks marched (tiles × slabs), and those beside a brick of another level.
   stats.extra["bricks_marched"] = tiles_marched;
   stats.extra["bricks_marched_at_seams"] = tiles_mixed;
+  stats.extra["bricks_retired"] = bricks_retired;
   double upload = 0.0;
   for (const Scatter& sc : scatters) upload += sc.window->upload_seconds();
   stats.stage_seconds["readback"] = seconds_since(t0);

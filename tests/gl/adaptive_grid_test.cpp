@@ -69,6 +69,28 @@ TEST(AdaptiveGrid, IsoAndMixedMatchReference) {
   }
 }
 
+// An opaque surface filling most of the view: rays terminate on it, so the bricks behind it retire
+// (brick_renderer.cpp: tiles whose rays, and those of the tiles within two, all terminated are
+// neither resampled, stitched nor marched). That changes no pixel: bounds as above.
+TEST(AdaptiveGrid, TilesBehindAnOpaqueSurfaceRetire) {
+  runtime::RenderSettings s = adaptive_settings(runtime::RenderMode::Iso);
+  s.iso_values = {0.02};
+  s.iso_opacity = 1.0;
+  auto f = prepare(plummer(20000), make_camera(192, 160, {0.0, 0.0, 3.0}, {0.0, 0.0, 0.0}), s);
+  const auto gl = gl_renderer().render(f->frame());
+  const auto ref = runtime::ReferenceRenderer().render(f->frame());
+  EXPECT_GT(gl.stats.extra["bricks_retired"].get<int>(), 0);
+  const ImageDiff d = compare(gl.image, ref.image, 1e-2);
+  EXPECT_LT(d.frac_above, 0.01);
+  EXPECT_LT(d.mean_abs, 1e-3);
+  int opaque = 0;
+  for (int j = 0; j < ref.image.height; ++j)
+    for (int i = 0; i < ref.image.width; ++i) opaque += ref.image.at(i, j, 3) > 0.99;
+  // The surface covers the middle; the corners' rays run on, so the frame is not over early.
+  EXPECT_GT(opaque, ref.image.width * ref.image.height * 8 / 10);
+  EXPECT_LT(opaque, ref.image.width * ref.image.height);
+}
+
 // The adaptive grid's own error against the exact full-grid reference at c = 1, beside the full
 // grid's with its default particle level of detail. Measured (this scene, 96×80): dvr 2.9e-3
 // (full grid, 8 cells: 2.3e-3; mostly the particle LOD's), iso 7.7e-3 (full grid, 16 cells:
