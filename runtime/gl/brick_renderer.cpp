@@ -187,15 +187,17 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   }
   if (lod_total * sizeof(float) > std::size_t(std::max(rc.max_ssbo_block(), 0)))
     throw std::runtime_error("GL renderer: the adaptive grid's LOD lattices exceed the SSBO block");
-  Buffer lod_num = make_buffer(lod_total * sizeof(float), &rc.tally());
-  Buffer lod_den = make_buffer(denominator ? lod_total * sizeof(float) : 4, &rc.tally());
-  Buffer num = make_buffer(total * sizeof(float), &rc.tally());
-  Buffer den = make_buffer(denominator ? total * sizeof(float) : 4, &rc.tally());
+  // The lattices, faces and ray states are kept in the context from frame to frame; every frame
+  // clears what it reads before writing it.
+  const Buffer& lod_num = rc.scratch("bricks.lod_num", lod_total * sizeof(float));
+  const Buffer& lod_den = rc.scratch("bricks.lod_den", denominator ? lod_total * sizeof(float) : 4);
+  const Buffer& num = rc.scratch("bricks.num", total * sizeof(float));
+  const Buffer& den = rc.scratch("bricks.den", denominator ? total * sizeof(float) : 4);
   const std::size_t face_floats = std::size_t(bg.padded_columns()) * bg.padded_rows();
-  Buffer face_num[2] = {make_buffer(face_floats * 4, &rc.tally()),
-                        make_buffer(face_floats * 4, &rc.tally())};
-  Buffer face_den[2] = {make_buffer(face_floats * 4, &rc.tally()),
-                        make_buffer(face_floats * 4, &rc.tally())};
+  const Buffer* face_num[2] = {&rc.scratch("bricks.face_num0", face_floats * 4),
+                               &rc.scratch("bricks.face_num1", face_floats * 4)};
+  const Buffer* face_den[2] = {&rc.scratch("bricks.face_den0", face_floats * 4),
+                               &rc.scratch("bricks.face_den1", face_floats * 4)};
   Buffer levels = make_buffer(std::size_t(bg.tile_count()) * sizeof(GLint), &rc.tally());
   const int depth_count = bg.slabs() * bg.slab_slices() + 2;
   std::vector<float> depths(2 * std::size_t(depth_count));
@@ -206,7 +208,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   }
   Buffer depth_buf = make_buffer(depths.size() * sizeof(float), &rc.tally(), depths.data());
   const std::size_t rays = std::size_t(grid.columns()) * grid.rows();
-  Buffer ray_state = make_buffer(rays * 16, &rc.tally());
+  const Buffer& ray_state = rc.scratch("bricks.ray_state", rays * 16);
   const float init_state[4] = {0.0f, 0.0f, 0.0f, 1.0f};
   glClearNamedBufferData(ray_state.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, init_state);
   // Live rays per tile (tile_live in raymarch_bricks.comp): a tile leaves the ray casting once
@@ -316,8 +318,8 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     const int k0 = slab * bg.slab_slices();
     if (std::none_of(present, present + kLevels, [](bool b) { return b; })) {
       // Every brick empty: nothing to resample or march; the next slab's near face is 0.
-      glClearNamedBufferData(face_num[slab % 2].id(), GL_R32F, GL_RED, GL_FLOAT, nullptr);
-      glClearNamedBufferData(face_den[slab % 2].id(), GL_R32F, GL_RED, GL_FLOAT, nullptr);
+      glClearNamedBufferData(face_num[slab % 2]->id(), GL_R32F, GL_RED, GL_FLOAT, nullptr);
+      glClearNamedBufferData(face_den[slab % 2]->id(), GL_R32F, GL_RED, GL_FLOAT, nullptr);
       ++stats.slabs_skipped;
       continue;
     }
@@ -387,8 +389,8 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
 
     t0 = Clock::now();
     const int in = (slab + 1) % 2, out = slab % 2;  // previous slab's far face, this slab's
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 10, face_num[in].id());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 11, face_den[in].id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 10, face_num[in]->id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 11, face_den[in]->id());
     if (slab > 0) {
       stitch[0]->use();
       set_brick_uniforms(*stitch[0], bg, offsets);
@@ -415,8 +417,8 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     }
     if (slab + 1 < bg.slabs()) {
-      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 10, face_num[out].id());
-      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 11, face_den[out].id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 10, face_num[out]->id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 11, face_den[out]->id());
       stitch[2]->use();
       set_brick_uniforms(*stitch[2], bg, offsets);
       glDispatchCompute(groups_for(face_floats), 1, 1);

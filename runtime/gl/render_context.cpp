@@ -48,6 +48,12 @@ RenderContext::RenderContext(EglContext& egl) : egl_(egl) {
   glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
 }
 
+const Buffer& RenderContext::scratch(const std::string& role, std::size_t bytes) {
+  Buffer& b = scratch_[role];
+  if (!b || b.bytes() < bytes) b = make_buffer(bytes, &tally_);
+  return b;
+}
+
 RenderContext::~RenderContext() {
   if (vao_) glDeleteVertexArrays(1, &vao_);
 }

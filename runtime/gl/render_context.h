@@ -5,6 +5,7 @@
 
 #include <map>
 #include <memory>
+#include <string>
 
 #include "runtime/core/kernel.h"
 #include "runtime/gl/egl_context.h"
@@ -32,6 +33,10 @@ class RenderContext {
   bool atomic_float() const { return atomic_float_; }  // GL_NV_shader_atomic_float
   GLint max_ssbo_block() const { return max_ssbo_block_; }
   const LineIntegralTextures& line_integral(KernelType kernel);
+  // A scratch buffer kept from frame to frame under `role`, at least `bytes` long (grown when a
+  // frame needs more; contents undefined): allocating the adaptive grid's lattices and ray
+  // states anew cost ~45 ms a frame on llvmpipe, a tenth of a fluid close-up's iso frame.
+  const Buffer& scratch(const std::string& role, std::size_t bytes);
 
  private:
   EglContext& egl_;
@@ -41,6 +46,7 @@ class RenderContext {
   bool atomic_float_ = false;
   GLint max_ssbo_block_ = 0;
   std::map<KernelType, LineIntegralTextures> tables_;
+  std::map<std::string, Buffer> scratch_;  // after tally_: released before it
 };
 
 // Float texture helpers (linear filtering, clamp to edge).
