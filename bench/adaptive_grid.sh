@@ -9,7 +9,8 @@
 # Scenes: `generate dambreak` (25k particles, 640x360, a few column heights away) in iso, mixed
 # and dvr; a 1e5-particle Plummer sphere seen from outside at 384² in dvr.
 # Usage: bench/adaptive_grid.sh [SCENE...=water plummer]   (needs build/sphstream; RADII and
-#   CELLS override the R and c values tried)
+#   CELLS override the R and c values tried). Adaptive rows use --grid-depth-finer 1 (the
+#   default) but for 'finer=0'.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${BUILD:-build}/sphstream
@@ -79,6 +80,9 @@ run_scene() {  # name input mode WIDTH HEIGHT camera... (the still path holds th
       read -r t rs rc v sm < <(frame "$name-$mode-c$c" "$bin" "$input" "${size[@]}" "${look[@]}" --grid adaptive --grid-cell $c --raw "$out/$name-$mode-c$c-%02d.npy")
       echo "adaptive,c=$c $t $rs $rc $v $sm $(error "$out/$name-$mode-c$c-00.npy" "$out/$name-$mode-exact.npy")"
     done
+    # The default c with depth lattices as coarse as the columns (before --grid-depth-finer).
+    read -r t rs rc v sm < <(frame "$name-$mode-iso" "$bin" "$input" "${size[@]}" "${look[@]}" --grid adaptive --grid-depth-finer 0 --raw "$out/$name-$mode-iso-%02d.npy")
+    echo "adaptive,finer=0 $t $rs $rc $v $sm $(error "$out/$name-$mode-iso-00.npy" "$out/$name-$mode-exact.npy")"
   } | table
   echo
 }
