@@ -36,8 +36,29 @@ uniform int u_iso_count;
 uniform float u_iso[8];
 uniform float u_iso_opacity;
 
-// The field at lattice slice K of the ray's brick and, with COVERAGE, the coverage (else 1).
-float sample_ray(int level, int i, int j, int K, out float cov) {
+// The ray's column in its brick's lattice: the first of its 4 lattice columns at slice 0, the
+// bilinear weights and the step between slices, all constant along the ray (lattice_bilinear()
+// per sample recomputed them, a tenth of a DVR sample's cost on llvmpipe).
+struct RayColumn {
+  int base, row, plane;  // index of column (c.x, c.y) at K = 0; +1 row; +1 slice
+  vec2 t;
+};
+RayColumn ray_column(int level, int i, int j) {
+  const float st = float(1 << level);
+  const ivec3 d = lattice_dims(level);
+  const vec2 u = vec2(float(i), float(j)) / st;
+  const ivec2 c = clamp(ivec2(floor(u)), ivec2(0), d.xy - 2);
+  RayColumn rc;
+  rc.t = clamp(u - vec2(c), 0.0, 1.0);
+  rc.base = lattice_index(level, ivec3(c, 0));
+  rc.row = d.x;
+  rc.plane = d.x * d.y;
+  return rc;
+}
+
+// The field at lattice slice K of the ray's brick and, with COVERAGE, the coverage (else 1):
+// lattice_bilinear() at the ray's column.
+float sample_ray(const RayColumn col, int level, int i, int j, int K, out float cov) {
   const int k = u_k0 + (K << depth_level(level));
 #if COVERAGE
   cov = 0.0;
@@ -45,7 +66,16 @@ float sample_ray(int level, int i, int j, int K, out float cov) {
   cov = 1.0;
 #endif
   if (outside_box(i, j, k)) return 0.0;
-  const vec2 sums = lattice_bilinear(level, float(i), float(j), K);
+  const int i00 = col.base + K * col.plane, i01 = i00 + col.row;
+#if DENOMINATOR
+  const vec2 a = mix(vec2(num[i00], den[i00]), vec2(num[i00 + 1], den[i00 + 1]), col.t.x);
+  const vec2 b = mix(vec2(num[i01], den[i01]), vec2(num[i01 + 1], den[i01 + 1]), col.t.x);
+  const vec2 sums = mix(a, b, col.t.y);
+#else
+  const vec2 sums = vec2(
+      mix(mix(num[i00], num[i00 + 1], col.t.x), mix(num[i01], num[i01 + 1], col.t.x), col.t.y),
+      0.0);
+#endif
 #if COVERAGE
   cov = sums.y;
 #endif
@@ -145,14 +175,15 @@ bool march(const ivec2 ij, const int level) {
   const vec3 light = -d / dlen;
   // Blocked summation as in raymarch_slab.comp: the slab's colour from zero, added once.
   vec4 ray = vec4(0.0, 0.0, 0.0, carried.a);
+  const RayColumn col = ray_column(level, ij.x, ij.y);
   float ca;
-  float sa = sample_ray(level, ij.x, ij.y, 0, ca);
+  float sa = sample_ray(col, level, ij.x, ij.y, 0, ca);
   float s_before = sa;  // the sample before sa (sa itself at the brick's first slice)
   for (int m = 1; m <= nk; ++m) {
     const int ka = u_k0 + (m - 1) * sz, kb = ka + sz;
     if (ka >= last) break;
     float cb;
-    const float sb = sample_ray(level, ij.x, ij.y, m, cb);
+    const float sb = sample_ray(col, level, ij.x, ij.y, m, cb);
     const float len = dlen * (slice_depth[kb].x - slice_depth[ka].x);
     const float mean = 0.5 * (sa + sb);
 #if MODE == 1
@@ -191,7 +222,7 @@ bool march(const ivec2 ij, const int level) {
       shade_held(ray, ij.x, ij.y, level, light);
       // Depth differences at both samples: central inside the brick, one-sided at its faces.
       float c_after;
-      const float s_after = m < nk ? sample_ray(level, ij.x, ij.y, m + 1, c_after) : sb;
+      const float s_after = m < nk ? sample_ray(col, level, ij.x, ij.y, m + 1, c_after) : sb;
       const float dka = m > 1 ? (sb - s_before) / (2.0 * float(sz)) : (sb - sa) / float(sz);
       const float dkb = m < nk ? (s_after - sa) / (2.0 * float(sz)) : (sb - sa) / float(sz);
       held_colour = vec4(tf_sample(tf_coordinate(v_best)).rgb, ray.a * opacity);
