@@ -2,6 +2,7 @@
 // (reference_adaptive.cpp) at the same discretisation, and its error against the full grid.
 #include <gtest/gtest.h>
 
+#include "generate/dam_break.h"
 #include "gl/gl_fixture.h"
 #include "runtime/reference/reference_renderer.h"
 
@@ -89,6 +90,35 @@ TEST(AdaptiveGrid, TilesBehindAnOpaqueSurfaceRetire) {
   // The surface covers the middle; the corners' rays run on, so the frame is not over early.
   EXPECT_GT(opaque, ref.image.width * ref.image.height * 8 / 10);
   EXPECT_LT(opaque, ref.image.width * ref.image.height);
+}
+
+// A water column's free surface at the default c (level 1 here): its silhouettes are where rays
+// graze the surface, and a crossing between two samples 2^L slices apart is missed or invented,
+// flipping the pixel. The depth lattice one level finer (the default) must keep a good part of
+// that away. Measured (6,000 particles, 320×180): 3.6e-2 rel. L2 against the exact image, 5.7e-2
+// with depth lattices as coarse as the columns; bounds 1.5× the first and 0.8 of the ratio.
+TEST(AdaptiveGrid, FinerDepthLatticesKeepSilhouettes) {
+  gen::DamBreakOptions o;
+  o.n = 6000;
+  const gen::DamBreakScene scene = gen::make_dam_break(o);
+  runtime::RenderSettings s;
+  s.mode = runtime::RenderMode::Iso;
+  s.grid = runtime::GridKind::Adaptive;
+  s.iso_values = {500.0};
+  s.resample_max_radius_cells = runtime::kIsoResampleMaxRadius;
+  auto f = prepare(scene.batch, make_camera(320, 180, {3.5, 2.5, 6.5}, {0.5, 1.0, 0.26}, 30.0), s);
+  const auto finer = gl_renderer().render(f->frame());
+  f->settings.grid_depth_finer = 0;
+  const auto coarse = gl_renderer().render(f->frame());
+  f->settings.grid = runtime::GridKind::Full;
+  f->settings.resample_max_radius_cells = 0.0;
+  const auto exact = runtime::ReferenceRenderer().render(f->frame());
+  const double e1 = compare(finer.image, exact.image).rel_l2;
+  const double e0 = compare(coarse.image, exact.image).rel_l2;
+  std::printf("dam break iso: rel. L2 %.3g (depth as coarse as the columns: %.3g)\n", e1, e0);
+  EXPECT_GT(finer.stats.extra["grid"]["bricks_per_level"][1].get<int>(), 0);  // level 1 here
+  EXPECT_LT(e1, 5.4e-2);
+  EXPECT_LT(e1, 0.8 * e0);
 }
 
 // The adaptive grid's own error against the exact full-grid reference at c = 1, beside the full
