@@ -58,7 +58,8 @@ std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes
     bool visible = false;
     double z_min = std::numeric_limits<double>::infinity();
     const double pad = 2.0 * n.scale;
-    double shifts[3][2];
+    // Per axis: no shift, +L and −L (a grown cell may cross both faces of an axis).
+    double shifts[3][3];
     int count[3];
     for (int a = 0; a < 3; ++a) {
       count[a] = 0;
