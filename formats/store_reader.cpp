@@ -15,6 +15,7 @@
 #include "formats/input_error.h"
 #include "formats/store_checksum.h"
 #include "formats/store_codec.h"
+#include "formats/store_validate.h"
 
 namespace sphstream::formats {
 namespace {
@@ -78,6 +79,8 @@ StoreReader::StoreReader(const std::string& path) : path_(path) {
     nodes_.reserve(p.node_count);
     for (std::uint64_t i = 0; i < p.node_count; ++i)
       nodes_.push_back(decode_node_record(table.data() + i * p.record_size, p.column_count));
+    // The payload lies between the preamble and the header.
+    check_node_table(header_, nodes_, p.header_offset, path);
   } catch (...) {
     ::close(fd_);
     fd_ = -1;
@@ -99,7 +102,9 @@ std::vector<unsigned char> StoreReader::read_frame(std::uint32_t node, std::size
   if (node >= nodes_.size()) throw std::out_of_range(path_ + ": no node " + std::to_string(node));
   const ColumnRef& ref = nodes_[node].columns.at(column);
   const std::string& name = header_.columns[column].name;
-  if (ref.offset < kPreambleSize || ref.offset + ref.size > preamble_.header_offset)
+  // Written so that no sum can wrap (a size of 2^64-1 passed `offset + size > end`).
+  if (ref.offset < kPreambleSize || ref.offset > preamble_.header_offset ||
+      ref.size > preamble_.header_offset - ref.offset)
     throw InputError(path_, "node", node, "column " + name + ": byte range outside the payload");
   std::vector<unsigned char> frame(ref.size);
   read_all(fd_, frame.data(), frame.size(), ref.offset, path_);

@@ -41,8 +41,20 @@ void write_single_node(const std::string& path, const formats::ParticleBatch& p)
   for (double m : p.mass) rec.mass += m;
   for (double h : p.h) rec.scale = std::max(rec.scale, h);
   w.write_node(p, rec);
+  // A header consistent with the node, as opening a store checks.
   formats::StoreHeader header;
   header.particle_count = p.size();
+  header.total_mass = rec.mass;
+  header.root_lo = rec.lo;
+  header.root_hi = rec.hi;
+  header.data_lo = header.data_hi = {p.x[0], p.y[0], p.z[0]};
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const std::array<double, 3> x = {p.x[i], p.y[i], p.z[i]};
+    for (int a = 0; a < 3; ++a) {
+      header.data_lo[a] = std::min(header.data_lo[a], x[a]);
+      header.data_hi[a] = std::max(header.data_hi[a], x[a]);
+    }
+  }
   w.finish(header, {rec});
 }
 
