@@ -75,6 +75,7 @@ GadgetBinaryReader::GadgetBinaryReader(const std::vector<std::string>& paths,
   for (std::size_t i = 1; i < info_.files.size(); ++i) parts_.push_back(scan(info_.files[i]));
   info_.format = parts_.front().format == 2 ? "gadget2" : "gadget1";
   info_.hsml_convention = "GADGET HSML is the kernel support radius H; h = H/2";
+  check_box_size(paths.front(), "header BoxSize", h0.box_size);
   info_.box_size = h0.box_size;
   info_.time = h0.time;
   info_.redshift = h0.redshift;

@@ -148,6 +148,7 @@ void Hdf5Reader::open_parts(const std::vector<std::string>& paths) {
         fmt::format("lists {} particle types; type {} asked for", h0.this_file.size(), type_));
   info_.files = snapshot_part_paths(paths, static_cast<std::uint64_t>(h0.num_files),
                                     "Header/NumFilesPerSnapshot");
+  check_box_size(paths.front(), "Header/BoxSize", h0.box_size);
   info_.box_size = h0.box_size;
   info_.time = h0.time;
   info_.redshift = h0.redshift;
@@ -285,7 +286,7 @@ void Hdf5Reader::check_part(const Part& part) {
     const auto shape = per_particle_shape(f.get(), path, part.count);
     if (!shape || shape->components != components)
       throw InputError(part.path, path, -1,
-                       fmt::format("expected a numeric ({}{}) dataset, {} rows = "
+                       fmt::format("expected an integer or IEEE float ({}{}) dataset, {} rows = "
                                    "Header/NumPart_ThisFile[{}]",
                                    part.count, components == 3 ? ", 3" : "", part.count, type_));
   };

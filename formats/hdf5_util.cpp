@@ -6,6 +6,17 @@
 
 namespace sphstream::formats::hdf5 {
 
+bool standard_numeric(hid_t type) {
+  const hid_t standard[] = {H5T_IEEE_F32LE, H5T_IEEE_F32BE, H5T_IEEE_F64LE, H5T_IEEE_F64BE,
+                            H5T_STD_I8LE,   H5T_STD_I8BE,   H5T_STD_U8LE,   H5T_STD_U8BE,
+                            H5T_STD_I16LE,  H5T_STD_I16BE,  H5T_STD_U16LE,  H5T_STD_U16BE,
+                            H5T_STD_I32LE,  H5T_STD_I32BE,  H5T_STD_U32LE,  H5T_STD_U32BE,
+                            H5T_STD_I64LE,  H5T_STD_I64BE,  H5T_STD_U64LE,  H5T_STD_U64BE};
+  for (const hid_t t : standard)
+    if (H5Tequal(type, t) > 0) return true;
+  return false;
+}
+
 // Whether the relative link path "A/B/C" resolves (H5Lexists needs each prefix to exist).
 bool exists(hid_t loc, const std::string& path) {
   QuietErrors quiet;
@@ -32,12 +43,13 @@ std::optional<std::vector<double>> attribute(hid_t file, const std::string& obj,
   QuietErrors quiet;
   if (H5Aexists_by_name(file, obj.c_str(), name, H5P_DEFAULT) <= 0) return std::nullopt;
   Hid a(H5Aopen_by_name(file, obj.c_str(), name, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  if (!a.valid()) return std::nullopt;
   Hid type(H5Aget_type(a.get()), H5Tclose);
-  const H5T_class_t cls = H5Tget_class(type.get());
-  if (cls != H5T_INTEGER && cls != H5T_FLOAT) return std::nullopt;
+  if (!type.valid() || !standard_numeric(type.get())) return std::nullopt;
   Hid space(H5Aget_space(a.get()), H5Sclose);
   const hssize_t n = H5Sget_simple_extent_npoints(space.get());
-  if (n <= 0) return std::nullopt;
+  // A header attribute is a handful of numbers; a corrupt extent must not size an allocation.
+  if (n <= 0 || n > 4096) return std::nullopt;
   std::vector<double> v(static_cast<std::size_t>(n));
   if (H5Aread(a.get(), H5T_NATIVE_DOUBLE, v.data()) < 0) return std::nullopt;
   return v;
@@ -53,13 +65,13 @@ std::optional<Shape> per_particle_shape(hid_t file, const std::string& path, std
   Hid d(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose);
   if (!d.valid()) return std::nullopt;
   Hid type(H5Dget_type(d.get()), H5Tclose);
-  const H5T_class_t cls = H5Tget_class(type.get());
-  if (cls != H5T_INTEGER && cls != H5T_FLOAT) return std::nullopt;
+  if (!type.valid() || !standard_numeric(type.get())) return std::nullopt;
   Hid space(H5Dget_space(d.get()), H5Sclose);
+  if (!space.valid() || H5Sget_simple_extent_type(space.get()) != H5S_SIMPLE) return std::nullopt;
   const int rank = H5Sget_simple_extent_ndims(space.get());
   if (rank < 1 || rank > 2) return std::nullopt;
   hsize_t dims[2] = {0, 1};
-  H5Sget_simple_extent_dims(space.get(), dims, nullptr);
+  if (H5Sget_simple_extent_dims(space.get(), dims, nullptr) != rank) return std::nullopt;
   if (dims[0] != rows || (rank == 2 && dims[1] != 1 && dims[1] != 3)) return std::nullopt;
   return Shape{rank, static_cast<int>(rank == 2 ? dims[1] : 1)};
 }
@@ -68,7 +80,9 @@ std::optional<Shape> per_particle_shape(hid_t file, const std::string& path, std
 std::vector<std::string> group_members(hid_t file, const std::string& group) {
   std::vector<std::string> names;
   if (!exists(file, group)) return names;
+  QuietErrors quiet;  // a corrupt B-tree printed HDF5's whole diagnostic stack from here
   Hid g(H5Gopen2(file, group.c_str(), H5P_DEFAULT), H5Gclose);
+  if (!g.valid()) return names;
   auto collect = [](hid_t, const char* name, const H5L_info_t*, void* out) -> herr_t {
     static_cast<std::vector<std::string>*>(out)->push_back(name);
     return 0;

@@ -68,6 +68,12 @@ class QuietErrors {
   void* data_ = nullptr;
 };
 
+// Whether `type` is one HDF5 converts to double safely: a standard integer (8-64 bits, either
+// byte order and sign) or an IEEE float32/float64. A corrupt file may declare a float with a
+// nonsense precision, offset or exponent layout, which libhdf5's converter reads out of bounds
+// (SIGBUS in H5T__bit_copy); such types are refused before any read.
+bool standard_numeric(hid_t type);
+
 // Whether the relative link path "A/B/C" resolves (H5Lexists needs each prefix to exist).
 bool exists(hid_t loc, const std::string& path);
 // Opens read-only; throws InputError naming the file ("no such file" or "cannot open as HDF5").

@@ -72,6 +72,12 @@ void validate_particles(const ParticleBatch& batch, std::size_t begin, std::size
   }
 }
 
+void check_box_size(const std::string& file, const std::string& label, double box_size) {
+  if (std::isfinite(box_size) && box_size >= 0.0) return;
+  throw InputError(file, label, -1,
+                   fmt::format("is {}; a periodic box side must be finite and >= 0", box_size));
+}
+
 std::vector<PartSpan> split_range(const std::vector<std::uint64_t>& part_counts,
                                   std::uint64_t first, std::uint64_t n) {
   std::uint64_t total = 0;

@@ -32,6 +32,11 @@ void validate_particles(const ParticleBatch& batch, std::size_t begin, std::size
                         const std::string& file, std::uint64_t first_index,
                         const ColumnLabels& labels);
 
+// Throws InputError naming `file` and `label` unless the header's periodic box side is finite
+// and >= 0 (0: not periodic). An infinite or NaN side would be written into a store as null and
+// wrap every position to NaN.
+void check_box_size(const std::string& file, const std::string& label, double box_size);
+
 // One piece of a read(first, n) that falls into one part file.
 struct PartSpan {
   std::size_t part = 0;        // index into the part files
