@@ -114,6 +114,9 @@ std::uint64_t parse_size(const std::string& text) {
   }
   if (!(value > 0) || !std::isfinite(value))
     throw std::invalid_argument("size must be positive: '" + text + "'");
+  // Converting a double at or above 2^64 to uint64 is undefined behaviour (it came out as 0).
+  if (!(value * scale < 18446744073709551616.0))
+    throw std::invalid_argument("size too large: '" + text + "'");
   return static_cast<std::uint64_t>(value * scale);
 }
 

@@ -18,6 +18,8 @@
 #include "apps/sphstream/commands.h"
 #include "apps/sphstream/frame.h"
 #include "apps/sphstream/frame_source.h"
+#include "apps/sphstream/option_checks.h"
+#include "apps/sphstream/output_guard.h"
 #include "apps/sphstream/render_options.h"
 #include "runtime/core/camera_path.h"
 #include "runtime/core/image.h"
@@ -90,11 +92,22 @@ void run_fly(FlyCommand& c) {
     throw std::invalid_argument("--video needs ffmpeg (apt-get install ffmpeg)");
   if (!c.output.empty()) check_pattern(c.output, "-o");
   if (!c.raw.empty()) check_pattern(c.raw, "--raw");
+  {
+    std::vector<std::string> inputs = o.inputs;
+    if (!c.path.empty()) inputs.push_back(c.path);
+    OutputGuard guard(inputs, o.force);
+    for (int k = 0; k < c.frames; ++k) {
+      if (!c.output.empty()) guard.claim("-o", frame_name(c.output, k), OutputKind::Png);
+      if (!c.raw.empty()) guard.claim("--raw", frame_name(c.raw, k), OutputKind::Npy);
+    }
+    if (!c.video.empty()) guard.claim("--video", c.video, OutputKind::Video);
+    if (!o.stats.empty()) guard.claim("--stats", o.stats, OutputKind::Json);
+  }
 
   const auto t_start = Clock::now();
   SourceOptions so = source_options(o);
-  so.cache_bytes = c.cache.empty() ? physical_memory() / 4 : size_option(c.cache);
-  so.resident_bytes = size_option(c.resident);
+  so.cache_bytes = c.cache.empty() ? physical_memory() / 4 : size_option("--cache", c.cache, true);
+  so.resident_bytes = size_option("--resident", c.resident, true);
   FrameSource source(o.inputs, so);
   const runtime::CameraPath path = make_path(c, source);
   const std::vector<double> times = path.frame_times(c.frames);
@@ -184,11 +197,16 @@ void add_fly_command(CLI::App& app) {
                   "\"look_at\": [x,y,z], \"up\": [x,y,z], \"fov\": deg}, ...]}");
   cmd->add_flag("--orbit", c->orbit, "Camera path: one turn around --look-at (or the data centre)");
   cmd->add_option("--orbit-radius", c->orbit_radius,
-                  "Orbit radius (default: the data's bounding sphere fills the field of view)");
+                  "Orbit radius (default: the data's bounding sphere fills the field of view)")
+      ->check(at_least(0.0));
   cmd->add_option("--orbit-elevation", c->orbit_elevation,
                   "Orbit elevation above the xz-plane, degrees")
+      ->check(open_between(-90.0, 90.0))
       ->capture_default_str();
-  cmd->add_option("--look-at", c->look_at, "Orbit centre X,Y,Z")->delimiter(',')->expected(3);
+  cmd->add_option("--look-at", c->look_at, "Orbit centre X,Y,Z")
+      ->delimiter(',')
+      ->expected(3)
+      ->check(finite());
   cmd->add_option("--frames", c->frames, "Number of frames")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
@@ -204,7 +222,7 @@ void add_fly_command(CLI::App& app) {
   cmd->add_flag("--no-prefetch", c->no_prefetch,
                 "LOD store input: do not load the next frame's nodes while rendering");
   cmd->add_option("--video", c->video, "Encode the PNG frames to this video with ffmpeg");
-  cmd->add_option("--fps", c->fps, "Video frame rate")->capture_default_str();
+  cmd->add_option("--fps", c->fps, "Video frame rate")->check(above(0.0))->capture_default_str();
   add_look_options(cmd, c->look);
   cmd->callback([c] { run_fly(*c); });
 }

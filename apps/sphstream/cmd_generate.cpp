@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/sphstream/commands.h"
+#include "apps/sphstream/option_checks.h"
 #include "formats/snapshot_writer.h"
 #include "generate/dam_break.h"
 #include "generate/plummer.h"
@@ -72,52 +73,52 @@ void add_dam_break_options(CLI::App* cmd, DamBreakArgs& a) {
   gen::DamBreakOptions& o = a.scene;
   cmd->add_option("--n", o.n, "About this many particles (the closest lattice count)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(above(0.0));
   cmd->add_option("--seed", o.seed, "Seed of the lattice jitter")->capture_default_str();
   cmd->add_option("--width", o.width, "Column width W along x (m)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(above(0.0));
   cmd->add_option("--depth", o.depth, "Column depth D along z (m; filled to a whole dx)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(above(0.0));
   cmd->add_option("--height", o.height, "Column height H along y, up (m; filled to a whole dx)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(above(0.0));
   cmd->add_option("--rho0", o.rho0, "Rest density (kg/m^3); mass = rho0 dx^3")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(above(0.0));
   cmd->add_option("--gravity", o.gravity, "g for the hydrostatic pressure (m/s^2)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(at_least(0.0));
   cmd->add_option("--h-factor", o.h_factor, "Smoothing length h in units of the spacing dx")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(above(0.0));
   cmd->add_option("--jitter", o.jitter, "Uniform position jitter, +- this many dx (0: exact)")
       ->capture_default_str()
-      ->check(CLI::Range(0.0, 0.1));
+      ->check(between(0.0, 0.1));
   cmd->add_option("--pressure-offset", o.pressure_offset,
                   "Subtracted from the pressure, in units of the bottom pressure rho0 g H "
                   "(0.5: negative in the top half)")
+      ->check(finite())
       ->capture_default_str();
   add_kernel_option(cmd, a.out.kernel);
 }
 
 void add_common_options(CLI::App* cmd, GenerateArgs& a) {
   add_output_options(cmd, a);
-  cmd->add_option("--n", a.n, "Number of particles")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+  cmd->add_option("--n", a.n, "Number of particles")->capture_default_str()->check(above(0.0));
   cmd->add_option("--seed", a.seed, "Random seed (same seed, same particles)")
       ->capture_default_str();
   cmd->add_option("--scale", a.scale, "Plummer scale radius a (stiff: of the wide cluster)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(above(0.0));
   cmd->add_option("--mass", a.mass, "Total mass M (stiff: of the wide cluster)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(above(0.0));
   cmd->add_option("--center", a.center, "Centre offset X,Y,Z")
       ->delimiter(',')
       ->expected(3)
+      ->check(finite())
       ->capture_default_str();
   cmd->add_option("--neighbours", a.neighbours,
                   "k: the support radius 2h is the distance to the k-th nearest particle "
@@ -211,7 +212,7 @@ void add_generate_command(CLI::App& app) {
       ->add_option("--truncate", pa->truncation,
                    "Truncation radius in units of a (0: none); 50 loses 6.0e-4 of the mass")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(at_least(0.0));
   plummer
       ->add_option("--smoothing", pa->smoothing,
                    "knn: h from the k nearest neighbours and SPH-summed densities (holds the "
@@ -244,13 +245,15 @@ void add_generate_command(CLI::App& app) {
       "Stiff scene: a wide Plummer cluster and a dense one 2a beside it whose smoothing "
       "lengths are ~2e3 times smaller, all offset by --offset in every coordinate");
   add_common_options(stiff, *sa);
-  stiff->add_option("--offset", sa->offset, "Added to every coordinate")->capture_default_str();
+  stiff->add_option("--offset", sa->offset, "Added to every coordinate")
+      ->check(finite())
+      ->capture_default_str();
   stiff->add_option("--ratio", sa->scale_ratio, "Dense cluster scale / wide cluster scale")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(above(0.0));
   stiff->add_option("--mass-ratio", sa->mass_ratio, "Dense cluster mass / wide cluster mass")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(above(0.0));
   stiff->callback([sa] {
     gen::StiffOptions o;
     o.n = sa->n;

@@ -1,8 +1,9 @@
 // `sphstream render`: one frame of a snapshot or a LOD store, through the GL renderer or the CPU
 // reference. The pipeline is: source (read, or LOD cut and pager) → camera-relative
-// ViewParticles → depth range → renderer → outputs, each stage timed for --stats. Every output
-// goes through a temporary name, so bad input (reported as formats::InputError before anything
-// is written) leaves nothing at the output paths.
+// ViewParticles → depth range → renderer → outputs, each stage timed for --stats. Outputs are
+// checked before anything is read (none may be an input; OutputGuard), then each is written to a
+// temporary name and all are renamed into place only once every one is written: bad input
+// (reported as formats::InputError) or a failed write leaves nothing at any output path.
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -12,7 +13,10 @@
 #include "apps/sphstream/commands.h"
 #include "apps/sphstream/frame.h"
 #include "apps/sphstream/frame_source.h"
+#include "apps/sphstream/option_checks.h"
+#include "apps/sphstream/output_guard.h"
 #include "apps/sphstream/render_options.h"
+#include "formats/atomic_file.h"
 #include "runtime/core/image.h"
 
 namespace sphstream::app {
@@ -39,6 +43,10 @@ void fit_camera(const glm::dvec3& lo, const glm::dvec3& hi, runtime::Camera& cam
 void run_render(RenderCommand& c) {
   RenderOptions& o = c.look;
   resolve_look(o);
+  OutputGuard guard(o.inputs, o.force);
+  if (!c.output.empty()) guard.claim("-o", c.output, OutputKind::Png);
+  if (!c.raw.empty()) guard.claim("--raw", c.raw, OutputKind::Npy);
+  if (!o.stats.empty()) guard.claim("--stats", o.stats, OutputKind::Json);
   const auto t_start = Clock::now();
   FrameSource source(o.inputs, source_options(o));  // one frame: no cache, only the root resident
 
@@ -54,7 +62,7 @@ void run_render(RenderCommand& c) {
   glm::dvec3 lo, hi;
   source.support_bounds(lo, hi);
   fit_camera(lo, hi, cam, !c.eye.empty(), !c.look_at.empty());
-  const runtime::ViewTransform view(cam);
+  const runtime::ViewTransform view = checked_view(cam, o.inputs.front());
 
   SourceFrame particles = source.acquire(view, /*exact=*/true);
   if (source.is_store() && particles.quality != o.quality)
@@ -69,14 +77,19 @@ void run_render(RenderCommand& c) {
   const FrameOutput frame = render_frame(*renderer, view, particles, o, o.inputs.front());
 
   const auto t_write = Clock::now();
-  if (!c.output.empty()) runtime::write_png(c.output, frame.result.image);
-  if (!c.raw.empty()) runtime::write_npy(c.raw, frame.result.image);
+  std::vector<std::unique_ptr<formats::AtomicFile>> outputs;
+  auto staged = [&](const std::string& path) {
+    return outputs.emplace_back(std::make_unique<formats::AtomicFile>(path))->temp_path();
+  };
+  if (!c.output.empty()) runtime::write_png(staged(c.output), frame.result.image);
+  if (!c.raw.empty()) runtime::write_npy(staged(c.raw), frame.result.image);
   nlohmann::json stats = frame_stats(frame, particles, view);
   stats["stage_seconds"]["write"] = seconds_since(t_write);
   const auto& info = source.info();
   stats["input"] = {
       {"files", info.files}, {"format", info.format}, {"hsml_convention", info.hsml_convention}};
-  if (!o.stats.empty()) write_json(o.stats, stats);
+  if (!o.stats.empty()) write_json(staged(o.stats), stats);
+  for (auto& f : outputs) f->commit();
 
   std::printf("rendered %s, %llu particles (%llu in view), %dx%d %s via %s in %.3f s%s%s\n",
               info.files.empty() ? o.inputs.front().c_str() : info.files.front().c_str(),
@@ -98,10 +111,12 @@ void add_render_command(CLI::App& app) {
                   "(H,W,4) RGBA for dvr/iso/mixed; row 0 = top");
   cmd->add_option("--eye", c->eye, "Camera position X,Y,Z (default: fitted to the data)")
       ->delimiter(',')
-      ->expected(3);
+      ->expected(3)
+      ->check(finite());
   cmd->add_option("--look-at", c->look_at, "Point the camera looks at X,Y,Z (default: data centre)")
       ->delimiter(',')
-      ->expected(3);
+      ->expected(3)
+      ->check(finite());
   add_look_options(cmd, c->look);
   cmd->callback([c] { run_render(*c); });
 }

@@ -16,6 +16,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "apps/sphstream/option_checks.h"
+#include "apps/sphstream/output_guard.h"
 #include "apps/sphstream/store_commands.h"
 #include "formats/snapshot_reader.h"
 #include "formats/store_reader.h"
@@ -37,6 +39,7 @@ struct PreprocessArgs {
   std::string kernel = "m4";
   int zstd_level = 3;
   bool lossless = false;
+  bool force = false;
 };
 
 // "snap.10.hdf5" after "snap.2.hdf5": digit runs compare as numbers.
@@ -103,13 +106,14 @@ void run_preprocess(const PreprocessArgs& a) {
   if (a.threads > 0)
     threads.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(a.threads));
   const std::vector<std::string> inputs = expand_inputs(a.inputs);
+  OutputGuard(inputs, a.force).claim("-o", a.output, OutputKind::Store);
   formats::ReadOptions read;
   read.particle_type = a.type;
   read.fields = a.fields;
   auto reader = formats::open_snapshot(inputs, read);
 
   preprocess::PreprocessConfig cfg;
-  cfg.memory = preprocess::parse_size(a.memory);
+  cfg.memory = size_option("--memory", a.memory, false);
   cfg.tree.leaf_capacity = a.leaf_capacity;
   cfg.tree.merge.grid = a.merge_grid;
   cfg.kernel = a.kernel;
@@ -211,6 +215,8 @@ void add_preprocess_command(CLI::App& app) {
       ->required()
       ->expected(-1);
   c->add_option("-o,--output", a->output, "The store file to create")->required();
+  c->add_flag("--force", a->force,
+              "Replace an existing output file that is not a store (an input is never replaced)");
   c->add_option("--memory", a->memory, "Memory budget for the whole process, e.g. 512M, 2G")
       ->capture_default_str();
   c->add_option("--threads", a->threads, "Worker threads (0 = all cores)")->capture_default_str();

@@ -36,6 +36,7 @@
 
 #include "apps/sphstream/frame.h"
 #include "apps/sphstream/frame_source.h"
+#include "apps/sphstream/option_checks.h"
 #include "apps/sphstream/render_options.h"
 #include "apps/sphstream/view_controls.h"
 #include "apps/sphstream/view_display.h"
@@ -179,8 +180,8 @@ void run_view(ViewCommand& c) {
     ~Terminate() { glfwTerminate(); }
   } terminate;
   SourceOptions so = source_options(o);
-  so.cache_bytes = c.cache.empty() ? physical_memory() / 4 : size_option(c.cache);
-  so.resident_bytes = size_option(c.resident);
+  so.cache_bytes = c.cache.empty() ? physical_memory() / 4 : size_option("--cache", c.cache, true);
+  so.resident_bytes = size_option("--resident", c.resident, true);
   RenderThread worker(c, so);
   glm::dvec3 lo, hi;
   worker.bounds(lo, hi);
@@ -318,10 +319,12 @@ void add_view_command(CLI::App& app) {
   add_input_options(cmd, c->look);
   cmd->add_option("--eye", c->eye, "Initial camera position X,Y,Z (default: fitted to the data)")
       ->delimiter(',')
-      ->expected(3);
+      ->expected(3)
+      ->check(finite());
   cmd->add_option("--look-at", c->look_at, "Orbit centre X,Y,Z (default: data centre)")
       ->delimiter(',')
-      ->expected(3);
+      ->expected(3)
+      ->check(finite());
   cmd->add_option("--cache", c->cache,
                   "LOD store input: node cache, like 2G (default a quarter of the RAM)");
   cmd->add_option("--resident", c->resident,

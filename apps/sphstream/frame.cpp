@@ -1,6 +1,33 @@
 #include "apps/sphstream/frame.h"
 
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "formats/input_error.h"
+
 namespace sphstream::app {
+namespace {
+
+// An image is never written with NaN or infinity in it: valid particles cannot produce them, so
+// one there means a value of the input overflowed the renderer's arithmetic (float32 on the GPU),
+// e.g. a smoothing length of 1e39. Refused naming the input and the first bad pixel.
+void check_image(const runtime::Image& image, const std::string& source) {
+  const std::size_t bad = runtime::first_non_finite(image);
+  if (bad == image.pixels.size()) return;
+  const std::size_t total = std::size_t(std::count_if(image.pixels.begin(), image.pixels.end(),
+                                                      [](float v) { return !std::isfinite(v); }));
+  const std::size_t pixel = bad / std::size_t(image.channels);
+  throw formats::InputError(
+      source, "", -1,
+      fmt::format("the rendered image would hold {} NaN/infinite values (the first at column {}, "
+                  "row {}): a value of the input overflows the renderer's arithmetic; nothing "
+                  "written",
+                  total, pixel % std::size_t(image.width), pixel / std::size_t(image.width)));
+}
+
+}  // namespace
 
 FrameOutput render_frame(runtime::Renderer& renderer, const runtime::ViewTransform& view,
                          const SourceFrame& source, const RenderOptions& o,
@@ -24,6 +51,7 @@ FrameOutput render_frame(runtime::Renderer& renderer, const runtime::ViewTransfo
   f.particles_in_view = particles.size();
   f.resolved = runtime::resolve_settings(o.settings, particles, depth);
   f.result = renderer.render({view, particles, depth, f.resolved});
+  check_image(f.result.image, source_name);
   return f;
 }
 

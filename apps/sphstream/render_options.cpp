@@ -6,8 +6,9 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "apps/sphstream/option_checks.h"
 #include "formats/atomic_file.h"
-#include "preprocess/memory_budget.h"
+#include "formats/input_error.h"
 #include "runtime/gl/gl_renderer.h"
 #include "runtime/reference/reference_renderer.h"
 
@@ -30,7 +31,7 @@ void add_input_options(CLI::App* c, RenderOptions& o) {
   c->add_option("--quality", o.quality,
                 "LOD store input: refine a node while its scale exceeds quality x the pixel size "
                 "at its nearest depth (smaller = finer; -> 0 renders every original particle)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(at_least(0.0))
       ->capture_default_str();
   c->add_option("--memory", o.memory,
                 "LOD store input: host memory for the frame's particles (like 2G; default half "
@@ -45,6 +46,9 @@ void add_input_options(CLI::App* c, RenderOptions& o) {
 void add_look_options(CLI::App* c, RenderOptions& o) {
   c->add_option("--stats", o.stats,
                 "Write JSON statistics (time per stage, counts, grid, GPU bytes)");
+  c->add_flag("--force", o.force,
+              "Replace existing output files that are not of the kind written (an input is "
+              "never replaced)");
   c->add_option("--mode", o.mode, "column | dvr | iso | mixed")
       ->check(CLI::IsMember({"column", "dvr", "iso", "mixed"}))
       ->capture_default_str();
@@ -57,11 +61,16 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
   c->add_option("--up", o.up, "Camera up vector X,Y,Z")
       ->delimiter(',')
       ->expected(3)
+      ->check(finite())
       ->capture_default_str();
-  c->add_option("--fov", o.fov, "Vertical field of view in degrees")->capture_default_str();
+  c->add_option("--fov", o.fov, "Vertical field of view in degrees")
+      ->check(open_between(0.0, 180.0))
+      ->capture_default_str();
   c->add_option("--near", o.z_near,
-                "Near depth (default: fitted so nothing in front of the camera is lost)");
-  c->add_option("--far", o.z_far, "Far depth (default: fitted to the data in view)");
+                "Near depth (default: fitted so nothing in front of the camera is lost)")
+      ->check(above(0.0));
+  c->add_option("--far", o.z_far, "Far depth (default: fitted to the data in view)")
+      ->check(above(0.0));
   c->add_option("--field", o.field,
                 "Field to render: density, or a dataset name such as InternalEnergy")
       ->capture_default_str();
@@ -77,17 +86,24 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
   c->add_option("--range", o.range,
                 "Field range LO,HI mapped onto the transfer function "
                 "(default: the particles' values in view)")
-      ->delimiter(',');
+      ->delimiter(',')
+      ->check(finite());
   c->add_option("--emission", o.settings.emission,
-                "Emission per unit length at opacity 1 (default: equal to the absorption)");
+                "Emission per unit length at opacity 1 (default: equal to the absorption)")
+      ->check(at_least(0.0));
   c->add_option("--absorption", o.settings.absorption,
                 "Absorption per unit length at opacity 1 (default: the densest ray in view reaches "
-                "optical depth 4, estimated from the particles; 4/(far-near) without density)");
-  c->add_option("--iso", o.iso, "Iso-values V1,V2,... (iso, mixed)")->delimiter(',');
+                "optical depth 4, estimated from the particles; 4/(far-near) without density)")
+      ->check(at_least(0.0));
+  c->add_option("--iso", o.iso, "Iso-values V1,V2,... (iso, mixed)")
+      ->delimiter(',')
+      ->check(finite());
   c->add_option("--iso-opacity", o.settings.iso_opacity, "Opacity of each iso-surface")
+      ->check(between(0.0, 1.0))
       ->capture_default_str();
   c->add_option("--min-h-cells", o.settings.min_h_cells,
                 "Widen smoothing lengths to at least this many cells (mass-conserving; 0 = off)")
+      ->check(at_least(0.0))
       ->capture_default_str();
   c->add_option("--slab", o.settings.slab_slices, "Perspective-grid slices per slab")
       ->check(CLI::Range(2, 2048))
@@ -95,6 +111,7 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
   c->add_option("--splat-max-radius", o.settings.splat_max_radius_px,
                 "Column mode: particles wider than this many pixels are splatted into a coarser "
                 "image level and upsampled (0 = off)")
+      ->check(at_least(0.0))
       ->capture_default_str();
   c->add_option("--grid", o.grid,
                 "dvr/iso/mixed: adaptive (each brick of the perspective grid at the coarsest "
@@ -105,14 +122,16 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
   c->add_option("--grid-cell", o.settings.grid_cell_factor,
                 "Adaptive grid: lattice cells at most this many times the smallest smoothing "
                 "length reaching them")
-      ->check(CLI::PositiveNumber)
+      ->check(above(0.0))
       ->capture_default_str();
   c->add_option("--resample-max-radius", o.resample_max_radius,
                 "dvr/iso/mixed: particles wider than this many grid cells are resampled into a "
                 "coarser level of the perspective grid and interpolated (0 = off, exact; default "
-                "8 for dvr, 16 for iso and mixed)");
+                "8 for dvr, 16 for iso and mixed)")
+      ->check(at_least(0.0));
   c->add_option("--min-transmittance", o.settings.min_transmittance,
                 "Early ray termination threshold")
+      ->check(between(0.0, 1.0))
       ->capture_default_str();
   c->add_option("--backend", o.backend, "gl | reference (the exact double-precision CPU renderer)")
       ->check(CLI::IsMember({"gl", "reference"}))
@@ -178,12 +197,19 @@ std::uint64_t physical_memory() {
                                : std::uint64_t(8) << 30;
 }
 
-std::uint64_t size_option(const std::string& text) {
-  return text == "0" ? 0 : preprocess::parse_size(text);
+std::uint64_t frame_memory_budget(const RenderOptions& o) {
+  return o.memory.empty() ? physical_memory() / 2 : size_option("--memory", o.memory, false);
 }
 
-std::uint64_t frame_memory_budget(const RenderOptions& o) {
-  return o.memory.empty() ? physical_memory() / 2 : preprocess::parse_size(o.memory);
+runtime::ViewTransform checked_view(const runtime::Camera& cam, const std::string& input) {
+  try {
+    return runtime::ViewTransform(cam);
+  } catch (const std::invalid_argument& e) {
+    throw formats::InputError(input, "", -1,
+                              std::string(e.what()) +
+                                  " (without --eye/--look-at the camera is fitted to the "
+                                  "particles' extent, which may overflow)");
+  }
 }
 
 void write_json(const std::string& path, const nlohmann::json& j) {

@@ -27,6 +27,7 @@ struct RenderOptions {
   double fov = 45.0, z_near = 0.0, z_far = 0.0, quality = 1.0;
   std::string memory;  // LOD store input: budget for a frame's particles ("" = half the RAM)
   bool normalize = false, log_scale = false, skip_bad_nodes = false;
+  bool force = false;  // replace existing files not of the kind written (never an input)
   std::string periodic = "auto";
   std::string grid = "auto";  // volume modes: adaptive for gl, full for the reference
   double resample_max_radius = std::numeric_limits<double>::quiet_NaN();  // NaN: per mode
@@ -51,8 +52,6 @@ std::unique_ptr<runtime::Renderer> make_renderer(const RenderOptions& o);
 // view transform; what stays is ViewParticles (40-48 B) and the backend's per-particle staging.
 constexpr std::uint64_t kRenderBytesPerParticle = 160;
 std::uint64_t physical_memory();
-// A size option (like 512M, 2G, or bytes), where 0 means none.
-std::uint64_t size_option(const std::string& text);
 // --memory (or half the RAM) as bytes.
 std::uint64_t frame_memory_budget(const RenderOptions& o);
 
@@ -65,6 +64,9 @@ inline glm::dvec3 to_vec3(const std::vector<double>& v) { return {v[0], v[1], v[
 // must be for the box's bounding sphere to fill that field of view: the default camera of
 // render, fly --orbit and view.
 double fit_distance(const glm::dvec3& lo, const glm::dvec3& hi, double fov_deg);
+// The view of `cam`; a camera fitted to data whose extent overflows (a coordinate of -1.6e308)
+// is refused as an InputError naming `input`, not as a bare camera error.
+runtime::ViewTransform checked_view(const runtime::Camera& cam, const std::string& input);
 // Through a temporary name, so a failed write leaves nothing at `path`.
 void write_json(const std::string& path, const nlohmann::json& j);
 

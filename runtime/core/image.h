@@ -31,6 +31,9 @@ Image read_npy(const std::string& path);  // the inverse, for tests and tools
 // error figure tests, benchmarks and `sphstream compare` quote. Shapes must match.
 double relative_l2(const Image& a, const Image& reference);
 
+// Index of the first NaN or infinite value in image.pixels, or pixels.size() when there is none.
+std::size_t first_non_finite(const Image& image);
+
 // The image as people see it, 8-bit RGB rows from the top: a 1-channel image is mapped through
 // log10 over [max·1e-4, max] (or [lo, hi] when given) and the viridis colormap; RGBA is
 // composited over black. write_png writes this; `sphstream view` displays it.

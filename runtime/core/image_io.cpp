@@ -78,6 +78,12 @@ Image read_npy(const std::string& path) {
   return image;
 }
 
+std::size_t first_non_finite(const Image& image) {
+  const auto it = std::find_if(image.pixels.begin(), image.pixels.end(),
+                               [](float v) { return !std::isfinite(v); });
+  return std::size_t(it - image.pixels.begin());
+}
+
 double relative_l2(const Image& a, const Image& ref) {
   if (a.width != ref.width || a.height != ref.height || a.channels != ref.channels)
     throw std::invalid_argument("relative_l2: images differ in shape");
