@@ -135,24 +135,33 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
 DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio, double kappa) {
   DepthRange range;
   if (p.size() == 0) return range;
-  using Pair = std::pair<double, double>;
-  const Pair inf{std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
-  const Pair mm = tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, p.size()), inf,
-      [&](const auto& r, Pair acc) {
+  // The nearest support front, the farthest back, and the near plane: each particle's own front,
+  // floored at near_floor_ratio of its own back. (Floored at the ratio of the overall far, one
+  // smoothing length of 1e8 among particles of 0.1 put the near plane at 200 and clipped all the
+  // others away.)
+  struct Extent {
+    double front, back, near;
+  };
+  const double inf = std::numeric_limits<double>::infinity();
+  const Extent mm = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, p.size()), Extent{inf, -inf, inf},
+      [&](const auto& r, Extent acc) {
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
-          acc.first = std::min(acc.first, p.z[i] - 2.0 * p.h[i]);
-          acc.second = std::max(acc.second, p.z[i] + 2.0 * p.h[i]);
+          const double front = p.z[i] - 2.0 * p.h[i], back = p.z[i] + 2.0 * p.h[i];
+          acc.front = std::min(acc.front, front);
+          acc.back = std::max(acc.back, back);
+          acc.near = std::min(acc.near, std::max(front, back * near_floor_ratio));
         }
         return acc;
       },
-      [](Pair a, Pair b) {
-        return Pair{std::min(a.first, b.first), std::max(a.second, b.second)};
+      [](Extent a, Extent b) {
+        return Extent{std::min(a.front, b.front), std::max(a.back, b.back),
+                      std::min(a.near, b.near)};
       });
-  range.z_far = mm.second;
-  range.z_near = std::max(mm.first, mm.second * near_floor_ratio);
+  range.z_far = mm.back;
+  range.z_near = mm.near;
   range.empty = !(range.z_far > 0.0);
-  if (kappa > 0.0 && !range.empty && mm.first <= 0.0) {
+  if (kappa > 0.0 && !range.empty && mm.front <= 0.0) {
     // Smallest h of the supports reaching in front of z_c, for a shrinking z_c.
     auto h_min_before = [&](double z_c) {
       return tbb::parallel_reduce(

@@ -77,7 +77,8 @@ struct DepthRange {
 };
 
 // Fits [near, far] to the supports of the particles in view, so that nothing in front of the
-// camera is lost: near = min(z − 2h) (floored at far·near_floor_ratio, > 0), far = max(z + 2h).
+// camera is lost: near = min over particles of max(z − 2h, (z + 2h)·near_floor_ratio) (> 0: no
+// particle loses more than that fraction of its own depth), far = max(z + 2h).
 //
 // With kappa > 0 (the grid's lateral cell size per unit depth) and supports reaching behind the
 // eye, it also sets z_uniform so that the evenly spaced slices near the eye are δ = h_min/4 apart,
