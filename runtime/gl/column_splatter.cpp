@@ -239,6 +239,9 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   glGetTextureImage(level_tex[0].id(), 0, GL_RED, GL_FLOAT,
                     GLsizei(image.pixels.size() * sizeof(float)), image.pixels.data());
   rc.egl().check("column readback");
+  // A column density is a sum of non-negative terms: what float rounding of the blended levels
+  // leaves below 0 (-1e-11 against a peak of 2e-4) is 0. NaN stays NaN, for the caller to refuse.
+  for (float& v : image.pixels) v = v < 0.0f ? 0.0f : v;
   stats.stage_seconds["readback"] = seconds_since(t0);
   return image;
 }

@@ -1,6 +1,10 @@
 // Column mode (column_splatter.h) against the exact double-precision reference.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <string>
+
+#include "formats/snapshot_reader.h"
 #include "gl/gl_fixture.h"
 #include "runtime/reference/reference_renderer.h"
 
@@ -54,6 +58,30 @@ TEST(Column, LevelOfDetailWithinStatedBound) {
   const auto gl_exact = gl_renderer().render(exact->frame());
   EXPECT_LT(double(gl.stats.particle_pixel_pairs),
             0.6 * double(gl_exact.stats.particle_pixel_pairs));
+}
+
+// A column density is a sum of non-negative terms, so no pixel may be below 0: the blended
+// levels' float rounding left -1e-11 against a peak of 2e-4 on real data. The real z = 0
+// cosmological box, default look (LOD levels on), checked over every pixel.
+TEST(Column, NoPixelBelowZero) {
+  formats::ReadOptions options;
+  const formats::ParticleBatch box = formats::read_snapshot(
+      {std::string(SPHSTREAM_SHARED_DATA) + "/gadget2-lcdm-gas-z0.hdf5"}, options);
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (std::size_t i = 0; i < box.size(); ++i) {
+    const double p[3] = {box.x[i], box.y[i], box.z[i]};
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
+  }
+  const glm::dvec3 centre(0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2]));
+  const double side = hi[0] - lo[0];
+  for (const double distance : {0.05, 0.3, 0.7, 1.5}) {
+    auto f =
+        prepare(box, make_camera(128, 128, centre + glm::dvec3(0.2, 0.1, distance) * side, centre),
+                column_settings(16.0));
+    const auto gl = gl_renderer().render(f->frame());
+    ASSERT_GT(*std::max_element(gl.image.pixels.begin(), gl.image.pixels.end()), 0.0f);
+    EXPECT_GE(*std::min_element(gl.image.pixels.begin(), gl.image.pixels.end()), 0.0f) << distance;
+  }
 }
 
 // Particles straddling the near plane take the partial integrals g(b, u): the 256×256 table is

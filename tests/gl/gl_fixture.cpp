@@ -72,6 +72,11 @@ double rel_l2(const std::vector<double>& a, const std::vector<double>& b) {
 ImageDiff compare(const runtime::Image& a, const runtime::Image& b, double threshold) {
   if (a.width != b.width || a.height != b.height || a.channels != b.channels)
     throw std::invalid_argument("compare: image shapes differ");
+  if (runtime::first_non_finite(a) != a.pixels.size() ||
+      runtime::first_non_finite(b) != b.pixels.size())
+    throw std::invalid_argument("compare: an image holds NaN or Inf");
+  if (std::all_of(b.pixels.begin(), b.pixels.end(), [](float v) { return v == 0.0f; }))
+    throw std::invalid_argument("compare: the reference image is blank");
   ImageDiff d;
   double num = 0, den = 0, sum_abs = 0, peak = 0;
   std::size_t above = 0;

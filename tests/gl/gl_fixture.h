@@ -43,6 +43,9 @@ struct ImageDiff {
   double frac_above = 0;    // fraction of pixels with some channel |a − b| > threshold
   double max_rel_peak = 0;  // max |a − b| / max |b|
 };
+// Throws std::invalid_argument (failing the test) when either image holds NaN/Inf or the
+// reference `b` is blank (all 0): two black images would compare equal, so a test built on
+// compare() would pass with both renderers broken. A test of an empty view checks blankness itself.
 ImageDiff compare(const runtime::Image& a, const runtime::Image& b, double threshold = 0.0);
 
 // ‖a − b‖₂ / ‖b‖₂ of two sample vectors (GridSamples columns) of equal length.
