@@ -4,6 +4,7 @@
 // exactly, a later one checks that the first is reported).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -246,6 +247,48 @@ TEST(BadInput, RawBadValuesAndTruncation) {
   const std::string msg = read_error(p);
   expect_error(msg, p, "mass", -1);
   EXPECT_NE(msg.find("truncated"), std::string::npos) << msg;
+}
+
+}  // namespace
+}  // namespace sphstream::formats
+
+namespace sphstream::formats {
+namespace {
+
+// Only standard integers and IEEE float32/64 are read: a corrupt file can declare a float of any
+// layout, which libhdf5's converter then reads out of bounds (SIGBUS in H5T__bit_copy). A float64
+// with an unusual exponent bias stands for those here: valid HDF5, refused before any read.
+TEST(BadInputHdf5, NonStandardFloatTypeIsRefusedBeforeReading) {
+  test::TempDir dir;
+  const hid_t odd = H5Tcopy(H5T_IEEE_F64LE);
+  ASSERT_GE(H5Tset_ebias(odd, 1000), 0);
+  const std::string path = h5_with(dir, "odd_float.hdf5", [&](std::vector<H5Data>& ds) {
+    for (H5Data& d : ds)
+      if (d.path == "PartType0/SmoothingLength") d.file_type = odd;
+  });
+  expect_error(read_error(path), path, "PartType0/SmoothingLength", -1);
+  EXPECT_NE(read_error(path).find("integer or IEEE float"), std::string::npos) << read_error(path);
+  H5Tclose(odd);
+}
+
+// A header's BoxSize must be finite: inf or NaN would reach a store as null and wrap every
+// position to NaN.
+TEST(BadInputHdf5, BoxSizeNotFinite) {
+  test::TempDir dir;
+  for (const double box : {kInf, kNaN}) {
+    H5Fixture f;
+    f.attributes =
+        test::gadget_header({10, 0, 0, 0, 0, 0}, {10, 0, 0, 0, 0, 0}, {0, 0, 0, 0, 0, 0}, 1);
+    for (test::H5Attr& a : f.attributes)
+      if (a.name == "BoxSize") a.values = {box};
+    if (std::none_of(f.attributes.begin(), f.attributes.end(),
+                     [](const test::H5Attr& a) { return a.name == "BoxSize"; }))
+      f.attributes.push_back({"Header", "BoxSize", H5T_IEEE_F64LE, {box}});
+    f.datasets = test::synth_gas_datasets(0, 10, H5T_IEEE_F32LE);
+    const std::string path = dir.path("box.hdf5");
+    test::write_h5(path, f);
+    expect_error(read_error(path), path, "Header/BoxSize", -1);
+  }
 }
 
 }  // namespace

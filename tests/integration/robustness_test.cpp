@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -199,6 +200,70 @@ TEST(HeaderValues, BoxSizeInfOrNanIsRefused) {
                                           quoted(dir.file("o.png")) + " --width 16 --height 16");
     EXPECT_NE(r.exit_code, 0) << box;
     EXPECT_NE(r.err.find("Header/BoxSize"), std::string::npos) << r.err;
+  }
+}
+
+// Every float of the .npy image (header skipped) is finite.
+bool all_finite(const std::string& npy) {
+  const std::string b = bytes_of(npy);
+  const std::size_t header = 10 + (unsigned char)b[8] + 256 * (unsigned char)b[9];
+  for (std::size_t o = header; o + 4 <= b.size(); o += 4) {
+    float v;
+    std::memcpy(&v, b.data() + o, 4);
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
+}
+
+// A finite but huge smoothing length (1e39: past float32) made the GL image 35 % NaN with exit
+// 0. Now every image written is finite, or the render is refused naming the input.
+TEST(NoNonFiniteImage, HugeSmoothingLength) {
+  TempDir dir;
+  const std::string snap = dir.file("huge_h.hdf5");
+  const std::size_t n = 64;
+  std::map<std::string, std::vector<double>> d;
+  for (std::size_t i = 0; i < n; ++i)
+    d["Coordinates"].insert(d["Coordinates"].end(), {0.01 * double(i), 0.0, 0.0});
+  d["SmoothingLength"].assign(n, 0.1);
+  d["SmoothingLength"][7] = 1e39;
+  d["Masses"].assign(n, 1.0 / double(n));
+  d["Density"].assign(n, 1.0);
+  write_gadget_hdf5(snap, n, d);
+  for (const char* backend : {"gl", "reference"}) {
+    const std::string npy = dir.file(std::string(backend) + ".npy");
+    const CommandResult r = run_sphstream("render " + quoted(snap) + " --raw " + quoted(npy) +
+                                          " --width 32 --height 32 --backend " + backend);
+    if (r.exit_code == 0) {
+      EXPECT_TRUE(all_finite(npy)) << backend;
+    } else {
+      EXPECT_NE(r.err.find(snap), std::string::npos) << backend << ": " << r.err;
+      EXPECT_FALSE(fs::exists(npy)) << backend;
+    }
+  }
+}
+
+// Six bytes overwritten inside a block of a real GADGET binary file (the mutation that gave 1444
+// of 4096 pixels NaN with exit 0), at several places: the render is either refused naming the
+// file, or its image is finite.
+TEST(NoNonFiniteImage, MutatedGadgetFile) {
+  TempDir dir;
+  const std::string original =
+      bytes_of(std::string(SPHSTREAM_SHARED_DATA) + "/phantom-sedov-t0.1.gadget");
+  for (const std::size_t offset : {300000, 700000, 1200000, 1900000, 2600000, 3400000}) {
+    std::string bytes = original;
+    for (std::size_t k = 0; k < 6; ++k) bytes[offset + k] = char(0x7f);
+    const std::string snap = dir.file("mutated.gadget"), npy = dir.file("m.npy");
+    std::ofstream(snap, std::ios::binary | std::ios::trunc)
+        .write(bytes.data(), std::streamsize(bytes.size()));
+    const CommandResult r = run_sphstream("render " + quoted(snap) + " --raw " + quoted(npy) +
+                                          " --width 64 --height 64");
+    if (r.exit_code == 0) {
+      EXPECT_TRUE(all_finite(npy)) << "offset " << offset;
+    } else {
+      EXPECT_NE(r.err.find(snap), std::string::npos) << offset << ": " << r.err;
+      EXPECT_FALSE(fs::exists(npy)) << offset;
+    }
+    fs::remove(npy);
   }
 }
 
