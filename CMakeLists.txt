@@ -17,6 +17,24 @@ option(SPHSTREAM_BUILD_BENCH "Build the Google Benchmark suite" ON)
 
 add_compile_options(-Wall -Wextra)
 
+# The sanitizer build of CI (scripts/test.sh, build-asan/): every library, test and program with
+# AddressSanitizer and UndefinedBehaviorSanitizer, any undefined behaviour fatal. With clang,
+# SPHSTREAM_BUILD_FUZZ adds the libFuzzer targets of fuzz/ and coverage instrumentation for them.
+option(SPHSTREAM_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(SPHSTREAM_BUILD_FUZZ "Build the libFuzzer targets (clang; implies SPHSTREAM_SANITIZE)" OFF)
+if(SPHSTREAM_BUILD_FUZZ)
+  set(SPHSTREAM_SANITIZE ON)
+endif()
+if(SPHSTREAM_SANITIZE)
+  set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+  add_compile_options(${sanitizers} -fno-omit-frame-pointer)
+  add_link_options(${sanitizers})
+  add_compile_definitions(SPHSTREAM_SANITIZED=1)
+  if(SPHSTREAM_BUILD_FUZZ)
+    add_compile_options(-fsanitize=fuzzer-no-link)
+  endif()
+endif()
+
 find_package(PkgConfig REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(TBB REQUIRED)
@@ -59,4 +77,7 @@ if(SPHSTREAM_BUILD_TESTS)
 endif()
 if(SPHSTREAM_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(SPHSTREAM_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()

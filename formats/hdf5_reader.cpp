@@ -57,6 +57,17 @@ Header read_header(hid_t file, const std::string& path) {
 
 double at_or_zero(const std::vector<double>& v, std::size_t i) { return i < v.size() ? v[i] : 0.0; }
 
+// A header count (read as double) as an integer: a negative, fractional, huge or NaN one is
+// refused (converting it to uint64 was undefined behaviour, found by the HDF5 fuzz target).
+std::uint64_t count_at(const std::vector<double>& v, std::size_t i, const std::string& file,
+                       const std::string& label) {
+  const double c = at_or_zero(v, i);
+  if (!(c >= 0.0 && c < 9007199254740992.0 && c == std::floor(c)))  // [0, 2^53), whole
+    throw InputError(file, fmt::format("{}[{}]", label, i), -1,
+                     fmt::format("is {}, not a particle count", c));
+  return static_cast<std::uint64_t>(c);
+}
+
 // How the core columns are stored, decided from the first part holding particles of the type.
 struct Layout {
   std::string format = "gadget-hdf5";
@@ -146,6 +157,9 @@ void Hdf5Reader::open_parts(const std::vector<std::string>& paths) {
     throw InputError(
         paths.front(), "Header/NumPart_ThisFile", -1,
         fmt::format("lists {} particle types; type {} asked for", h0.this_file.size(), type_));
+  if (!(h0.num_files >= 0.0 && h0.num_files <= 1e6 && h0.num_files == std::floor(h0.num_files)))
+    throw InputError(paths.front(), "Header/NumFilesPerSnapshot", -1,
+                     fmt::format("is {}, not a file count", h0.num_files));
   info_.files = snapshot_part_paths(paths, static_cast<std::uint64_t>(h0.num_files),
                                     "Header/NumFilesPerSnapshot");
   check_box_size(paths.front(), "Header/BoxSize", h0.box_size);
@@ -162,14 +176,19 @@ void Hdf5Reader::open_parts(const std::vector<std::string>& paths) {
       h = read_header(f.get(), info_.files[i]);
     }
     for (std::size_t t = 0; t < ntypes; ++t)
-      per_type[t].push_back(static_cast<std::uint64_t>(at_or_zero(h.this_file, t)));
+      per_type[t].push_back(count_at(h.this_file, t, info_.files[i], "Header/NumPart_ThisFile"));
     parts_.push_back({info_.files[i], per_type[type_].back(), at_or_zero(h.mass_table, type_)});
     counts_.push_back(parts_.back().count);
   }
   // NumPart_Total (+ HighWord << 32) must equal the sum of NumPart_ThisFile over the parts.
   for (std::size_t t = 0; t < std::min(ntypes, h0.total.size()); ++t) {
-    const auto total = static_cast<std::uint64_t>(h0.total[t]) +
-                       (static_cast<std::uint64_t>(at_or_zero(h0.high_word, t)) << 32);
+    const std::uint64_t high =
+        count_at(h0.high_word, t, paths.front(), "Header/NumPart_Total_HighWord");
+    if (high >= (1u << 20))
+      throw InputError(paths.front(), fmt::format("Header/NumPart_Total_HighWord[{}]", t), -1,
+                       fmt::format("is {}, not a particle count", high));
+    const std::uint64_t total =
+        count_at(h0.total, t, paths.front(), "Header/NumPart_Total") + (high << 32);
     check_total_count(info_.files, per_type[t], total, fmt::format("Header/NumPart_Total[{}]", t),
                       fmt::format("Header/NumPart_ThisFile[{}]", t));
   }

@@ -1,6 +1,8 @@
 #include "formats/hdf5_util.h"
 
 #include <filesystem>
+#include <map>
+#include <mutex>
 
 #include "formats/input_error.h"
 
@@ -27,13 +29,61 @@ bool exists(hid_t loc, const std::string& path) {
   }
 }
 
+namespace {
+
+struct Image {
+  const void* bytes;
+  std::size_t size;
+};
+
+// Registered MemoryImages by name (a handful at most; guarded, readers may run on threads).
+std::mutex images_mutex;
+std::map<std::string, Image>& images() {
+  static std::map<std::string, Image> m;
+  return m;
+}
+
+std::optional<Image> image_named(const std::string& name) {
+  std::lock_guard lock(images_mutex);
+  const auto it = images().find(name);
+  return it == images().end() ? std::nullopt : std::optional<Image>(it->second);
+}
+
+// The file access list opening `image` read-only in memory: the core driver without a backing
+// store, started from a copy HDF5 makes of the bytes.
+Hid memory_access(const Image& image, const std::string& name) {
+  Hid fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "create a file access list");
+  // HDF5 takes no empty image: an empty file is no HDF5 file.
+  if (image.size == 0) throw InputError(name, "", -1, "empty file, not HDF5");
+  if (H5Pset_fapl_core(fapl.get(), 1 << 16, false) < 0 ||
+      H5Pset_file_image(fapl.get(), const_cast<void*>(image.bytes), image.size) < 0)
+    throw InputError(name, "", -1, "HDF5 cannot hold it in memory (core driver)");
+  return fapl;
+}
+
+}  // namespace
+
+MemoryImage::MemoryImage(std::string name, const void* bytes, std::size_t size)
+    : name_(std::move(name)) {
+  std::lock_guard lock(images_mutex);
+  images()[name_] = {bytes, size};
+}
+
+MemoryImage::~MemoryImage() {
+  std::lock_guard lock(images_mutex);
+  images().erase(name_);
+}
+
 Hid open_file(const std::string& path) {
   QuietErrors quiet;
-  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const std::optional<Image> image = image_named(path);
+  const Hid fapl = image ? memory_access(*image, path) : Hid();
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, image ? fapl.get() : H5P_DEFAULT);
   if (f < 0)
     throw InputError(path, "", -1,
-                     std::filesystem::exists(path) ? "cannot open as HDF5 (truncated or corrupt?)"
-                                                   : "no such file");
+                     image || std::filesystem::exists(path)
+                         ? "cannot open as HDF5 (truncated or corrupt?)"
+                         : "no such file");
   return Hid(f, H5Fclose);
 }
 

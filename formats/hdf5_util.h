@@ -77,7 +77,22 @@ bool standard_numeric(hid_t type);
 // Whether the relative link path "A/B/C" resolves (H5Lexists needs each prefix to exist).
 bool exists(hid_t loc, const std::string& path);
 // Opens read-only; throws InputError naming the file ("no such file" or "cannot open as HDF5").
+// A name registered as a MemoryImage opens that image instead, through the core driver.
 Hid open_file(const std::string& path);
+
+// An HDF5 file held in memory under a name: while it lives, open_file(name) (and so the HDF5
+// snapshot reader given that name) reads `bytes` through HDF5's core driver, never the file
+// system. The fuzz target reads mutated files this way; `bytes` must outlive the image.
+class MemoryImage {
+ public:
+  MemoryImage(std::string name, const void* bytes, std::size_t size);
+  ~MemoryImage();
+  MemoryImage(const MemoryImage&) = delete;
+  MemoryImage& operator=(const MemoryImage&) = delete;
+
+ private:
+  std::string name_;
+};
 // A numeric attribute of object `obj` converted to double; nullopt when absent.
 std::optional<std::vector<double>> attribute(hid_t file, const std::string& obj, const char* name);
 // Names of the links in group `group` (none when it does not exist).

@@ -60,7 +60,9 @@ std::array<std::int64_t, 3> dam_break_lattice(const DamBreakOptions& o) {
 DamBreakScene make_dam_break(const DamBreakOptions& o) {
   DamBreakScene s;
   s.lattice = dam_break_lattice(o);
-  const auto [nx, ny, nz] = s.lattice;
+  // Plain variables, not a structured binding: the lambdas below capture them, which clang
+  // before 16 (the sanitizer build's clang-14) refuses for bindings.
+  const std::int64_t nx = s.lattice[0], ny = s.lattice[1], nz = s.lattice[2];
   s.dx = o.width / static_cast<double>(nx);
   s.h = o.h_factor * s.dx;
   s.mass = o.rho0 * s.dx * s.dx * s.dx;

@@ -9,6 +9,7 @@ packages=(
   libepoxy-dev libegl-dev libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1
   libglfw3-dev xvfb xauth  # `sphstream view`, and its test under a virtual X server
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang-14 libclang-rt-14-dev  # the ASan/UBSan suite and the libFuzzer targets (scripts/fuzz.sh)
 )
 if [[ "${1:-}" == "--bench" ]]; then packages+=(splash python3-yt hyperfine); fi
 missing=()

@@ -21,7 +21,16 @@ function(sphstream_test_suite name dir)
   target_compile_definitions(${name} PRIVATE
     SPHSTREAM_SHARED_DATA="${SPHSTREAM_SHARED_DATA}"
     SPHSTREAM_BINARY="$<TARGET_FILE:sphstream>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  set(properties TIMEOUT 600)
+  # Sanitizer build: Mesa's llvmpipe leaks from modules it has unloaded by exit (LeakSanitizer
+  # then cannot name them, so no suppression matches): leak checks are off for the suites that
+  # open a GL context (directly, or through the program); every other suite, and the fuzzers,
+  # keep them. Memory errors and undefined behaviour stay fatal everywhere.
+  if(SPHSTREAM_SANITIZE AND name MATCHES "^(gl|integration)_tests$")
+    list(APPEND properties ENVIRONMENT
+         "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1:detect_stack_use_after_return=1")
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${properties})
 endfunction()
 
 sphstream_test_suite(formats_tests formats sphstream_formats)

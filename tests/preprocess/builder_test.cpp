@@ -152,12 +152,25 @@ TEST(Builder, ParsesSizes) {
 // Runs in a fresh process (this executable re-run with a filter), so that VmHWM measures the
 // build alone. Input: 1.5e6 generated particles x 9 float64 columns = 108 MB of particle data,
 // never held whole; budget 40 MiB.
+// Under ASan (the sanitizer suite) the process itself is bigger: its runtime and shadow memory
+// put ~21 MiB in RSS before the build starts, redzones and shadow add to every allocation, and
+// freed memory is held in quarantine (which the child turns off: 504 MiB with it, 64.5 without,
+// for the 40 MiB budget; 80.6 for 64). So the budget is one such a binary meets, 96 MiB, and the
+// input grows with it to stay over twice the budget; the assertion is the same.
+#ifdef SPHSTREAM_SANITIZED
+constexpr std::uint64_t kBudgetMiB = 96, kParticles = 3600000;
+constexpr const char* kChildOptions = "ASAN_OPTIONS=${ASAN_OPTIONS}:quarantine_size_mb=0 ";
+#else
+constexpr std::uint64_t kBudgetMiB = 40, kParticles = 1500000;
+constexpr const char* kChildOptions = "";
+#endif
 constexpr const char* kRssChildEnv = "SPHSTREAM_PREPROCESS_RSS_CHILD";
 
 TEST(BuilderMemory, PeakRssWithinBudgetOnInputLargerThanIt) {
-  const std::uint64_t budget = 40ull << 20;
+  const std::uint64_t budget = kBudgetMiB << 20;
   if (std::getenv(kRssChildEnv) == nullptr) {
-    const std::string cmd = std::string(kRssChildEnv) + "=1 /proc/" + std::to_string(::getpid()) +
+    const std::string cmd = std::string(kChildOptions) + kRssChildEnv + "=1 /proc/" +
+                            std::to_string(::getpid()) +
                             "/exe --gtest_filter=BuilderMemory.* > /dev/null 2>&1";
     const int status = std::system(cmd.c_str());
     ASSERT_TRUE(WIFEXITED(status));
@@ -165,7 +178,7 @@ TEST(BuilderMemory, PeakRssWithinBudgetOnInputLargerThanIt) {
     return;
   }
   test::ScratchDir dir;
-  test::GeneratedSource source({.n = 1500000, .seed = 9});
+  test::GeneratedSource source({.n = kParticles, .seed = 9});
   preprocess::PreprocessConfig cfg;
   cfg.memory = budget;
   const auto stats = preprocess::build_store(source, dir.file("big.store"), cfg);

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# The test suite built with ASan + UBSan (clang, build-asan/) and run: any memory error, leak
+# outside the GL driver, or undefined behaviour fails its test. The same build holds the fuzz
+# targets (scripts/fuzz.sh). Usage: scripts/sanitize.sh [--build-only]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+# -O1 and line tables only: ASan's reports keep file:line stacks, and building stays within CI's
+# time (full debug info doubled the link time).
+CC=clang-14 CXX=clang++-14 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
+  -DSPHSTREAM_BUILD_BENCH=OFF -DSPHSTREAM_BUILD_FUZZ=ON >/dev/null
+cmake --build build-asan -j"$(nproc)"
+[[ "${1:-}" == "--build-only" ]] && exit 0
+source scripts/sanitizer_env.sh
+# Left to the Release suite, to keep CI within its time: the GL-against-reference comparisons of
+# the volume modes, 30 s to 3 min each here (the CPU reference's double-precision ray casting,
+# instrumented); they ran clean under ASan + UBSan when the suite was measured whole (16 min).
+slow='^(CameraInside\.EvenlySpacedZone|VolumeModes\.(Dvr|IsoAndMixed)MatchReference|'
+slow+='VolumeModes\.EarlyTermination|AdaptiveGrid\.|Lod\.(Dvr|IsoAndMixed|ResampledField)|'
+slow+='GlPeriodic\.DvrMatches)'
+ctest --test-dir build-asan --output-on-failure -j2 --timeout 900 -E "$slow"
