@@ -89,6 +89,14 @@ TEST(Pipeline, PreprocessInfoVerifyAndCorruption) {
   EXPECT_NE((bad.out + bad.err).find("node"), std::string::npos) << bad.out << bad.err;
 }
 
+// A budget the program meets with room to spare: 32 MiB, or under ASan (the sanitizer suite),
+// whose runtime and shadow memory alone hold 45 MiB before preprocessing starts, 96 MiB.
+#ifdef SPHSTREAM_SANITIZED
+constexpr const char* kSmallBudget = "96M";
+#else
+constexpr const char* kSmallBudget = "32M";
+#endif
+
 // The out-of-core path end to end: a streamed multi-file snapshot (analytic h), a glob as the
 // preprocess input, and the store holds every particle and verifies.
 TEST(Pipeline, StreamedMultiFileGenerateThroughPreprocess) {
@@ -100,8 +108,8 @@ TEST(Pipeline, StreamedMultiFileGenerateThroughPreprocess) {
   for (const char* part : {"s.0.hdf5", "s.1.hdf5", "s.2.hdf5"})
     ASSERT_TRUE(fs::exists(dir.file(part))) << part;
   const std::string store = dir.file("s.sphstore");
-  const auto pre =
-      run_sphstream("preprocess '" + dir.file("s.*.hdf5") + "' -o '" + store + "' --memory 32M");
+  const auto pre = run_sphstream("preprocess '" + dir.file("s.*.hdf5") + "' -o '" + store +
+                                 "' --memory " + kSmallBudget);
   ASSERT_EQ(pre.exit_code, 0) << pre.err;
   const auto info = run_sphstream("info '" + store + "'");
   ASSERT_EQ(info.exit_code, 0) << info.err;
