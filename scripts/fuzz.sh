@@ -24,10 +24,14 @@ for target in hdf5_snapshot gadget_snapshot raw_snapshot store; do
   log="$work/$target.log"
   # -rss_limit_mb: a header's declared count may not make the reader allocate past it;
   # -timeout: no input may take longer than 10 s (a hang).
-  # libhdf5's own out-of-bounds reads on corrupt metadata are suppressed for the HDF5 target
-  # only (scripts/asan_libhdf5.supp; README, Limits).
+  # For the HDF5 target only (README, Limits): libhdf5's own out-of-bounds reads on corrupt
+  # metadata are suppressed (scripts/asan_libhdf5.supp), and a failed malloc returns NULL as it
+  # does outside ASan (libhdf5 sizes allocations from corrupt metadata, 0x808080808080858 bytes
+  # in H5C_protect, and fails cleanly when refused); a std::bad_alloc must still name the file.
   options="$ASAN_OPTIONS"
-  [[ "$target" == hdf5_snapshot ]] && options+=":suppressions=$PWD/scripts/asan_libhdf5.supp"
+  if [[ "$target" == hdf5_snapshot ]]; then
+    options+=":suppressions=$PWD/scripts/asan_libhdf5.supp:allocator_may_return_null=1"
+  fi
   if ! ASAN_OPTIONS="$options" "build-asan/fuzz/${target}_fuzz" "$corpus" "$work/seeds/$seeds" -max_total_time="$seconds" \
     -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$work/artifacts/$target-" \
     >"$log" 2>&1; then
