@@ -45,7 +45,6 @@ class LazyColumn {
   LazyColumn(const VolumeContext& c, int t, int i, int j, std::vector<double>& num,
              std::vector<double>& den, std::vector<double>& col)
       : c_(c),
-        t_(t),
         i_(i),
         j_(j),
         num_(num),
@@ -82,7 +81,7 @@ class LazyColumn {
     filled_ = b;
   }
   const VolumeContext& c_;
-  int t_, i_, j_;
+  int i_, j_;
   std::vector<double>&num_, &den_, &col_;
   int chunk_, filled_ = 0;
   std::vector<ColumnField::RayHit> hits_;
