@@ -108,19 +108,25 @@ void main() {
 #endif
   const vec2 qw = weight[u_first + p];
   const float inv_h3 = 1.0 / (h * h * h);
+  // Vertex (i, j) of the lattice lies at view (x0 + i·ax, y0 + j·ay) on this slice: offsets
+  // from the particle are affine in the indices, so the loops need no division (grid_u and
+  // grid_v divide per call, which llvmpipe does not hoist).
+  const float ax = 2.0 * step / cols * u_tan.x * zk, ay = -2.0 * step / rows * u_tan.y * zk;
+  const float x0 = grid_u(0.0) * zk - ph.x, y0 = grid_v(0.0) * zk - ph.y;
+  const float rho2 = rho * rho, inv_h = 1.0 / h;
 #if LARGE
   // The 64 invocations as an 8×8 tile striding over the box (no integer division per vertex:
   // it is scalarised on CPU drivers).
   const int lx = lane & 7, ly = lane >> 3;
   for (int j = jlo + ly; j <= jhi; j += 8) {
-    const float dy = grid_v(float(j * u_step)) * zk - ph.y;
+    const float dy = y0 + float(j) * ay;
     const float ryz2 = dy * dy + dz * dz;
     const int row = u_base + (s * u_dims.y + j) * u_dims.x;
     for (int i = ilo + lx; i <= ihi; i += 8) {
-      const float dx = grid_u(float(i * u_step)) * zk - ph.x;
-      const float r = sqrt(dx * dx + ryz2);
-      if (r >= rho) continue;
-      const float wk = kernel_w(r / h) * inv_h3;
+      const float dx = x0 + float(i) * ax;
+      const float r2 = dx * dx + ryz2;
+      if (r2 >= rho2) continue;
+      const float wk = kernel_w(sqrt(r2) * inv_h) * inv_h3;
       ADD(num, row + i, qw.x * wk);
 #if DENOMINATOR
       ADD(den, row + i, qw.y * wk);
@@ -129,14 +135,14 @@ void main() {
   }
 #else
   for (int j = jlo; j <= jhi; ++j) {
-    const float dy = grid_v(float(j * u_step)) * zk - ph.y;
+    const float dy = y0 + float(j) * ay;
     const float ryz2 = dy * dy + dz * dz;
     const int row = u_base + (s * u_dims.y + j) * u_dims.x;
     for (int i = ilo; i <= ihi; ++i) {
-      const float dx = grid_u(float(i * u_step)) * zk - ph.x;
-      const float r = sqrt(dx * dx + ryz2);
-      if (r >= rho) continue;
-      const float wk = kernel_w(r / h) * inv_h3;
+      const float dx = x0 + float(i) * ax;
+      const float r2 = dx * dx + ryz2;
+      if (r2 >= rho2) continue;
+      const float wk = kernel_w(sqrt(r2) * inv_h) * inv_h3;
       ADD(num, row + i, qw.x * wk);
 #if DENOMINATOR
       ADD(den, row + i, qw.y * wk);

@@ -10,6 +10,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "runtime/core/brick_grid.h"
@@ -34,7 +35,10 @@ constexpr double kLargeRadiusCells = 16.0;
 
 // The particles reaching bricks of one level, in one size class, ordered by their first slab:
 // the candidates of slab s are the contiguous range whose slab_lo <= s and running maximum of
-// slab_hi >= s.
+// slab_hi >= s. Within a first slab they are ordered by depth, so that the invocations of one
+// SIMD batch of resample_scatter.comp (neighbouring particles, one slice) meet that slice
+// together: in arbitrary order most lanes of a batch lie too far in front or behind and idle
+// through the others' loops.
 struct LevelParticles {
   int level = 0;
   bool large = false;
@@ -57,7 +61,7 @@ std::vector<LevelParticles> level_particles(const Frame& frame, const BrickGrid&
   const PerspectiveGrid& grid = bg.grid();
   // Class (lod·kLevels + level)·2 + large: exact in the bricks of each level L >= P it reaches,
   // and in the LOD lattice of level P when it also reaches bricks finer than P.
-  std::vector<std::vector<std::pair<int, std::uint32_t>>> order(4 * kLevels);
+  std::vector<std::vector<std::tuple<int, float, std::uint32_t>>> order(4 * kLevels);
   for (std::size_t n = 0; n < p.size(); ++n) {
     const std::uint32_t mask = bg.level_mask(std::uint32_t(n));
     if (!mask) continue;
@@ -66,8 +70,8 @@ std::vector<LevelParticles> level_particles(const Frame& frame, const BrickGrid&
     auto add = [&](int level, bool lod) {
       const bool large =
           kKernelSupport * h[n] > kLargeRadiusCells * double(1 << level) * grid.kappa() * nearest;
-      order[(int(lod) * kLevels + level) * 2 + large].emplace_back(bg.slab_lo(std::uint32_t(n)),
-                                                                   std::uint32_t(n));
+      order[(int(lod) * kLevels + level) * 2 + large].emplace_back(
+          bg.slab_lo(std::uint32_t(n)), float(p.z[n]), std::uint32_t(n));
     };
     for (int level = P; level < kLevels; ++level)
       if (mask & (1u << level)) add(level, false);
@@ -88,9 +92,9 @@ std::vector<LevelParticles> level_particles(const Frame& frame, const BrickGrid&
     lp.slab_hi_prefix.resize(m);
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m), [&](const auto& r) {
       for (std::size_t k = r.begin(); k != r.end(); ++k) {
-        const std::uint32_t i = o[k].second;
+        const auto [lo, z, i] = o[k];
         pack_particle(p, h, i, denominator, k, lp.pos_h.data(), lp.weights.data());
-        lp.slab_lo[k] = o[k].first;
+        lp.slab_lo[k] = lo;
         lp.slab_hi_prefix[k] = bg.slab_hi(i);
       }
     });
