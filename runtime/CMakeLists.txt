@@ -1,7 +1,8 @@
 # runtime: camera and perspective grid, kernels (core); the double-precision CPU reference
-# renderer (reference); the OpenGL 4.5 renderer over EGL (gl). gl and reference both depend on
-# core and never on each other. pager (the store nodes of a frame sequence) depends on core.
+# renderer (reference); the float CPU renderer with levels of detail (cpu); the OpenGL 4.5
+# renderer over EGL (gl). gl, cpu and reference each depend on core and never on each other. pager (the store nodes of a frame sequence) depends on core.
 add_subdirectory(core)
 add_subdirectory(reference)
+add_subdirectory(cpu)
 add_subdirectory(gl)
 add_subdirectory(pager)

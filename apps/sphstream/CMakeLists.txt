@@ -2,7 +2,7 @@ file(GLOB SPHSTREAM_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.
 add_executable(sphstream ${SPHSTREAM_APP_SOURCES})
 target_include_directories(sphstream PRIVATE ${CLI11_INCLUDE_DIR} ${SPHSTREAM_ROOT})
 target_link_libraries(sphstream PRIVATE sphstream_formats sphstream_core sphstream_reference
-                                        sphstream_gl sphstream_pager sphstream_generate
+                                        sphstream_cpu sphstream_gl sphstream_pager sphstream_generate
                                         sphstream_preprocess)
 # The program lands at build/sphstream, where scripts and benchmarks look for it.
 set_target_properties(sphstream PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

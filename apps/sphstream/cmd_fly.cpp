@@ -132,6 +132,7 @@ void run_fly(FlyCommand& c) {
   nlohmann::json frames = nlohmann::json::array();
   std::vector<double> frame_seconds, read_seconds;
   int coarsened = 0;
+  std::string backend = o.backend;  // the one the frames took (auto: the first frame's)
   for (int k = 0; k < int(times.size()); ++k) {
     const auto t0 = Clock::now();
     const runtime::ViewTransform view = view_at(times[k]);
@@ -142,6 +143,7 @@ void run_fly(FlyCommand& c) {
     if (!c.output.empty()) runtime::write_png(frame_name(c.output, k), out.result.image);
     if (!c.raw.empty()) runtime::write_npy(frame_name(c.raw, k), out.result.image);
     nlohmann::json fs = frame_stats(out, particles, view);
+    if (k == 0) backend = out.result.stats.backend;
     fs["frame"] = k;
     fs["time"] = times[k];
     fs["frame_seconds"] = seconds_since(t0);
@@ -168,7 +170,7 @@ void run_fly(FlyCommand& c) {
   std::printf(
       "fly: %zu frames of %s, %dx%d %s via %s in %.2f s (%.3g frames/s, median frame %.3f "
       "s, of which reading %.3f s)\n",
-      times.size(), o.inputs.front().c_str(), o.width, o.height, o.mode.c_str(), o.backend.c_str(),
+      times.size(), o.inputs.front().c_str(), o.width, o.height, o.mode.c_str(), backend.c_str(),
       total, times.size() / total, median(frame_seconds), median(read_seconds));
   if (source.is_store()) {
     const nlohmann::json p = source.pager_json();

@@ -95,7 +95,7 @@ void run_render(RenderCommand& c) {
               info.files.empty() ? o.inputs.front().c_str() : info.files.front().c_str(),
               static_cast<unsigned long long>(particles.particles),
               static_cast<unsigned long long>(frame.particles_in_view), o.width, o.height,
-              o.mode.c_str(), o.backend.c_str(), seconds_since(t_start),
+              o.mode.c_str(), frame.result.stats.backend.c_str(), seconds_since(t_start),
               c.output.empty() ? "" : " -> ", c.output.c_str());
 }
 

@@ -6,9 +6,11 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "apps/sphstream/auto_renderer.h"
 #include "apps/sphstream/option_checks.h"
 #include "formats/atomic_file.h"
 #include "formats/input_error.h"
+#include "runtime/cpu/cpu_renderer.h"
 #include "runtime/gl/gl_renderer.h"
 #include "runtime/reference/reference_renderer.h"
 
@@ -138,8 +140,11 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
                 "Early ray termination threshold")
       ->check(between(0.0, 1.0))
       ->capture_default_str();
-  c->add_option("--backend", o.backend, "gl | reference (the exact double-precision CPU renderer)")
-      ->check(CLI::IsMember({"gl", "reference"}))
+  c->add_option("--backend", o.backend,
+                "auto (column: cpu on a software rasteriser, gl on a GPU; other modes: gl) | gl | "
+                "cpu (the native CPU renderer, column mode) | reference (the exact "
+                "double-precision CPU renderer)")
+      ->check(CLI::IsMember({"auto", "gl", "cpu", "reference"}))
       ->capture_default_str();
 }
 
@@ -166,10 +171,13 @@ void resolve_look(RenderOptions& o) {
           ? runtime::kIsoResampleMaxRadius
           : runtime::RenderSettings{}.resample_max_radius_cells;
   s.grid = o.grid == "auto"
-               ? (o.backend == "gl" ? runtime::GridKind::Adaptive : runtime::GridKind::Full)
+               ? (o.backend == "reference" ? runtime::GridKind::Full : runtime::GridKind::Adaptive)
                : runtime::parse_grid(o.grid);
-  if (o.backend != "gl" && o.backend != "reference")
-    throw std::invalid_argument("--backend must be gl or reference");
+  if (o.backend != "auto" && o.backend != "gl" && o.backend != "cpu" && o.backend != "reference")
+    throw std::invalid_argument("--backend must be auto, gl, cpu or reference");
+  if (o.backend == "cpu" && !runtime::cpu::CpuRenderer::supports(s.mode))
+    throw std::invalid_argument("--backend cpu renders --mode column only so far; --mode " +
+                                o.mode + " needs --backend auto, gl or reference");
   if (o.z_near > 0.0 && o.z_far > 0.0 && !(o.z_far > o.z_near))
     throw std::invalid_argument("--near must be smaller than --far");
 }
@@ -189,6 +197,8 @@ SourceOptions source_options(const RenderOptions& o) {
 
 std::unique_ptr<runtime::Renderer> make_renderer(const RenderOptions& o) {
   if (o.backend == "gl") return std::make_unique<runtime::gl::GlRenderer>();
+  if (o.backend == "cpu") return std::make_unique<runtime::cpu::CpuRenderer>();
+  if (o.backend == "auto") return std::make_unique<AutoRenderer>();
   return std::make_unique<runtime::ReferenceRenderer>();
 }
 

@@ -21,7 +21,7 @@ namespace sphstream::app {
 struct RenderOptions {
   std::vector<std::string> inputs;
   std::string stats;
-  std::string mode = "column", kernel = "m4", backend = "gl", field = "density", tf = "auto";
+  std::string mode = "column", kernel = "m4", backend = "auto", field = "density", tf = "auto";
   int width = 512, height = 512, particle_type = 0;
   std::vector<double> up{0.0, 1.0, 0.0}, iso, range;
   double fov = 45.0, z_near = 0.0, z_far = 0.0, quality = 1.0;
@@ -29,7 +29,7 @@ struct RenderOptions {
   bool normalize = false, log_scale = false, skip_bad_nodes = false;
   bool force = false;  // replace existing files not of the kind written (never an input)
   std::string periodic = "auto";
-  std::string grid = "auto";  // volume modes: adaptive for gl, full for the reference
+  std::string grid = "auto";  // volume modes: full for the reference, adaptive otherwise
   double resample_max_radius = std::numeric_limits<double>::quiet_NaN();  // NaN: per mode
   runtime::RenderSettings settings;
 };

@@ -12,6 +12,7 @@ nlohmann::json RenderStats::to_json() const {
   nlohmann::json j;
   j["backend"] = backend;
   j["device"] = device;
+  if (!backend_reason.empty()) j["backend_reason"] = backend_reason;
   j["stage_seconds"] = stage_seconds;
   j["particles_in_view"] = particles_in_view;
   j["particles_resampled"] = particles_resampled;

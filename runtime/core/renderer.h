@@ -17,8 +17,9 @@
 namespace sphstream::runtime {
 
 struct RenderStats {
-  std::string backend;                          // "reference" | "gl"
+  std::string backend;                          // "reference" | "gl" | "cpu"
   std::string device;                           // GL_RENDERER string, or "cpu (N threads)"
+  std::string backend_reason;                   // why `--backend auto` chose it ("" otherwise)
   std::map<std::string, double> stage_seconds;  // wall time per stage, e.g. "resample", "raycast"
   std::uint64_t particles_in_view = 0;
   std::uint64_t particles_resampled = 0;   // (particle, slab) assignments processed

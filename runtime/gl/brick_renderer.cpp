@@ -70,8 +70,8 @@ std::vector<LevelParticles> level_particles(const Frame& frame, const BrickGrid&
     auto add = [&](int level, bool lod) {
       const bool large =
           kKernelSupport * h[n] > kLargeRadiusCells * double(1 << level) * grid.kappa() * nearest;
-      order[(int(lod) * kLevels + level) * 2 + large].emplace_back(
-          bg.slab_lo(std::uint32_t(n)), float(p.z[n]), std::uint32_t(n));
+      order[(int(lod) * kLevels + level) * 2 + large].emplace_back(bg.slab_lo(std::uint32_t(n)),
+                                                                   float(p.z[n]), std::uint32_t(n));
     };
     for (int level = P; level < kLevels; ++level)
       if (mask & (1u << level)) add(level, false);

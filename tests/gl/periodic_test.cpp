@@ -9,6 +9,7 @@
 
 #include "gl_fixture.h"
 #include "runtime/core/periodic.h"
+#include "runtime/cpu/cpu_renderer.h"
 #include "runtime/reference/reference_renderer.h"
 
 namespace sphstream::test {
@@ -71,6 +72,22 @@ TEST(GlPeriodic, ColumnMatchesReferenceWithBoxClipping) {
   std::printf("periodic column: gl vs reference rel. L2 %.3g\n", d.rel_l2);
   // Same line integrals in float: ~1e-6 per pixel (the unclipped column test measures 5e-7).
   EXPECT_LT(d.rel_l2, 1e-5);
+}
+
+// The cpu renderer's box clipping (its CLIPPED path, as splat_column.frag's) on the same scene.
+TEST(GlPeriodic, CpuColumnMatchesReferenceWithBoxClipping) {
+  runtime::RenderSettings s;
+  s.mode = runtime::RenderMode::Column;
+  s.splat_max_radius_px = 0.0;
+  runtime::ViewTransform view(make_camera(96, 96, {2.2, 1.7, 2.6}, {0.5, 0.5, 0.5}, 40.0));
+  runtime::ViewParticles vp;
+  runtime::DepthRange depth;
+  const runtime::Frame f = frame_of(view, vp, depth, s);
+  const runtime::RenderResult cpu = runtime::cpu::CpuRenderer().render(f);
+  const ImageDiff d = compare(cpu.image, runtime::ReferenceRenderer().render(f).image);
+  std::printf("periodic column: cpu vs reference rel. L2 %.3g\n", d.rel_l2);
+  EXPECT_LT(d.rel_l2, 1e-5);
+  EXPECT_GT(cpu.stats.extra["splats_clipped"].get<int>(), 100);
 }
 
 TEST(GlPeriodic, DvrMatchesReferenceWithTheVertexMask) {

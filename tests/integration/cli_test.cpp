@@ -4,6 +4,8 @@
 // view.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -224,6 +226,38 @@ TEST(Cli, DefaultDvrOfTheBoxShowsTheGas) {
   EXPECT_GT(luma / covered, 0.1);
 }
 
+// --backend auto (the default) takes the cpu renderer for the column mode where EGL offers only
+// a software rasteriser (as here: Mesa llvmpipe) and GL on a GPU, and GL for the volume modes;
+// the stats say which and why. --backend cpu refuses the volume modes, naming the option.
+TEST(Cli, AutoBackendSaysWhichAndWhy) {
+  TempDir dir;
+  const std::string file = kData + "/phantom-sedov-t0.1.gadget";
+  for (const char* mode : {"column", "dvr"}) {
+    const std::string stats = dir.file(std::string(mode) + ".json");
+    const CommandResult r = run_sphstream("render '" + file + "' --mode " + mode +
+                                          " --width 48 --height 48 --stats '" + stats + "' -o '" +
+                                          dir.file(std::string(mode) + ".png") + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    std::ifstream in(stats);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    const std::string backend = j["backend"], reason = j["backend_reason"], device = j["device"];
+    std::printf("%s: %s (%s)\n", mode, backend.c_str(), reason.c_str());
+    if (std::string(mode) == "column") {
+      const bool software = reason.find("software rasteriser") != std::string::npos;
+      EXPECT_EQ(backend, software ? "cpu" : "gl") << reason;
+      EXPECT_TRUE(software || reason.find("GPU") != std::string::npos) << reason;
+    } else {
+      EXPECT_EQ(backend, "gl") << reason;
+    }
+    EXPECT_NE(r.out.find("via " + backend), std::string::npos) << r.out;
+  }
+  const CommandResult refused = run_sphstream("render '" + file + "' --mode iso --iso 1 " +
+                                              "--backend cpu -o '" + dir.file("iso.png") + "'");
+  EXPECT_NE(refused.exit_code, 0);
+  EXPECT_NE(refused.err.find("--backend cpu"), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(dir.file("iso.png")));
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Data, RealSnapshotColumn,
     ::testing::Combine(
@@ -231,7 +265,7 @@ INSTANTIATE_TEST_SUITE_P(
             RealSnapshot{"gadget2-lcdm-gas-z0.hdf5", {25000, 25000, 175000}, {25000, 25000, 25000}},
             RealSnapshot{"gadget2-lcdm-gas-z2.hdf5", {25000, 25000, 175000}, {25000, 25000, 25000}},
             RealSnapshot{"phantom-sedov-t0.1.gadget", {0.3, 0.2, 3.0}, {0, 0, 0}}),
-        ::testing::Values("gl", "reference")),
+        ::testing::Values("gl", "cpu", "reference")),
     [](const auto& info) {
       std::string name = std::string(std::get<0>(info.param).file) + "_" + std::get<1>(info.param);
       for (char& c : name)

@@ -1,0 +1,65 @@
+// AutoRenderer: the backend per frame (auto_renderer.h).
+#include "apps/sphstream/auto_renderer.h"
+
+#include <algorithm>
+#include <cctype>
+#include <exception>
+
+#include "runtime/cpu/cpu_renderer.h"
+#include "runtime/gl/gl_renderer.h"
+#include "runtime/reference/reference_renderer.h"
+
+namespace sphstream::app {
+
+AutoRenderer::AutoRenderer() = default;
+AutoRenderer::~AutoRenderer() = default;
+
+bool AutoRenderer::is_software(const std::string& device) {
+  std::string d = device;
+  std::transform(d.begin(), d.end(), d.begin(), [](unsigned char c) { return std::tolower(c); });
+  for (const char* name : {"llvmpipe", "softpipe", "swrast", "software", "swiftshader"})
+    if (d.find(name) != std::string::npos) return true;
+  return false;
+}
+
+void AutoRenderer::probe() {
+  probed_ = true;
+  try {
+    auto gl = std::make_unique<runtime::gl::GlRenderer>();
+    gl_device_ = gl->device();
+    gl_ = std::move(gl);
+  } catch (const std::exception& e) {
+    gl_error_ = e.what();
+  }
+}
+
+runtime::RenderResult AutoRenderer::render(const runtime::Frame& frame) {
+  if (!probed_) probe();
+  runtime::Renderer* chosen = nullptr;
+  std::string reason;
+  const bool column = frame.settings.mode == runtime::RenderMode::Column;
+  if (gl_ && !(column && is_software(gl_device_))) {
+    chosen = gl_.get();
+    reason = column ? "EGL offers the GPU '" + gl_device_ + "'"
+                    : "the cpu backend has no " +
+                          std::string(runtime::mode_name(frame.settings.mode)) +
+                          " mode yet; GL on '" + gl_device_ + "'";
+  } else if (column) {
+    if (!cpu_) cpu_ = std::make_unique<runtime::cpu::CpuRenderer>();
+    chosen = cpu_.get();
+    reason = gl_ ? "EGL offers only the software rasteriser '" + gl_device_ +
+                       "': the native CPU renderer is faster"
+                 : "no EGL context (" + gl_error_ + ")";
+  } else {
+    if (!reference_) reference_ = std::make_unique<runtime::ReferenceRenderer>();
+    chosen = reference_.get();
+    reason = "no EGL context (" + gl_error_ + ") and the cpu backend has no " +
+             std::string(runtime::mode_name(frame.settings.mode)) +
+             " mode yet: the exact CPU reference";
+  }
+  runtime::RenderResult result = chosen->render(frame);
+  result.stats.backend_reason = reason;
+  return result;
+}
+
+}  // namespace sphstream::app

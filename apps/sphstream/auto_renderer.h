@@ -1,0 +1,35 @@
+// AutoRenderer: `--backend auto`, the default. Per frame it takes
+//   column          — the cpu renderer unless EGL offers a hardware GPU: on a software
+//                     rasteriser (llvmpipe, softpipe, swrast) the native CPU renderer is the fast
+//                     path (runtime/cpu), on a GPU the GL renderer;
+//   dvr, iso, mixed — the GL renderer (the cpu renderer has no volume modes yet), or the exact
+//                     CPU reference where no EGL context can be made at all.
+// EGL is probed once, at the first frame, on the rendering thread (a GL context belongs to the
+// thread that makes it current), and the context is kept for the GL frames. Every frame's stats
+// name the backend taken and why (RenderStats::backend_reason).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "runtime/core/renderer.h"
+
+namespace sphstream::app {
+
+class AutoRenderer : public runtime::Renderer {
+ public:
+  AutoRenderer();
+  ~AutoRenderer() override;
+  runtime::RenderResult render(const runtime::Frame& frame) override;
+
+  // Whether a GL_RENDERER string names a software rasteriser rather than a GPU.
+  static bool is_software(const std::string& device);
+
+ private:
+  void probe();
+  bool probed_ = false;
+  std::string gl_device_, gl_error_;  // the EGL device, or why no context could be made
+  std::unique_ptr<runtime::Renderer> gl_, cpu_, reference_;
+};
+
+}  // namespace sphstream::app

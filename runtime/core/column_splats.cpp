@@ -1,0 +1,168 @@
+// Column mode's host preparation (column_splats.h).
+#include "runtime/core/column_splats.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+
+#include "runtime/core/view_particles.h"
+
+namespace sphstream::runtime {
+
+namespace {
+
+// Angular extent of a sphere (centre (a, z) in one view-space plane, radius rho, z > rho) as
+// slopes m = a'/z' of its two tangent lines through the eye: (a − m z)² = rho² (1 + m²).
+void tangent_slopes(double a, double z, double rho, double& lo, double& hi) {
+  const double denom = z * z - rho * rho;
+  const double root = rho * std::sqrt(std::max(0.0, a * a + denom));
+  lo = (a * z - root) / denom;
+  hi = (a * z + root) / denom;
+}
+
+struct Footprint {
+  bool visible = false;
+  bool clipped = false;  // support reaches outside [near, far] or outside the periodic box
+  int level = 0;
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // base pixels, clipped to the image
+};
+
+Footprint footprint(double x, double y, double z, double rho, const Frame& f, int max_level) {
+  Footprint fp;
+  const Camera& cam = f.view.camera();
+  const double W = cam.width, H = cam.height;
+  if (z + rho <= f.depth.z_near || z - rho >= f.depth.z_far) return fp;  // outside [near, far]
+  fp.clipped = z - rho < f.depth.z_near || z + rho > f.depth.z_far;
+  // A support crossing a face of a periodic box is cut there: a sharp edge in the image, so it
+  // is splatted at full resolution (a coarse level would blur the box's outline).
+  const bool box_cut = f.particles.clip.enabled && f.particles.clip.crosses({x, y, z}, rho);
+  fp.clipped = fp.clipped || box_cut;
+  const double ty = f.view.tan_half_fov_y(), tx = ty * f.view.aspect();
+  // The footprint's radius in pixels for the level choice: the box's, but never more than the
+  // angular radius α = asin(ρ/|c|) of the support seen from the eye over the largest angle a
+  // pixel subtends (κ, at the image centre). The box of a support near the eye stretches far
+  // across the image while its line integrals vary over α; choosing by the box alone put such
+  // particles on levels too coarse for them (6.7e-3 rel. L2 from inside a Plummer sphere at
+  // 16 px, against 1e-3 from outside).
+  const double dist = std::sqrt(x * x + y * y + z * z), kappa = 2.0 * ty / H;
+  const double r_angular = dist > rho ? std::asin(rho / dist) / kappa : 0.5 * std::max(W, H);
+  double r_px = 0.0;
+  const double r_max = f.settings.splat_max_radius_px;
+  if (z > rho * (1.0 + 1e-9)) {
+    double mx0, mx1, my0, my1;
+    tangent_slopes(x, z, rho, mx0, mx1);
+    tangent_slopes(y, z, rho, my0, my1);
+    fp.x0 = (mx0 / tx + 1.0) * 0.5 * W;
+    fp.x1 = (mx1 / tx + 1.0) * 0.5 * W;
+    fp.y0 = (1.0 - my1 / ty) * 0.5 * H;  // image rows grow downwards
+    fp.y1 = (1.0 - my0 / ty) * 0.5 * H;
+    r_px = std::min(0.5 * std::max(fp.x1 - fp.x0, fp.y1 - fp.y0), r_angular);
+  } else {
+    // The support contains the eye or crosses z = 0: no bounded box, so the whole image, at the
+    // level of its angular radius (all of the image's when the eye is inside): a huge particle
+    // of a Plummer sphere's outskirts beside the camera would otherwise cost a partial integral
+    // at every pixel of level 0.
+    fp.x0 = 0.0, fp.y0 = 0.0, fp.x1 = W, fp.y1 = H;
+    r_px = std::min(0.5 * std::max(W, H), r_angular);
+  }
+  if (r_max > 0.0 && r_px > r_max && !box_cut)
+    fp.level = std::min(max_level, int(std::ceil(std::log2(r_px / r_max) - 1e-12)));
+  fp.x0 = std::max(fp.x0, 0.0), fp.y0 = std::max(fp.y0, 0.0);
+  fp.x1 = std::min(fp.x1, W), fp.y1 = std::min(fp.y1, H);
+  fp.visible = fp.x1 > fp.x0 && fp.y1 > fp.y0;
+  return fp;
+}
+
+// Pixel centres c + 1/2 (level pixels) inside [a, b).
+std::uint64_t centres_in(double a, double b) {
+  const double n = std::ceil(b - 0.5) - std::ceil(a - 0.5);
+  return n > 0 ? std::uint64_t(n) : 0;
+}
+
+int max_level_for(const Camera& cam) {
+  int l = 0;
+  while ((1 << (l + 1)) <= std::max(cam.width, cam.height)) ++l;
+  return l;
+}
+
+}  // namespace
+
+ColumnSplats prepare_column_splats(const Frame& frame) {
+  const ViewParticles& p = frame.particles;
+  const Camera& cam = frame.view.camera();
+  const double kappa = 2.0 * frame.view.tan_half_fov_y() / cam.height;
+  const double min_h_cells = frame.settings.min_h_cells;
+  const int max_level = max_level_for(cam);
+  const std::size_t n = p.size();
+  // Stable counting sort by bucket 2·level + clipped, in parallel: each chunk of particles
+  // places its footprints and counts its buckets, a prefix over (bucket, chunk) gives every
+  // chunk its places, and each chunk fills them in its own order — a serial pass's order. The
+  // per-particle array is compact and left uninitialised: at 10⁶ particles zeroing and faulting
+  // in a wider one cost more than the footprints' arithmetic.
+  struct Placed {
+    float box[4];         // level pixels
+    std::int16_t bucket;  // −1: not visible
+  };
+  const std::unique_ptr<Placed[]> placed(new Placed[n]);
+  const int buckets = 2 * (max_level + 1);
+  constexpr std::size_t kChunk = 16384;
+  const std::size_t chunks = (n + kChunk - 1) / kChunk;
+  std::vector<std::size_t> place(chunks * buckets, 0);  // [chunk][bucket]
+  std::vector<std::uint64_t> pairs(chunks, 0);
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+    for (std::size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+      const double h = widened_h(p.h[i], p.z[i], kappa, min_h_cells);
+      const Footprint fp = footprint(p.x[i], p.y[i], p.z[i], 2.0 * h, frame, max_level);
+      Placed& pl = placed[i];
+      pl.bucket = -1;
+      if (!fp.visible) continue;
+      pl.bucket = std::int16_t(2 * fp.level + (fp.clipped ? 1 : 0));
+      const double inv = 1.0 / double(1 << fp.level);
+      const double b[4] = {fp.x0 * inv, fp.y0 * inv, fp.x1 * inv, fp.y1 * inv};
+      for (int e = 0; e < 4; ++e) pl.box[e] = float(b[e]);
+      pairs[c] += centres_in(b[0], b[2]) * centres_in(b[1], b[3]);
+      ++place[c * buckets + pl.bucket];
+    }
+  });
+  std::vector<std::size_t> count(buckets + 1, 0);
+  for (int b = 0; b < buckets; ++b) {
+    std::size_t at = count[b];
+    for (std::size_t c = 0; c < chunks; ++c) {
+      const std::size_t k = place[c * buckets + b];
+      place[c * buckets + b] = at;
+      at += k;
+    }
+    count[b + 1] = at;
+  }
+  int levels = 1;
+  for (int b = 0; b < buckets; ++b)
+    if (count[b + 1] > count[b]) levels = b / 2 + 1;
+  ColumnSplats s;
+  s.bucket_begin.assign(count.begin(), count.begin() + 2 * levels + 1);
+  const std::size_t m = count[buckets];
+  s.pos_h.resize(4 * m);
+  s.box.resize(4 * m);
+  s.q.resize(m);
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+    std::size_t* next = &place[c * buckets];
+    for (std::size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+      const Placed& pl = placed[i];
+      if (pl.bucket < 0) continue;
+      const std::size_t k = next[pl.bucket]++;
+      const double h = widened_h(p.h[i], p.z[i], kappa, min_h_cells);
+      const float pos[4] = {float(p.x[i]), float(p.y[i]), float(p.z[i]), float(h)};
+      for (int e = 0; e < 4; ++e) {
+        s.pos_h[4 * k + e] = pos[e];
+        s.box[4 * k + e] = pl.box[e];
+      }
+      s.q[k] = float(p.q[i]);
+    }
+  });
+  for (const std::uint64_t k : pairs) s.pairs += k;
+  return s;
+}
+
+}  // namespace sphstream::runtime

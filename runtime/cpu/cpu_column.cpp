@@ -1,0 +1,352 @@
+// Column mode on the CPU (cpu_column.h).
+#include "runtime/cpu/cpu_column.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "runtime/core/column_splats.h"
+#include "runtime/core/line_integral.h"
+
+namespace sphstream::runtime::cpu {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// The line-integral tables as the GL renderer samples them: f(b) and g(b, u) in float,
+// interpolated linearly (splat_column.frag's full_integral and the bilinear texture fetch of
+// partial_integral).
+struct Tables {
+  std::vector<float> full_padded;  // f(b_i), then f(2) = 0 once more: full_at(2) reads no further
+  const float* full;
+  float full_scale;  // 0.5 (n − 1)
+  const float* partial;
+  int cols;
+  float u_scale, b_scale;  // 0.25 (cols − 1), 0.5 (rows − 1)
+
+  explicit Tables(const LineIntegralTable& t)
+      : full_padded(pad(t.full_samples())),
+        full(full_padded.data()),
+        full_scale(0.5f * float(LineIntegralTable::kFullSize - 1)),
+        partial(t.partial_samples().data()),
+        cols(LineIntegralTable::kPartialCols),
+        u_scale(0.25f * float(LineIntegralTable::kPartialCols - 1)),
+        b_scale(0.5f * float(LineIntegralTable::kPartialRows - 1)) {}
+
+  static std::vector<float> pad(std::vector<float> f) {
+    f.push_back(0.0f);
+    return f;
+  }
+  // f(b) for 0 <= b <= 2.
+  float full_at(float b) const {
+    const float x = b * full_scale;
+    const int i = int(x);
+    const float a = full[i];
+    return a + (x - float(i)) * (full[i + 1] - a);
+  }
+  // g(b, u) for 0 <= b < 2: 0 below u = −2, f(b) above u = 2.
+  float partial_at(float b, float u) const {
+    if (u <= -2.0f) return 0.0f;
+    if (u >= 2.0f) return full_at(b);
+    const float x = (u + 2.0f) * u_scale, y = b * b_scale;
+    const int i = std::min(int(x), cols - 2), j = int(y);
+    const float fx = x - float(i), fy = y - float(j);
+    const float* r0 = partial + std::size_t(j) * cols + i;
+    const float* r1 = r0 + cols;
+    const float top = r0[0] + fx * (r0[1] - r0[0]), bottom = r1[0] + fx * (r1[1] - r1[0]);
+    return top + fy * (bottom - top);
+  }
+};
+
+// One level's image and the ray slopes through its pixel centres: level pixel (I, J) is seen
+// along (u_I, v_J, 1), u_I = (2 (I + 1/2) 2^L / W − 1) tan_x, v_J = (1 − 2 (J + 1/2) 2^L / H) tan_y
+// (Camera::pixel_ray at base pixel (I + 1/2) 2^L − 1/2).
+struct Level {
+  int w = 0, h = 0, tiles_x = 0, tiles_y = 0;
+  std::vector<float> u, v, pixels;
+  std::vector<std::uint64_t> tile_begin;  // splats of tile t: [tile_begin[t], tile_begin[t + 1])
+  std::vector<std::uint32_t> tile_items;
+};
+
+// Level pixels whose centres lie in the box [a, b) (the pixels a GL rasteriser covers).
+std::array<int, 2> centre_range(float a, float b, int n) {
+  return {std::max(int(std::ceil(a - 0.5f)), 0), std::min(int(std::ceil(b - 0.5f)) - 1, n - 1)};
+}
+
+// The segment of the ray s·d̂ (arc length s) inside [near, far] and, for a periodic box, inside
+// the box: splat_column.frag's CLIPPED path. False when it is empty.
+struct Segment {
+  float z_near, z_far;
+  const ClipBox* box;
+  std::array<float, 3> origin;  // −box origin in box coordinates
+  std::array<std::array<float, 3>, 3> axes;
+  bool clip(float dx, float dy, float dz, float len, float& lo, float& hi) const {
+    lo = z_near * len;
+    hi = z_far * len;
+    if (!box) return true;
+    const float inv = 1.0f / len, size = float(box->size);
+    for (int a = 0; a < 3; ++a) {
+      const float e = (dx * axes[a][0] + dy * axes[a][1] + dz * axes[a][2]) * inv;
+      const float o = origin[a];
+      if (e == 0.0f) {
+        if (o < 0.0f || o > size) return false;
+        continue;
+      }
+      const float ta = -o / e, tb = (size - o) / e;
+      lo = std::max(lo, std::min(ta, tb));
+      hi = std::min(hi, std::max(ta, tb));
+    }
+    return hi > lo;
+  }
+};
+
+// The inner loops run over whole chunks of kLanes pixels: a row of a box is rounded up to
+// whole chunks (the extra pixels lie outside the particle's box, where b >= 2 adds 0, or in the
+// tile's padding columns), so the compiler emits vector code without remainder loops, which for
+// boxes a dozen pixels wide would cost as much as the vector part.
+constexpr int kLanes = 8;
+constexpr int kAccStride = kColumnTile + kLanes;  // a tile row and its padding
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+// Compiled once more for AVX2 + FMA (x86-64-v3), chosen at run time.
+#define SPHSTREAM_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define SPHSTREAM_VECTOR_CLONES
+#endif
+
+// b[m] = R/h of the ray x = σ (u_row[m], v, 1) from the particle (px, py, pz), its closest
+// approach at σ = p·d / |d|², for m < chunks·kLanes.
+SPHSTREAM_VECTOR_CLONES
+void row_distances(const float* __restrict u_row, int chunks, float v, float px, float py, float pz,
+                   float inv_h2, float* __restrict b) {
+  const float vv1 = v * v + 1.0f, pyz = py * v + pz;
+  for (int c = 0; c < chunks; ++c)
+    for (int m = c * kLanes; m < (c + 1) * kLanes; ++m) {
+      const float u = u_row[m], dd = u * u + vv1;
+      const float sigma = (px * u + pyz) / dd;
+      const float ox = px - sigma * u, oy = py - sigma * v, oz = pz - sigma;
+      b[m] = std::sqrt((ox * ox + oy * oy + oz * oz) * inv_h2);
+    }
+}
+
+// The same, adding weight · f(b) to row[m] for supports wholly inside [near, far]: no branch
+// (b >= 2, and NaN, read f(2) = 0 from the padded table), so that it vectorises, with gathers
+// from the table where AVX2 has them.
+SPHSTREAM_VECTOR_CLONES
+void add_row(const float* __restrict u_row, int chunks, float v, float px, float py, float pz,
+             float inv_h2, float weight, const float* __restrict full, float scale,
+             float* __restrict row) {
+  const float vv1 = v * v + 1.0f, pyz = py * v + pz;
+  for (int c = 0; c < chunks; ++c)
+    for (int m = c * kLanes; m < (c + 1) * kLanes; ++m) {
+      const float u = u_row[m], dd = u * u + vv1;
+      const float sigma = (px * u + pyz) / dd;
+      const float ox = px - sigma * u, oy = py - sigma * v, oz = pz - sigma;
+      const float b = std::sqrt((ox * ox + oy * oy + oz * oz) * inv_h2);
+      const float x = (b < 2.0f ? b : 2.0f) * scale;
+      const int i = int(x);
+      const float f0 = full[i];
+      row[m] += weight * (f0 + (x - float(i)) * (full[i + 1] - f0));
+    }
+}
+
+// Adds the splats listed in tile t of `lv` into acc (kColumnTile rows of kAccStride floats).
+void splat_tile(const ColumnSplats& s, const Level& lv, int t, std::size_t clipped_from,
+                const Tables& tables, const Segment& segment, float* acc) {
+  const int tx = t % lv.tiles_x, ty = t / lv.tiles_x;
+  const int ti0 = tx * kColumnTile, tj0 = ty * kColumnTile;
+  const int ti1 = std::min(ti0 + kColumnTile, lv.w) - 1,
+            tj1 = std::min(tj0 + kColumnTile, lv.h) - 1;
+  for (std::uint64_t it = lv.tile_begin[t]; it != lv.tile_begin[t + 1]; ++it) {
+    const std::uint32_t k = lv.tile_items[it];
+    const float* ph = &s.pos_h[4 * std::size_t(k)];
+    const float* box = &s.box[4 * std::size_t(k)];
+    const float px = ph[0], py = ph[1], pz = ph[2], inv_h = 1.0f / ph[3];
+    const float inv_h2 = inv_h * inv_h, weight = s.q[k] * inv_h2;
+    const auto [i0, i1] = centre_range(box[0], box[2], lv.w);
+    const auto [j0, j1] = centre_range(box[1], box[3], lv.h);
+    const int ia = std::max(i0, ti0), ib = std::min(i1, ti1);
+    const int ja = std::max(j0, tj0), jb = std::min(j1, tj1);
+    if (ib < ia) continue;
+    const int chunks = (ib - ia + kLanes) / kLanes;
+    const float* u_row = lv.u.data() + ia;
+    if (k < clipped_from) {
+      for (int j = ja; j <= jb; ++j)
+        add_row(u_row, chunks, lv.v[j], px, py, pz, inv_h2, weight, tables.full, tables.full_scale,
+                acc + std::size_t(j - tj0) * kAccStride + (ia - ti0));
+      continue;
+    }
+    // A support reaching outside [near, far] or the periodic box: the partial integrals over
+    // the ray's segment inside (splat_column.frag's CLIPPED path).
+    const int n = ib - ia + 1;
+    float b[kColumnTile + kLanes];
+    for (int j = ja; j <= jb; ++j) {
+      const float v = lv.v[j], vv1 = v * v + 1.0f, pyz = py * v + pz;
+      float* row = acc + std::size_t(j - tj0) * kAccStride + (ia - ti0);
+      row_distances(u_row, chunks, v, px, py, pz, inv_h2, b);
+      for (int m = 0; m < n; ++m) {
+        if (!(b[m] < 2.0f)) continue;
+        const float u = u_row[m], len = std::sqrt(u * u + vv1);
+        const float closest = (px * u + pyz) / len;  // arc length of the closest approach
+        float lo, hi;
+        if (!segment.clip(u, v, 1.0f, len, lo, hi)) continue;
+        row[m] += weight * (tables.partial_at(b[m], (hi - closest) * inv_h) -
+                            tables.partial_at(b[m], (lo - closest) * inv_h));
+      }
+    }
+  }
+}
+
+// Lists each splat of level l in the tiles its box touches, in splat order.
+void bin_level(const ColumnSplats& s, int l, Level& lv) {
+  const std::size_t a = s.bucket_begin[2 * l], b = s.bucket_begin[2 * l + 2];
+  const std::size_t tiles = std::size_t(lv.tiles_x) * lv.tiles_y;
+  lv.tile_begin.assign(tiles + 1, 0);
+  auto tile_span = [&](std::size_t k, int& x0, int& x1, int& y0, int& y1) {
+    const float* box = &s.box[4 * k];
+    const auto [i0, i1] = centre_range(box[0], box[2], lv.w);
+    const auto [j0, j1] = centre_range(box[1], box[3], lv.h);
+    if (i1 < i0 || j1 < j0) return false;
+    x0 = i0 / kColumnTile, x1 = i1 / kColumnTile, y0 = j0 / kColumnTile, y1 = j1 / kColumnTile;
+    return true;
+  };
+  int x0, x1, y0, y1;
+  for (std::size_t k = a; k < b; ++k)
+    if (tile_span(k, x0, x1, y0, y1))
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) ++lv.tile_begin[std::size_t(y) * lv.tiles_x + x + 1];
+  for (std::size_t t = 0; t < tiles; ++t) lv.tile_begin[t + 1] += lv.tile_begin[t];
+  lv.tile_items.resize(lv.tile_begin[tiles]);
+  std::vector<std::uint64_t> next(lv.tile_begin.begin(), lv.tile_begin.end() - 1);
+  for (std::size_t k = a; k < b; ++k)
+    if (tile_span(k, x0, x1, y0, y1))
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x)
+          lv.tile_items[next[std::size_t(y) * lv.tiles_x + x]++] = std::uint32_t(k);
+}
+
+// Adds level `src` to `dst` (level 0): base pixel i (centre i + 1/2) reads the level at continuous
+// coordinate (i + 1/2) / 2^L − 1/2, bilinearly, clamped to the edge.
+void add_upsampled(const Level& src, int l, Level& dst) {
+  struct Tap {
+    int a, b;
+    float f;
+  };
+  auto taps = [&](int n, int n_level) {
+    std::vector<Tap> out(n);
+    for (int i = 0; i < n; ++i) {
+      const float x = (float(i) + 0.5f) / float(1 << l) - 0.5f;
+      const float fl = std::floor(x);
+      const int a = int(fl);
+      out[i] = {std::clamp(a, 0, n_level - 1), std::clamp(a + 1, 0, n_level - 1), x - fl};
+    }
+    return out;
+  };
+  const std::vector<Tap> tx = taps(dst.w, src.w), ty = taps(dst.h, src.h);
+  tbb::parallel_for(0, dst.h, [&](int j) {
+    const float* r0 = &src.pixels[std::size_t(ty[j].a) * src.w];
+    const float* r1 = &src.pixels[std::size_t(ty[j].b) * src.w];
+    const float fy = ty[j].f;
+    float* out = &dst.pixels[std::size_t(j) * dst.w];
+    for (int i = 0; i < dst.w; ++i) {
+      const Tap& x = tx[i];
+      const float top = r0[x.a] + x.f * (r0[x.b] - r0[x.a]);
+      const float bottom = r1[x.a] + x.f * (r1[x.b] - r1[x.a]);
+      out[i] += top + fy * (bottom - top);
+    }
+  });
+}
+
+}  // namespace
+
+Image render_column(const Frame& frame, RenderStats& stats) {
+  const Camera& cam = frame.view.camera();
+  Image image(cam.width, cam.height, 1);
+  if (frame.depth.empty || frame.particles.size() == 0) return image;
+
+  auto t0 = Clock::now();
+  const ColumnSplats splats = prepare_column_splats(frame);
+  stats.stage_seconds["prepare"] = seconds_since(t0);
+  stats.particle_pixel_pairs = splats.pairs;
+  stats.extra["splat_levels"] = splats.levels();
+  std::uint64_t clipped = 0;
+  for (int l = 0; l < splats.levels(); ++l)
+    clipped += splats.bucket_begin[2 * l + 2] - splats.bucket_begin[2 * l + 1];
+  stats.extra["splats_clipped"] = clipped;  // partial integrals (supports cut by near, far or box)
+  if (splats.size() == 0) return image;
+
+  t0 = Clock::now();
+  const int levels = splats.levels();
+  const double ty = frame.view.tan_half_fov_y(), tx = ty * frame.view.aspect();
+  std::vector<Level> lv(levels);
+  for (int l = 0; l < levels; ++l) {
+    Level& L = lv[l];
+    L.w = level_extent(cam.width, l);
+    L.h = level_extent(cam.height, l);
+    L.tiles_x = (L.w + kColumnTile - 1) / kColumnTile;
+    L.tiles_y = (L.h + kColumnTile - 1) / kColumnTile;
+    const double scale = double(1 << l);
+    L.u.resize(L.w + kLanes);  // the columns right of the image for the padded chunks
+    L.v.resize(L.h);
+    for (int i = 0; i < L.w + kLanes; ++i)
+      L.u[i] = float((2.0 * (i + 0.5) * scale / cam.width - 1.0) * tx);
+    for (int j = 0; j < L.h; ++j) L.v[j] = float((1.0 - 2.0 * (j + 0.5) * scale / cam.height) * ty);
+  }
+  tbb::parallel_for(0, levels, [&](int l) { bin_level(splats, l, lv[l]); });
+  stats.stage_seconds["bin"] = seconds_since(t0);
+
+  t0 = Clock::now();
+  const Tables tables(LineIntegralTable::get(frame.settings.kernel));
+  Segment segment{float(frame.depth.z_near), float(frame.depth.z_far), nullptr, {}, {}};
+  const ClipBox& box = frame.particles.clip;
+  if (box.enabled) {
+    segment.box = &box;
+    for (int a = 0; a < 3; ++a) {
+      const glm::dvec3 axis = box.axis[a];
+      segment.axes[a] = {float(axis.x), float(axis.y), float(axis.z)};
+      segment.origin[a] = float(-glm::dot(box.origin, axis));
+    }
+  }
+  // Every (level, tile) is one task; tiles own their pixels, so no two tasks write one float.
+  std::vector<std::pair<int, int>> tasks;
+  for (int l = 0; l < levels; ++l) {
+    lv[l].pixels.assign(std::size_t(lv[l].w) * lv[l].h, 0.0f);
+    for (int t = 0; t < lv[l].tiles_x * lv[l].tiles_y; ++t)
+      if (lv[l].tile_begin[t + 1] > lv[l].tile_begin[t]) tasks.emplace_back(l, t);
+  }
+  tbb::parallel_for(
+      std::size_t(0), tasks.size(),
+      [&](std::size_t n) {
+        const auto [l, t] = tasks[n];
+        Level& L = lv[l];
+        std::array<float, kColumnTile * kAccStride> acc{};
+        splat_tile(splats, L, t, splats.bucket_begin[2 * l + 1], tables, segment, acc.data());
+        const int i0 = (t % L.tiles_x) * kColumnTile, j0 = (t / L.tiles_x) * kColumnTile;
+        for (int j = j0; j < std::min(j0 + kColumnTile, L.h); ++j)
+          std::copy_n(&acc[std::size_t(j - j0) * kAccStride], std::min(kColumnTile, L.w - i0),
+                      &L.pixels[std::size_t(j) * L.w + i0]);
+      },
+      tbb::simple_partitioner());
+  stats.stage_seconds["splat"] = seconds_since(t0);
+
+  t0 = Clock::now();
+  for (int l = 1; l < levels; ++l)
+    if (splats.bucket_begin[2 * l] != splats.bucket_begin[2 * l + 2])
+      add_upsampled(lv[l], l, lv[0]);
+  // A column density is a sum of non-negative terms: what float rounding of the partial
+  // integrals' differences leaves below 0 is 0 (as the GL renderer does).
+  for (std::size_t k = 0; k < image.pixels.size(); ++k)
+    image.pixels[k] = std::max(lv[0].pixels[k], 0.0f);
+  stats.stage_seconds["upsample"] = seconds_since(t0);
+  return image;
+}
+
+}  // namespace sphstream::runtime::cpu

@@ -1,0 +1,24 @@
+// CpuRenderer: the production renderer for machines without a GPU (runtime::Renderer), in float
+// and with the GL renderer's levels of detail, spread over TBB threads.
+//
+//   column          — cpu_column.h: the 2D level of detail of column_splats.h, each level's
+//                     image in screen tiles, then the levels upsampled into the final image.
+//   dvr, iso, mixed — not yet: render() refuses them (std::invalid_argument); `--backend auto`
+//                     takes the GL renderer for them.
+//
+// Unlike the reference (runtime/reference, double, exact) it approximates as GL does, so the two
+// agree to float precision at equal settings (tests/cpu).
+#pragma once
+
+#include "runtime/core/renderer.h"
+
+namespace sphstream::runtime::cpu {
+
+class CpuRenderer : public Renderer {
+ public:
+  RenderResult render(const Frame& frame) override;
+  // Whether render() draws `mode`.
+  static bool supports(RenderMode mode) { return mode == RenderMode::Column; }
+};
+
+}  // namespace sphstream::runtime::cpu

@@ -1,0 +1,152 @@
+// Column mode of the cpu renderer (runtime/cpu) against the exact double-precision reference,
+// the analytic Plummer column density, and itself on one thread. Scenes and metrics are the GL
+// tests' (gl/gl_fixture.h); no test here opens a GL context (the comparison with the GL renderer
+// at equal settings is in tests/gl/cpu_backend_test.cpp).
+#include <gtest/gtest.h>
+
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "gl/gl_fixture.h"
+#include "runtime/cpu/cpu_renderer.h"
+#include "runtime/plummer_column.h"
+#include "runtime/reference/reference_renderer.h"
+
+namespace sphstream::test {
+namespace {
+
+runtime::RenderSettings column_settings(double lod_px) {
+  runtime::RenderSettings s;
+  s.mode = runtime::RenderMode::Column;
+  s.splat_max_radius_px = lod_px;
+  return s;
+}
+
+// LOD off: the same line integral per pixel as the reference, in float, with the GL renderer's
+// float tables interpolated linearly (4096 entries in b: error <= step²/8·max|f''| ≈ 1e-7 of
+// f(0)) and the perpendicular distance from float positions (~1e-7·z absolute). Measured
+// 7e-7 rel. L2 on a 10⁵-particle sphere at 512²; the bound is the GL renderer's.
+TEST(CpuColumn, ExactSplattingMatchesReference) {
+  for (const auto kernel : {runtime::KernelType::CubicSplineM4, runtime::KernelType::WendlandC2}) {
+    runtime::RenderSettings s = column_settings(0.0);
+    s.kernel = kernel;
+    auto f = prepare(plummer(20000), make_camera(128, 96), s);
+    const auto cpu = runtime::cpu::CpuRenderer().render(f->frame());
+    const auto ref = runtime::ReferenceRenderer().render(f->frame());
+    const ImageDiff d = compare(cpu.image, ref.image);
+    EXPECT_LT(d.rel_l2, 1e-5) << runtime::kernel_name(kernel);
+    EXPECT_LT(d.max_rel_peak, 1e-4) << runtime::kernel_name(kernel);
+    EXPECT_EQ(cpu.stats.backend, "cpu");
+    EXPECT_EQ(cpu.stats.extra["splat_levels"], 1);
+    EXPECT_GT(cpu.stats.particle_pixel_pairs, 0u);
+  }
+}
+
+// LOD on (default 16 px): the GL renderer's scheme and bound (tests/gl/column_test.cpp derives
+// it: bilinear upsampling of footprints 8–16 level pixels in radius errs by <= 1.2% of an
+// isolated particle's peak, averaged down by overlap; measured 3.4e-4 / 5.5e-4 on this close-up).
+// At 8 px the footprints are half as wide and the error four times larger (measured 2.9e-3 /
+// 4.3e-3): bounds 4e-3 and 8e-3.
+TEST(CpuColumn, LevelOfDetailWithinStatedBound) {
+  auto exact = prepare(plummer(20000), make_camera(128, 128, {0, 0, 5}), column_settings(0.0));
+  const auto cpu_exact = runtime::cpu::CpuRenderer().render(exact->frame());
+  const auto ref = runtime::ReferenceRenderer().render(exact->frame());
+  for (const double lod : {16.0, 8.0}) {
+    auto f = prepare(plummer(20000), make_camera(128, 128, {0, 0, 5}), column_settings(lod));
+    const auto cpu = runtime::cpu::CpuRenderer().render(f->frame());
+    ASSERT_GT(cpu.stats.extra["splat_levels"].get<int>(), 2);  // coarse levels are in use
+    const ImageDiff d = compare(cpu.image, ref.image);
+    std::printf(
+        "cpu column, LOD %g px: rel. L2 %.3g, max of peak %.3g, pairs %.3g of exact\n", lod,
+        d.rel_l2, d.max_rel_peak,
+        double(cpu.stats.particle_pixel_pairs) / double(cpu_exact.stats.particle_pixel_pairs));
+    EXPECT_LT(d.rel_l2, lod == 16.0 ? 1e-3 : 4e-3) << lod;
+    EXPECT_LT(d.max_rel_peak, lod == 16.0 ? 2e-3 : 8e-3) << lod;
+    // The level of detail must actually save (particle, pixel) pairs.
+    EXPECT_LT(double(cpu.stats.particle_pixel_pairs),
+              (lod == 16.0 ? 0.6 : 0.3) * double(cpu_exact.stats.particle_pixel_pairs));
+  }
+}
+
+// Partial integrals of supports cut by near and far: the 256×256 g(b, u) table interpolated
+// bilinearly as GL does (~3e-5 of f(0) per particle): the GL test's bound.
+TEST(CpuColumn, NearAndFarPlanesClipSupports) {
+  runtime::Camera cam = make_camera(96, 96, {0, 0, 2.0}, {0, 0, 0}, 60.0);
+  cam.z_near = 1.5;
+  cam.z_far = 3.0;
+  auto f = prepare(plummer(20000), cam, column_settings(0.0));
+  const auto cpu = runtime::cpu::CpuRenderer().render(f->frame());
+  const auto ref = runtime::ReferenceRenderer().render(f->frame());
+  const ImageDiff d = compare(cpu.image, ref.image);
+  EXPECT_LT(d.rel_l2, 1e-4);
+  EXPECT_LT(d.max_rel_peak, 2e-4);
+  EXPECT_GT(cpu.stats.extra["splats_clipped"].get<int>(), 1000);
+}
+
+// The eye inside the sphere: supports that contain the eye or cross z = 0 cover the whole image
+// (partial integrals from the near plane). With LOD off every pixel is exact (bound as for the
+// clipped supports). With the default LOD every support takes the level of its angular radius
+// (column_splats.h); beside the eye the perspective stretches a footprint across the image
+// (its profile is no longer the round one the bilinear bound of the outside views assumes):
+// measured 1.25e-3 rel. L2, 7.5e-3 of the peak (6.7e-3 and 2.5e-2 when levels followed the
+// boxes alone); bounds 2e-3 and 1e-2.
+TEST(CpuColumn, CameraInsideTheData) {
+  for (const double lod : {0.0, 16.0}) {
+    auto f = prepare(plummer(20000), make_camera(96, 96, {0.1, 0.2, 0.3}, {0, 0, 0}, 70.0),
+                     column_settings(lod));
+    const auto cpu = runtime::cpu::CpuRenderer().render(f->frame());
+    const auto ref = runtime::ReferenceRenderer().render(f->frame());
+    const ImageDiff d = compare(cpu.image, ref.image);
+    std::printf("camera inside, LOD %g: rel. L2 %.3g, max of peak %.3g\n", lod, d.rel_l2,
+                d.max_rel_peak);
+    EXPECT_LT(d.rel_l2, lod == 0.0 ? 1e-4 : 2e-3) << lod;
+    EXPECT_LT(d.max_rel_peak, lod == 0.0 ? 2e-4 : 1e-2) << lod;
+  }
+}
+
+// Against the analytic column density (plummer_column.h), with the default level of detail:
+// its error (<= 1e-3, above) is well inside the Poisson and smoothing tolerance of every ring.
+TEST(CpuColumn, PlummerSphereMatchesAnalyticColumnDensity) {
+  runtime::cpu::CpuRenderer renderer;
+  runtime::RenderSettings s;
+  s.mode = runtime::RenderMode::Column;
+  runtime::test::expect_plummer_column_density(renderer, s, "cpu");
+}
+
+// Screen tiles own their pixels and sum their particles in a fixed order: the image is the same
+// bit for bit on one thread as on all.
+TEST(CpuColumn, SameImageOnAnyThreadCount) {
+  auto f = prepare(plummer(20000), make_camera(160, 120, {0, 0, 5}), column_settings(16.0));
+  const auto all = runtime::cpu::CpuRenderer().render(f->frame());
+  runtime::RenderResult one;
+  {
+    tbb::global_control serial(tbb::global_control::max_allowed_parallelism, 1);
+    one = runtime::cpu::CpuRenderer().render(f->frame());
+  }
+  ASSERT_EQ(all.image.pixels.size(), one.image.pixels.size());
+  EXPECT_TRUE(
+      std::equal(all.image.pixels.begin(), all.image.pixels.end(), one.image.pixels.begin()));
+  EXPECT_GT(*std::max_element(all.image.pixels.begin(), all.image.pixels.end()), 0.0f);
+}
+
+TEST(CpuColumn, EmptyFrustumGivesBlackImage) {
+  auto f =
+      prepare(plummer(20000), make_camera(128, 128, {0, 0, 8}, {0, 0, 20}), column_settings(16));
+  ASSERT_EQ(f->particles.size(), 0u);
+  const auto cpu = runtime::cpu::CpuRenderer().render(f->frame());
+  ASSERT_EQ(cpu.image.pixels.size(), 128u * 128u);
+  for (float v : cpu.image.pixels) ASSERT_EQ(v, 0.0f);
+}
+
+// The volume modes are not the cpu renderer's yet: refused, not drawn wrongly.
+TEST(CpuColumn, RefusesTheVolumeModes) {
+  runtime::RenderSettings s;
+  s.mode = runtime::RenderMode::Dvr;
+  auto f = prepare(plummer(2000), make_camera(32, 32), s);
+  EXPECT_THROW(runtime::cpu::CpuRenderer().render(f->frame()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace sphstream::test

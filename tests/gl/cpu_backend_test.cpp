@@ -1,0 +1,38 @@
+// The cpu renderer (runtime/cpu) against the GL renderer at equal settings: both evaluate the
+// same float line-integral tables at the same pixel-centre rays with the same 2D level of detail
+// (column_splats.h), so they differ by float rounding only (the order of additions, the GL
+// sampler's interpolation weights): measured 1.3e-7 to 1.9e-7 rel. L2 on 10⁵ particles at 512².
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "gl_fixture.h"
+#include "runtime/cpu/cpu_renderer.h"
+
+namespace sphstream::test {
+namespace {
+
+TEST(CpuBackend, ColumnMatchesGlAtEqualSettings) {
+  struct Case {
+    glm::dvec3 eye;
+    double lod;
+  };
+  for (const Case c : {Case{{0, 0, 8}, 0.0}, Case{{0, 0, 5}, 16.0}, Case{{0, 0, 5}, 8.0},
+                       Case{{0.1, 0.2, 0.3}, 16.0}}) {  // the last from inside the sphere
+    runtime::RenderSettings s;
+    s.mode = runtime::RenderMode::Column;
+    s.splat_max_radius_px = c.lod;
+    auto f = prepare(plummer(20000), make_camera(128, 128, c.eye, {0, 0, 0}, 60.0), s);
+    const auto gl = gl_renderer().render(f->frame());
+    const auto cpu = runtime::cpu::CpuRenderer().render(f->frame());
+    EXPECT_EQ(gl.stats.particle_pixel_pairs, cpu.stats.particle_pixel_pairs);
+    EXPECT_EQ(gl.stats.extra["splat_levels"], cpu.stats.extra["splat_levels"]);
+    const ImageDiff d = compare(cpu.image, gl.image);
+    std::printf("cpu vs gl, eye z %.1f, LOD %g: rel. L2 %.3g\n", c.eye.z, c.lod, d.rel_l2);
+    EXPECT_LT(d.rel_l2, 1e-5) << c.lod;
+    EXPECT_LT(d.max_rel_peak, 1e-5) << c.lod;
+  }
+}
+
+}  // namespace
+}  // namespace sphstream::test
