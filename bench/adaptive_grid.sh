@@ -23,9 +23,9 @@ py=/usr/bin/python3
 [[ -f $out/plummer.hdf5 ]] || $bin generate plummer --n 100000 -o "$out/plummer.hdf5" >/dev/null
 
 # frame TAG BIN INPUT ARGS... → prints "median_s resample_s raycast_s vertices samples"
-frame() {
+frame() {  # the still camera of the scene being run ($scene of the loop below)
   local tag=$1 b=$2 input=$3; shift 3
-  $b fly "$input" --path "$out/still.json" --frames 3 "$@" -o "$out/$tag-%02d.png" \
+  $b fly "$input" --path "$out/still-$scene.json" --frames 3 "$@" -o "$out/$tag-%02d.png" \
     --stats "$out/$tag.json" >"$out/$tag.log" 2>&1 || { echo "$tag failed: $(tail -1 "$out/$tag.log")" >&2; exit 1; }
   $py - "$out/$tag.json" <<'EOF'
 import json, sys
@@ -90,12 +90,12 @@ run_scene() {  # name input mode WIDTH HEIGHT camera... (the still path holds th
 for scene in "${scenes[@]}"; do
   case $scene in
     water)
-      echo '{"keyframes": [{"time": 0, "eye": [3.5, 2.5, 6.5], "look_at": [0.5, 1, 0.26], "up": [0, 1, 0], "fov": 30}, {"time": 1, "eye": [3.5, 2.5, 6.5]}]}' >"$out/still.json"
+      echo '{"keyframes": [{"time": 0, "eye": [3.5, 2.5, 6.5], "look_at": [0.5, 1, 0.26], "up": [0, 1, 0], "fov": 30}, {"time": 1, "eye": [3.5, 2.5, 6.5]}]}' >"$out/still-water.json"
       for mode in iso mixed dvr; do
         run_scene water "$out/water.hdf5" $mode 640 360 --eye 3.5,2.5,6.5 --look-at 0.5,1,0.26 --fov 30
       done ;;
     plummer)
-      echo '{"keyframes": [{"time": 0, "eye": [0, 3, 11], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov": 50}, {"time": 1, "eye": [0, 3, 11]}]}' >"$out/still.json"
+      echo '{"keyframes": [{"time": 0, "eye": [0, 3, 11], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov": 50}, {"time": 1, "eye": [0, 3, 11]}]}' >"$out/still-plummer.json"
       # R = 0 (exact resampling of the outskirts' huge particles) takes ~100 s a frame here.
       RADII="8 16" CELLS="0.35 0.75 1.5 3" run_scene plummer "$out/plummer.hdf5" dvr 384 384 --eye 0,3,11 --look-at 0,0,0 --fov 50 ;;
   esac

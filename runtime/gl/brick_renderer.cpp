@@ -225,8 +225,9 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   }
   Buffer tile_live = make_buffer(live.size() * sizeof(GLint), &rc.tally(), live.data());
   Buffer tile_list = make_buffer(live.size() * sizeof(GLint), &rc.tally());
-  std::vector<GLint> marched;
+  std::vector<GLint> marched, uniform_tiles;
   marched.reserve(live.size());
+  uniform_tiles.reserve(live.size());
   std::vector<std::int8_t> effective(live.size());  // the slab's levels, retired tiles empty
   std::uint64_t bricks_retired = 0;
   const std::vector<float> baked = TransferFunction::from_spec(s.tf).bake();
@@ -437,14 +438,13 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     // The tiles to march: non-empty and with live rays, those with a uniform neighbourhood
     // (every brick beside of the same level or empty) after the others.
     marched.clear();
+    uniform_tiles.clear();
     for (int t = 0; t < bg.tile_count(); ++t)
-      if (lv[t] != BrickGrid::kEmpty && live[t] > 0 && !uniform_neighbourhood(bg, lv, t))
-        marched.push_back(t);
+      if (lv[t] != BrickGrid::kEmpty && live[t] > 0)
+        (uniform_neighbourhood(bg, lv, t) ? uniform_tiles : marched).push_back(t);
     const std::size_t mixed = marched.size();
     tiles_mixed += mixed;
-    for (int t = 0; t < bg.tile_count(); ++t)
-      if (lv[t] != BrickGrid::kEmpty && live[t] > 0 && uniform_neighbourhood(bg, lv, t))
-        marched.push_back(t);
+    marched.insert(marched.end(), uniform_tiles.begin(), uniform_tiles.end());
     tiles_marched += marched.size();
     if (!marched.empty()) {
       glNamedBufferSubData(tile_list.id(), 0, GLsizeiptr(marched.size() * sizeof(GLint)),

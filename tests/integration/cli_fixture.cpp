@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -97,6 +98,20 @@ void write_gadget_hdf5(const std::string& path, std::size_t n,
   }
   H5Gclose(gas);
   H5Fclose(file);
+}
+
+std::map<std::string, std::vector<double>> small_scene(std::size_t n) {
+  std::map<std::string, std::vector<double>> d;
+  auto& pos = d["Coordinates"];
+  for (std::size_t i = 0; i < n; ++i) {
+    pos.push_back(0.01 * double(i));
+    pos.push_back(0.02 * std::sin(double(i)));
+    pos.push_back(0.0);
+  }
+  d["SmoothingLength"].assign(n, 0.1);
+  d["Masses"].assign(n, 1.0 / double(n));
+  d["Density"].assign(n, 1.0);
+  return d;
 }
 
 }  // namespace sphstream::test

@@ -36,4 +36,7 @@ void write_gadget_hdf5(const std::string& path, std::size_t n,
                        const std::map<std::string, std::vector<double>>& datasets,
                        double mass_table0 = 0.0);
 
+// The datasets of a valid little scene: n particles on a jittered line, every column present.
+std::map<std::string, std::vector<double>> small_scene(std::size_t n);
+
 }  // namespace sphstream::test

@@ -26,21 +26,6 @@ namespace fs = std::filesystem;
 
 const std::string kData = SPHSTREAM_SHARED_DATA;
 
-// A valid little scene: 64 particles on a jittered line, every column present.
-std::map<std::string, std::vector<double>> small_scene(std::size_t n) {
-  std::map<std::string, std::vector<double>> d;
-  auto& pos = d["Coordinates"];
-  for (std::size_t i = 0; i < n; ++i) {
-    pos.push_back(0.01 * double(i));
-    pos.push_back(0.02 * std::sin(double(i)));
-    pos.push_back(0.0);
-  }
-  d["SmoothingLength"].assign(n, 0.1);
-  d["Masses"].assign(n, 1.0 / double(n));
-  d["Density"].assign(n, 1.0);
-  return d;
-}
-
 int count_lines(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
 
 // The refusal contract: non-zero exit, exactly one line on stderr naming `file` and each of
@@ -48,8 +33,8 @@ int count_lines(const std::string& s) { return int(std::count(s.begin(), s.end()
 void expect_refused(const TempDir& dir, const std::string& file,
                     const std::vector<std::string>& needles) {
   const std::string out = dir.file("out.png"), raw = dir.file("out.npy");
-  const CommandResult r =
-      run_sphstream("render '" + file + "' -o '" + out + "' --raw '" + raw + "' --width 32 --height 32");
+  const CommandResult r = run_sphstream("render '" + file + "' -o '" + out + "' --raw '" + raw +
+                                        "' --width 32 --height 32");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_EQ(count_lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find(file), std::string::npos) << r.err;
@@ -124,9 +109,9 @@ TEST(CliBadInput, NotASnapshot) {
 TEST(Cli, HelpDescribesEveryOption) {
   const CommandResult r = run_sphstream("render --help");
   EXPECT_EQ(r.exit_code, 0);
-  for (const char* opt : {"--raw", "--stats", "--mode", "--width", "--height", "--eye", "--look-at",
-                          "--up", "--fov", "--near", "--far", "--field", "--tf", "--iso",
-                          "--kernel", "--normalize", "--backend"})
+  for (const char* opt :
+       {"--raw", "--stats", "--mode", "--width", "--height", "--eye", "--look-at", "--up", "--fov",
+        "--near", "--far", "--field", "--tf", "--iso", "--kernel", "--normalize", "--backend"})
     EXPECT_NE(r.out.find(opt), std::string::npos) << opt;
   EXPECT_EQ(run_sphstream("--help").exit_code, 0);
 }
@@ -140,7 +125,8 @@ struct MassCheck {
   double image_integral = 0.0, expected = 0.0;
 };
 
-MassCheck check_mass(const std::string& snapshot, const runtime::Camera& cam, const std::string& npy) {
+MassCheck check_mass(const std::string& snapshot, const runtime::Camera& cam,
+                     const std::string& npy) {
   const runtime::Image img = runtime::read_npy(npy);
   const runtime::ViewTransform view(cam);
   const double du = 2.0 * view.tan_half_fov_y() * view.aspect() / cam.width;
@@ -161,8 +147,8 @@ struct RealSnapshot {
   glm::dvec3 eye, look_at;
 };
 
-class RealSnapshotColumn
-    : public ::testing::TestWithParam<std::tuple<RealSnapshot, const char*>> {};
+class RealSnapshotColumn : public ::testing::TestWithParam<std::tuple<RealSnapshot, const char*>> {
+};
 
 TEST_P(RealSnapshotColumn, IntegratesToTheMassInView) {
   const auto& [snap, backend] = GetParam();
@@ -177,9 +163,9 @@ TEST_P(RealSnapshotColumn, IntegratesToTheMassInView) {
   std::snprintf(args, sizeof args,
                 "render '%s' --mode column --width %d --height %d --eye %.17g,%.17g,%.17g "
                 "--look-at %.17g,%.17g,%.17g --fov 30 --backend %s --raw '%s' -o '%s' --stats '%s'",
-                file.c_str(), cam.width, cam.height, cam.eye.x, cam.eye.y, cam.eye.z,
-                cam.look_at.x, cam.look_at.y, cam.look_at.z, backend, npy.c_str(),
-                dir.file("col.png").c_str(), dir.file("stats.json").c_str());
+                file.c_str(), cam.width, cam.height, cam.eye.x, cam.eye.y, cam.eye.z, cam.look_at.x,
+                cam.look_at.y, cam.look_at.z, backend, npy.c_str(), dir.file("col.png").c_str(),
+                dir.file("stats.json").c_str());
   const CommandResult r = run_sphstream(args);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir.file("col.png")));
@@ -234,9 +220,9 @@ TEST(Cli, AutoBackendSaysWhichAndWhy) {
   const std::string file = kData + "/phantom-sedov-t0.1.gadget";
   for (const char* mode : {"column", "dvr"}) {
     const std::string stats = dir.file(std::string(mode) + ".json");
-    const CommandResult r = run_sphstream("render '" + file + "' --mode " + mode +
-                                          " --width 48 --height 48 --stats '" + stats + "' -o '" +
-                                          dir.file(std::string(mode) + ".png") + "'");
+    const CommandResult r =
+        run_sphstream("render '" + file + "' --mode " + mode + " --width 48 --height 48 --stats '" +
+                      stats + "' -o '" + dir.file(std::string(mode) + ".png") + "'");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     std::ifstream in(stats);
     const nlohmann::json j = nlohmann::json::parse(in);

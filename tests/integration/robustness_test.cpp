@@ -25,21 +25,10 @@ std::string bytes_of(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), {}};
 }
 
-// 64 particles on a line, every column present (as cli_test's small scene).
+// small_scene(64) (cli_fixture.h) written to dir/name.
 std::string small_snapshot(const TempDir& dir, const std::string& name = "snap.hdf5") {
-  const std::size_t n = 64;
-  std::map<std::string, std::vector<double>> d;
-  auto& pos = d["Coordinates"];
-  for (std::size_t i = 0; i < n; ++i) {
-    pos.push_back(0.01 * double(i));
-    pos.push_back(0.02 * std::sin(double(i)));
-    pos.push_back(0.0);
-  }
-  d["SmoothingLength"].assign(n, 0.1);
-  d["Masses"].assign(n, 1.0 / double(n));
-  d["Density"].assign(n, 1.0);
   const std::string file = dir.file(name);
-  write_gadget_hdf5(file, n, d);
+  write_gadget_hdf5(file, 64, small_scene(64));
   return file;
 }
 
