@@ -116,17 +116,19 @@ constexpr int kLanes = 8;
 constexpr int kAccStride = kColumnTile + kLanes;  // a tile row and its padding
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-// Compiled once more for AVX2 + FMA (x86-64-v3), chosen at run time.
+// The tile loop is compiled once more for AVX2 + FMA (x86-64-v3), chosen at run time once per
+// tile; the row loops are inlined into each version (a dispatch per row cost more than the row).
 #define SPHSTREAM_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#define SPHSTREAM_INLINE inline __attribute__((always_inline))
 #else
 #define SPHSTREAM_VECTOR_CLONES
+#define SPHSTREAM_INLINE inline
 #endif
 
 // b[m] = R/h of the ray x = σ (u_row[m], v, 1) from the particle (px, py, pz), its closest
 // approach at σ = p·d / |d|², for m < chunks·kLanes.
-SPHSTREAM_VECTOR_CLONES
-void row_distances(const float* __restrict u_row, int chunks, float v, float px, float py, float pz,
-                   float inv_h2, float* __restrict b) {
+SPHSTREAM_INLINE void row_distances(const float* __restrict u_row, int chunks, float v, float px,
+                                    float py, float pz, float inv_h2, float* __restrict b) {
   const float vv1 = v * v + 1.0f, pyz = py * v + pz;
   for (int c = 0; c < chunks; ++c)
     for (int m = c * kLanes; m < (c + 1) * kLanes; ++m) {
@@ -140,10 +142,9 @@ void row_distances(const float* __restrict u_row, int chunks, float v, float px,
 // The same, adding weight · f(b) to row[m] for supports wholly inside [near, far]: no branch
 // (b >= 2, and NaN, read f(2) = 0 from the padded table), so that it vectorises, with gathers
 // from the table where AVX2 has them.
-SPHSTREAM_VECTOR_CLONES
-void add_row(const float* __restrict u_row, int chunks, float v, float px, float py, float pz,
-             float inv_h2, float weight, const float* __restrict full, float scale,
-             float* __restrict row) {
+SPHSTREAM_INLINE void add_row(const float* __restrict u_row, int chunks, float v, float px,
+                              float py, float pz, float inv_h2, float weight,
+                              const float* __restrict full, float scale, float* __restrict row) {
   const float vv1 = v * v + 1.0f, pyz = py * v + pz;
   for (int c = 0; c < chunks; ++c)
     for (int m = c * kLanes; m < (c + 1) * kLanes; ++m) {
@@ -159,6 +160,7 @@ void add_row(const float* __restrict u_row, int chunks, float v, float px, float
 }
 
 // Adds the splats listed in tile t of `lv` into acc (kColumnTile rows of kAccStride floats).
+SPHSTREAM_VECTOR_CLONES
 void splat_tile(const ColumnSplats& s, const Level& lv, int t, std::size_t clipped_from,
                 const Tables& tables, const Segment& segment, float* acc) {
   const int tx = t % lv.tiles_x, ty = t / lv.tiles_x;
