@@ -5,12 +5,14 @@
 // 2D level of detail (RenderSettings::splat_max_radius_px = r_max): a particle whose footprint
 // radius r (pixels of the final image) exceeds r_max is splatted into level L = ceil(log2(r/r_max))
 // — an image 2^L times coarser, sampled at the rays through its own pixel centres — so it covers
-// at most ~(2 r_max)² pixels there. Levels are upsampled (bilinear, centre-aligned, clamped to the
-// edge) and summed into level 0. Particles whose support contains the eye or crosses the z = 0
-// plane have no bounded footprint; they are splatted at level 0 over the whole image (exact), as
-// are supports cut by a periodic box's face (a coarse level would blur the box's outline).
+// at most ~(2 r_max)² pixels there. Levels are upsampled (cubic convolution, centre-aligned,
+// clamped to the edge: catmull_rom_weights) and summed into level 0. Particles whose support
+// contains the eye or crosses the z = 0 plane have no bounded footprint; they are splatted at level
+// 0 over the whole image (exact), as are supports cut by a periodic box's face (a coarse level
+// would blur the box's outline).
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -32,6 +34,17 @@ struct ColumnSplats {
   int levels() const { return int(bucket_begin.size() - 1) / 2; }
 };
 ColumnSplats prepare_column_splats(const Frame& frame);
+
+// Weights of the four level pixels around continuous coordinate x = floor(x) + t, 0 <= t < 1:
+// Keys' cubic convolution with a = −1/2 (Catmull–Rom), interpolating, summing to 1, third-order
+// accurate. Bilinear interpolation, what the levels had before, errs by Δ²/8·|F''| of a
+// footprint sampled every Δ, ≈ 0.75/r² of an isolated particle's peak at radius r level pixels:
+// 1.9e-2 rel. L2 for one particle (or 1000 coincident ones) at r ≈ 9.
+inline std::array<float, 4> catmull_rom_weights(float t) {
+  const float t2 = t * t;
+  return {0.5f * t * ((2.0f - t) * t - 1.0f), 0.5f * (t2 * (3.0f * t - 5.0f) + 2.0f),
+          0.5f * t * ((4.0f - 3.0f * t) * t + 1.0f), 0.5f * t2 * (t - 1.0f)};
+}
 
 // Size of level L of a W × H image: ceil(W / 2^L) × ceil(H / 2^L).
 inline int level_extent(int base, int level) { return (base + (1 << level) - 1) >> level; }

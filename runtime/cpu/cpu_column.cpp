@@ -236,33 +236,42 @@ void bin_level(const ColumnSplats& s, int l, Level& lv) {
 }
 
 // Adds level `src` to `dst` (level 0): base pixel i (centre i + 1/2) reads the level at continuous
-// coordinate (i + 1/2) / 2^L − 1/2, bilinearly, clamped to the edge.
+// coordinate x = (i + 1/2) / 2^L − 1/2 by cubic convolution (Catmull–Rom, column_splats.h) over
+// the four level pixels around it, clamped to the edge, rows first, as splat_upsample.frag.
 void add_upsampled(const Level& src, int l, Level& dst) {
   struct Tap {
-    int a, b;
-    float f;
+    int at[4];
+    float w[4];
   };
   auto taps = [&](int n, int n_level) {
     std::vector<Tap> out(n);
     for (int i = 0; i < n; ++i) {
       const float x = (float(i) + 0.5f) / float(1 << l) - 0.5f;
       const float fl = std::floor(x);
-      const int a = int(fl);
-      out[i] = {std::clamp(a, 0, n_level - 1), std::clamp(a + 1, 0, n_level - 1), x - fl};
+      const std::array<float, 4> w = catmull_rom_weights(x - fl);
+      Tap& t = out[i];
+      for (int k = 0; k < 4; ++k) {
+        t.at[k] = std::clamp(int(fl) - 1 + k, 0, n_level - 1);
+        t.w[k] = w[k];
+      }
     }
     return out;
   };
   const std::vector<Tap> tx = taps(dst.w, src.w), ty = taps(dst.h, src.h);
   tbb::parallel_for(0, dst.h, [&](int j) {
-    const float* r0 = &src.pixels[std::size_t(ty[j].a) * src.w];
-    const float* r1 = &src.pixels[std::size_t(ty[j].b) * src.w];
-    const float fy = ty[j].f;
+    const float* rows[4];
+    for (int k = 0; k < 4; ++k) rows[k] = &src.pixels[std::size_t(ty[j].at[k]) * src.w];
     float* out = &dst.pixels[std::size_t(j) * dst.w];
     for (int i = 0; i < dst.w; ++i) {
       const Tap& x = tx[i];
-      const float top = r0[x.a] + x.f * (r0[x.b] - r0[x.a]);
-      const float bottom = r1[x.a] + x.f * (r1[x.b] - r1[x.a]);
-      out[i] += top + fy * (bottom - top);
+      float sum = 0.0f;
+      for (int k = 0; k < 4; ++k) {
+        const float* r = rows[k];
+        const float row =
+            x.w[0] * r[x.at[0]] + x.w[1] * r[x.at[1]] + x.w[2] * r[x.at[2]] + x.w[3] * r[x.at[3]];
+        sum += ty[j].w[k] * row;
+      }
+      out[i] += sum;
     }
   });
 }

@@ -45,10 +45,11 @@ TEST(CpuColumn, ExactSplattingMatchesReference) {
 }
 
 // LOD on (default 16 px): the GL renderer's scheme and bound (tests/gl/column_test.cpp derives
-// it: bilinear upsampling of footprints 8–16 level pixels in radius errs by <= 1.2% of an
-// isolated particle's peak, averaged down by overlap; measured 3.4e-4 / 5.5e-4 on this close-up).
-// At 8 px the footprints are half as wide and the error four times larger (measured 2.9e-3 /
-// 4.3e-3): bounds 4e-3 and 8e-3.
+// it for bilinear upsampling: <= 1.2% of an isolated particle's peak at radius 8 level pixels,
+// averaged down by overlap; the cubic convolution of column_splats.h errs less, 1.9e-3 for an
+// isolated footprint at radius 9, ExtremeCases). Measured on this close-up 2.0e-4 / 4.4e-4 (16
+// px) and 9.3e-4 / 1.5e-3 (8 px, footprints half as wide); bilinear gave 3.4e-4 and 2.9e-3.
+// Bounds 1e-3 / 2e-3 and 2e-3 / 4e-3.
 TEST(CpuColumn, LevelOfDetailWithinStatedBound) {
   auto exact = prepare(plummer(20000), make_camera(128, 128, {0, 0, 5}), column_settings(0.0));
   const auto cpu_exact = runtime::cpu::CpuRenderer().render(exact->frame());
@@ -62,8 +63,8 @@ TEST(CpuColumn, LevelOfDetailWithinStatedBound) {
         "cpu column, LOD %g px: rel. L2 %.3g, max of peak %.3g, pairs %.3g of exact\n", lod,
         d.rel_l2, d.max_rel_peak,
         double(cpu.stats.particle_pixel_pairs) / double(cpu_exact.stats.particle_pixel_pairs));
-    EXPECT_LT(d.rel_l2, lod == 16.0 ? 1e-3 : 4e-3) << lod;
-    EXPECT_LT(d.max_rel_peak, lod == 16.0 ? 2e-3 : 8e-3) << lod;
+    EXPECT_LT(d.rel_l2, lod == 16.0 ? 1e-3 : 2e-3) << lod;
+    EXPECT_LT(d.max_rel_peak, lod == 16.0 ? 2e-3 : 4e-3) << lod;
     // The level of detail must actually save (particle, pixel) pairs.
     EXPECT_LT(double(cpu.stats.particle_pixel_pairs),
               (lod == 16.0 ? 0.6 : 0.3) * double(cpu_exact.stats.particle_pixel_pairs));
@@ -89,9 +90,9 @@ TEST(CpuColumn, NearAndFarPlanesClipSupports) {
 // (partial integrals from the near plane). With LOD off every pixel is exact (bound as for the
 // clipped supports). With the default LOD every support takes the level of its angular radius
 // (column_splats.h); beside the eye the perspective stretches a footprint across the image
-// (its profile is no longer the round one the bilinear bound of the outside views assumes):
-// measured 1.25e-3 rel. L2, 7.5e-3 of the peak (6.7e-3 and 2.5e-2 when levels followed the
-// boxes alone); bounds 2e-3 and 1e-2.
+// (its profile is no longer the round one the bound of the outside views assumes): measured
+// 7.8e-4 rel. L2, 5.8e-3 of the peak (bilinear upsampling: 1.25e-3, 7.5e-3; levels following
+// the boxes alone: 6.7e-3, 2.5e-2); bounds 2e-3 and 1e-2.
 TEST(CpuColumn, CameraInsideTheData) {
   for (const double lod : {0.0, 16.0}) {
     auto f = prepare(plummer(20000), make_camera(96, 96, {0.1, 0.2, 0.3}, {0, 0, 0}, 70.0),

@@ -1,0 +1,143 @@
+// Extreme inputs in the column mode, on all three renderers (gl, cpu, reference), against answers
+// that do not come from any of them: the kernel's line integral from LineIntegralTable (adaptive
+// Gauss–Legendre in double, 1e-9 of f(0)) for coincident particles, the same scene without its
+// offset for coordinates far from the origin, and the reference where smoothing lengths and
+// depths span many decades.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "gl_fixture.h"
+#include "runtime/core/line_integral.h"
+#include "runtime/cpu/cpu_renderer.h"
+#include "runtime/reference/reference_renderer.h"
+
+namespace sphstream::test {
+namespace {
+
+formats::ParticleBatch one_batch() {
+  formats::ParticleBatch b;
+  return b;
+}
+
+void add(formats::ParticleBatch& b, double x, double y, double z, double h, double m) {
+  b.x.push_back(x);
+  b.y.push_back(y);
+  b.z.push_back(z);
+  b.h.push_back(h);
+  b.mass.push_back(m);
+}
+
+runtime::RenderSettings column(double lod_px) {
+  runtime::RenderSettings s;
+  s.mode = runtime::RenderMode::Column;
+  s.splat_max_radius_px = lod_px;
+  return s;
+}
+
+struct Rendered {
+  const char* name;
+  runtime::Image image;
+};
+
+std::vector<Rendered> render_all(const PreparedFrame& f) {
+  std::vector<Rendered> out;
+  out.push_back({"gl", gl_renderer().render(f.frame()).image});
+  out.push_back({"cpu", runtime::cpu::CpuRenderer().render(f.frame()).image});
+  out.push_back({"reference", runtime::ReferenceRenderer().render(f.frame()).image});
+  return out;
+}
+
+// 1000 particles at one point are one particle of 1000 times the mass: every pixel must equal
+// M f(R/h)/h² of the pixel ray's distance R (widening off; the support is 18 pixels wide). Float
+// accumulation of 1000 equal terms errs by up to ~1000 ulp in the worst order, ~100 ulp
+// (7.5e-6 measured) in practice; the tables' linear interpolation by 1e-7 of f(0): bound 1e-5
+// without LOD. With the default 16 px the support is drawn on level 1 (radius ≈ 9 level
+// pixels) and upsampled: one isolated footprint is the level of detail's worst case (nothing
+// averages its interpolation error), measured 1.9e-3 with cubic convolution (1.9e-2 with the
+// bilinear upsampling before it, issue #9's 2.3e-2): bound 3e-3.
+TEST(ExtremeCases, CoincidentParticlesAddUpToOne) {
+  formats::ParticleBatch b = one_batch();
+  const double h = 0.25, total = 2.0;
+  for (int n = 0; n < 1000; ++n) add(b, 0.1, -0.05, 0.0, h, total / 1000.0);
+  const runtime::Camera cam = make_camera(96, 96, {0, 0, 5}, {0, 0, 0}, 30.0);
+  const auto& table = runtime::LineIntegralTable::get(runtime::KernelType::CubicSplineM4);
+  for (const double lod : {0.0, 16.0}) {
+    runtime::RenderSettings s = column(lod);
+    s.min_h_cells = 0.0;
+    auto f = prepare(b, cam, s);
+    runtime::Image expected(cam.width, cam.height, 1);
+    const glm::dvec3 c = f->view.to_view({0.1, -0.05, 0.0});
+    for (int j = 0; j < cam.height; ++j)
+      for (int i = 0; i < cam.width; ++i) {
+        const glm::dvec3 d = glm::normalize(f->view.pixel_ray(i, j));
+        const double R = glm::length(c - glm::dot(c, d) * d);
+        expected.at(i, j) = float(total * table.full(R / h) / (h * h));
+      }
+    for (const Rendered& r : render_all(*f)) {
+      const ImageDiff d = compare(r.image, expected);
+      std::printf("1000 coincident, LOD %g, %s: rel. L2 %.3g vs the line integral\n", lod, r.name,
+                  d.rel_l2);
+      const bool exact = lod == 0.0 || std::string(r.name) == "reference";
+      EXPECT_LT(d.rel_l2, exact ? 1e-5 : 3e-3) << r.name << " LOD " << lod;
+    }
+  }
+}
+
+// A Plummer sphere moved 10⁹ away from the origin, the camera with it: view space is made in
+// double, so every renderer must draw the same image as without the offset (positions keep
+// 1e9·2^-52 ≈ 2e-7 absolute, 1e-6 of the smallest h here). Bound 1e-5 rel. L2.
+TEST(ExtremeCases, CoordinatesOffsetByABillion) {
+  const formats::ParticleBatch& near = plummer(5000);
+  formats::ParticleBatch far = near;
+  const double offset = 1e9;
+  for (std::size_t n = 0; n < far.size(); ++n) {
+    far.x[n] += offset;
+    far.y[n] -= offset;
+    far.z[n] += 0.5 * offset;
+  }
+  const glm::dvec3 shift(offset, -offset, 0.5 * offset);
+  const runtime::Camera a = make_camera(96, 96, {0.5, 0.3, 6}, {0, 0, 0});
+  const runtime::Camera b = make_camera(96, 96, a.eye + shift, a.look_at + shift);
+  auto fa = prepare(near, a, column(16.0));
+  auto fb = prepare(far, b, column(16.0));
+  const auto ra = render_all(*fa), rb = render_all(*fb);
+  for (std::size_t k = 0; k < ra.size(); ++k) {
+    const ImageDiff d = compare(rb[k].image, ra[k].image);
+    std::printf("offset 1e9, %s: rel. L2 %.3g against the scene at the origin\n", ra[k].name,
+                d.rel_l2);
+    EXPECT_LT(d.rel_l2, 1e-5) << ra[k].name;
+  }
+}
+
+// Smoothing lengths spanning 10⁶ in one view (a cloud of tiny particles inside one huge one, and
+// huge particles reaching the eye) and depths spanning 10⁸ (near 10⁻³, far 10⁵): gl and cpu
+// against the reference. LOD off, both evaluate the same integrals in float (bound 1e-4, as for
+// clipped supports in the Column tests); with the default LOD, the LOD's 1e-3 is met as well.
+TEST(ExtremeCases, SmoothingLengthsAndDepthsOverManyDecades) {
+  formats::ParticleBatch b = one_batch();
+  const formats::ParticleBatch& cloud = plummer(4000);
+  for (std::size_t n = 0; n < cloud.size(); ++n)  // h ~ 1e-2 … 1e-1
+    add(b, cloud.x[n], cloud.y[n], cloud.z[n], cloud.h[n], cloud.mass[n]);
+  add(b, 0.0, 0.0, 0.0, 1e4, 1e6);     // a huge particle containing eye and cloud
+  add(b, 3.0, 2.0, -4.0e4, 2e3, 1e5);  // another far behind, 4e4 away
+  add(b, 0.2, 0.1, 5.9, 2e-3, 1e-6);   // a tiny one just in front of the eye
+  runtime::Camera cam = make_camera(96, 96, {0, 0, 6}, {0, 0, 0}, 50.0);
+  cam.z_near = 1e-3;
+  cam.z_far = 1e5;
+  for (const double lod : {0.0, 16.0}) {
+    auto f = prepare(b, cam, column(lod));
+    const auto r = render_all(*f);
+    for (int k = 0; k < 2; ++k) {
+      const ImageDiff d = compare(r[k].image, r[2].image);
+      std::printf("h over 1e6, depths over 1e8, LOD %g, %s: rel. L2 %.3g, max of peak %.3g\n", lod,
+                  r[k].name, d.rel_l2, d.max_rel_peak);
+      EXPECT_LT(d.rel_l2, lod == 0.0 ? 1e-4 : 1e-3) << r[k].name << " LOD " << lod;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace sphstream::test
