@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -163,6 +164,20 @@ ColumnSplats prepare_column_splats(const Frame& frame) {
   });
   for (const std::uint64_t k : pairs) s.pairs += k;
   return s;
+}
+
+ColumnSplats prepare_column_splats(const Frame& frame, RenderStats& stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ColumnSplats splats = prepare_column_splats(frame);
+  stats.stage_seconds["prepare"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats.particle_pixel_pairs = splats.pairs;
+  stats.extra["splat_levels"] = splats.levels();
+  std::uint64_t clipped = 0;
+  for (int l = 0; l < splats.levels(); ++l)
+    clipped += splats.bucket_begin[2 * l + 2] - splats.bucket_begin[2 * l + 1];
+  stats.extra["splats_clipped"] = clipped;
+  return splats;
 }
 
 }  // namespace sphstream::runtime

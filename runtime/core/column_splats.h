@@ -34,6 +34,10 @@ struct ColumnSplats {
   int levels() const { return int(bucket_begin.size() - 1) / 2; }
 };
 ColumnSplats prepare_column_splats(const Frame& frame);
+// The same, recording what every column renderer reports: stage_seconds["prepare"],
+// particle_pixel_pairs, extra["splat_levels"] and extra["splats_clipped"] (supports cut by near,
+// far or the box, which take the partial integrals).
+ColumnSplats prepare_column_splats(const Frame& frame, RenderStats& stats);
 
 // Weights of the four level pixels around continuous coordinate x = floor(x) + t, 0 <= t < 1:
 // Keys' cubic convolution with a = −1/2 (Catmull–Rom), interpolating, summing to 1, third-order

@@ -125,18 +125,22 @@ constexpr int kAccStride = kColumnTile + kLanes;  // a tile row and its padding
 #define SPHSTREAM_INLINE inline
 #endif
 
-// b[m] = R/h of the ray x = σ (u_row[m], v, 1) from the particle (px, py, pz), its closest
-// approach at σ = p·d / |d|², for m < chunks·kLanes.
+// R/h of the ray x = σ (u, v, 1) from the particle (px, py, pz), its closest approach at
+// σ = p·d / |d|²; vv1 = v² + 1 and pyz = py v + pz are the row's.
+SPHSTREAM_INLINE float ray_distance(float u, float v, float vv1, float pyz, float px, float py,
+                                    float pz, float inv_h2) {
+  const float sigma = (px * u + pyz) / (u * u + vv1);
+  const float ox = px - sigma * u, oy = py - sigma * v, oz = pz - sigma;
+  return std::sqrt((ox * ox + oy * oy + oz * oz) * inv_h2);
+}
+
+// b[m] = ray_distance of pixel m of the row, for m < chunks·kLanes.
 SPHSTREAM_INLINE void row_distances(const float* __restrict u_row, int chunks, float v, float px,
                                     float py, float pz, float inv_h2, float* __restrict b) {
   const float vv1 = v * v + 1.0f, pyz = py * v + pz;
   for (int c = 0; c < chunks; ++c)
-    for (int m = c * kLanes; m < (c + 1) * kLanes; ++m) {
-      const float u = u_row[m], dd = u * u + vv1;
-      const float sigma = (px * u + pyz) / dd;
-      const float ox = px - sigma * u, oy = py - sigma * v, oz = pz - sigma;
-      b[m] = std::sqrt((ox * ox + oy * oy + oz * oz) * inv_h2);
-    }
+    for (int m = c * kLanes; m < (c + 1) * kLanes; ++m)
+      b[m] = ray_distance(u_row[m], v, vv1, pyz, px, py, pz, inv_h2);
 }
 
 // The same, adding weight · f(b) to row[m] for supports wholly inside [near, far]: no branch
@@ -148,10 +152,7 @@ SPHSTREAM_INLINE void add_row(const float* __restrict u_row, int chunks, float v
   const float vv1 = v * v + 1.0f, pyz = py * v + pz;
   for (int c = 0; c < chunks; ++c)
     for (int m = c * kLanes; m < (c + 1) * kLanes; ++m) {
-      const float u = u_row[m], dd = u * u + vv1;
-      const float sigma = (px * u + pyz) / dd;
-      const float ox = px - sigma * u, oy = py - sigma * v, oz = pz - sigma;
-      const float b = std::sqrt((ox * ox + oy * oy + oz * oz) * inv_h2);
+      const float b = ray_distance(u_row[m], v, vv1, pyz, px, py, pz, inv_h2);
       const float x = (b < 2.0f ? b : 2.0f) * scale;
       const int i = int(x);
       const float f0 = full[i];
@@ -283,18 +284,10 @@ Image render_column(const Frame& frame, RenderStats& stats) {
   Image image(cam.width, cam.height, 1);
   if (frame.depth.empty || frame.particles.size() == 0) return image;
 
-  auto t0 = Clock::now();
-  const ColumnSplats splats = prepare_column_splats(frame);
-  stats.stage_seconds["prepare"] = seconds_since(t0);
-  stats.particle_pixel_pairs = splats.pairs;
-  stats.extra["splat_levels"] = splats.levels();
-  std::uint64_t clipped = 0;
-  for (int l = 0; l < splats.levels(); ++l)
-    clipped += splats.bucket_begin[2 * l + 2] - splats.bucket_begin[2 * l + 1];
-  stats.extra["splats_clipped"] = clipped;  // partial integrals (supports cut by near, far or box)
+  const ColumnSplats splats = prepare_column_splats(frame, stats);
   if (splats.size() == 0) return image;
 
-  t0 = Clock::now();
+  auto t0 = Clock::now();
   const int levels = splats.levels();
   const double ty = frame.view.tan_half_fov_y(), tx = ty * frame.view.aspect();
   std::vector<Level> lv(levels);

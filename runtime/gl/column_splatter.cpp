@@ -26,14 +26,10 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   Image image(cam.width, cam.height, 1);
   if (frame.depth.empty || frame.particles.size() == 0) return image;
 
-  auto t0 = Clock::now();
-  const ColumnSplats splats = prepare_column_splats(frame);
-  stats.stage_seconds["prepare"] = seconds_since(t0);
-  stats.particle_pixel_pairs = splats.pairs;
-  stats.extra["splat_levels"] = splats.levels();
+  const ColumnSplats splats = prepare_column_splats(frame, stats);
   if (splats.size() == 0) return image;
 
-  t0 = Clock::now();
+  auto t0 = Clock::now();
   const LineIntegralTextures& tables = rc.line_integral(frame.settings.kernel);
   const int levels = splats.levels();
   std::vector<Texture> level_tex(levels);

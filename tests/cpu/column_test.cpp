@@ -17,13 +17,6 @@
 namespace sphstream::test {
 namespace {
 
-runtime::RenderSettings column_settings(double lod_px) {
-  runtime::RenderSettings s;
-  s.mode = runtime::RenderMode::Column;
-  s.splat_max_radius_px = lod_px;
-  return s;
-}
-
 // LOD off: the same line integral per pixel as the reference, in float, with the GL renderer's
 // float tables interpolated linearly (4096 entries in b: error <= step²/8·max|f''| ≈ 1e-7 of
 // f(0)) and the perpendicular distance from float positions (~1e-7·z absolute). Measured

@@ -11,13 +11,6 @@
 namespace sphstream::test {
 namespace {
 
-runtime::RenderSettings column_settings(double lod_px) {
-  runtime::RenderSettings s;
-  s.mode = runtime::RenderMode::Column;
-  s.splat_max_radius_px = lod_px;
-  return s;
-}
-
 // LOD off: the GPU evaluates the same line integral per pixel in float. Error sources: the
 // perpendicular distance R from float positions (~1e-7·z absolute, h >= κz so ~1e-5 relative in
 // b at 128 rows, mostly cancelling in the sum), and linear interpolation of the 4096-entry

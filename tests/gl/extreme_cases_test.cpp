@@ -17,24 +17,12 @@
 namespace sphstream::test {
 namespace {
 
-formats::ParticleBatch one_batch() {
-  formats::ParticleBatch b;
-  return b;
-}
-
 void add(formats::ParticleBatch& b, double x, double y, double z, double h, double m) {
   b.x.push_back(x);
   b.y.push_back(y);
   b.z.push_back(z);
   b.h.push_back(h);
   b.mass.push_back(m);
-}
-
-runtime::RenderSettings column(double lod_px) {
-  runtime::RenderSettings s;
-  s.mode = runtime::RenderMode::Column;
-  s.splat_max_radius_px = lod_px;
-  return s;
 }
 
 struct Rendered {
@@ -59,13 +47,13 @@ std::vector<Rendered> render_all(const PreparedFrame& f) {
 // averages its interpolation error), measured 1.9e-3 with cubic convolution (1.9e-2 with the
 // bilinear upsampling before it, issue #9's 2.3e-2): bound 3e-3.
 TEST(ExtremeCases, CoincidentParticlesAddUpToOne) {
-  formats::ParticleBatch b = one_batch();
+  formats::ParticleBatch b;
   const double h = 0.25, total = 2.0;
   for (int n = 0; n < 1000; ++n) add(b, 0.1, -0.05, 0.0, h, total / 1000.0);
   const runtime::Camera cam = make_camera(96, 96, {0, 0, 5}, {0, 0, 0}, 30.0);
   const auto& table = runtime::LineIntegralTable::get(runtime::KernelType::CubicSplineM4);
   for (const double lod : {0.0, 16.0}) {
-    runtime::RenderSettings s = column(lod);
+    runtime::RenderSettings s = column_settings(lod);
     s.min_h_cells = 0.0;
     auto f = prepare(b, cam, s);
     runtime::Image expected(cam.width, cam.height, 1);
@@ -101,8 +89,8 @@ TEST(ExtremeCases, CoordinatesOffsetByABillion) {
   const glm::dvec3 shift(offset, -offset, 0.5 * offset);
   const runtime::Camera a = make_camera(96, 96, {0.5, 0.3, 6}, {0, 0, 0});
   const runtime::Camera b = make_camera(96, 96, a.eye + shift, a.look_at + shift);
-  auto fa = prepare(near, a, column(16.0));
-  auto fb = prepare(far, b, column(16.0));
+  auto fa = prepare(near, a, column_settings(16.0));
+  auto fb = prepare(far, b, column_settings(16.0));
   const auto ra = render_all(*fa), rb = render_all(*fb);
   for (std::size_t k = 0; k < ra.size(); ++k) {
     const ImageDiff d = compare(rb[k].image, ra[k].image);
@@ -117,7 +105,7 @@ TEST(ExtremeCases, CoordinatesOffsetByABillion) {
 // against the reference. LOD off, both evaluate the same integrals in float (bound 1e-4, as for
 // clipped supports in the Column tests); with the default LOD, the LOD's 1e-3 is met as well.
 TEST(ExtremeCases, SmoothingLengthsAndDepthsOverManyDecades) {
-  formats::ParticleBatch b = one_batch();
+  formats::ParticleBatch b;
   const formats::ParticleBatch& cloud = plummer(4000);
   for (std::size_t n = 0; n < cloud.size(); ++n)  // h ~ 1e-2 … 1e-1
     add(b, cloud.x[n], cloud.y[n], cloud.z[n], cloud.h[n], cloud.mass[n]);
@@ -128,7 +116,7 @@ TEST(ExtremeCases, SmoothingLengthsAndDepthsOverManyDecades) {
   cam.z_near = 1e-3;
   cam.z_far = 1e5;
   for (const double lod : {0.0, 16.0}) {
-    auto f = prepare(b, cam, column(lod));
+    auto f = prepare(b, cam, column_settings(lod));
     const auto r = render_all(*f);
     for (int k = 0; k < 2; ++k) {
       const ImageDiff d = compare(r[k].image, r[2].image);

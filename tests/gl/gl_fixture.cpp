@@ -41,6 +41,13 @@ runtime::Camera make_camera(int width, int height, glm::dvec3 eye, glm::dvec3 lo
   return c;
 }
 
+runtime::RenderSettings column_settings(double lod_px) {
+  runtime::RenderSettings s;
+  s.mode = runtime::RenderMode::Column;
+  s.splat_max_radius_px = lod_px;
+  return s;
+}
+
 std::unique_ptr<PreparedFrame> prepare(const formats::ParticleBatch& batch,
                                        const runtime::Camera& camera,
                                        const runtime::RenderSettings& settings) {

@@ -23,6 +23,9 @@ const formats::ParticleBatch& plummer(std::uint64_t n, std::uint64_t seed = 7,
 runtime::Camera make_camera(int width, int height, glm::dvec3 eye = {0.0, 0.0, 8.0},
                             glm::dvec3 look_at = {0.0, 0.0, 0.0}, double fov_deg = 45.0);
 
+// Column-mode settings with the 2D level of detail at lod_px (0: exact), the rest default.
+runtime::RenderSettings column_settings(double lod_px);
+
 // Everything a Frame refers to, kept alive together.
 struct PreparedFrame {
   runtime::ViewTransform view;
