@@ -37,14 +37,15 @@ runtime::RenderResult AutoRenderer::render(const runtime::Frame& frame) {
   if (!probed_) probe();
   runtime::Renderer* chosen = nullptr;
   std::string reason;
-  const bool column = frame.settings.mode == runtime::RenderMode::Column;
-  if (gl_ && !(column && is_software(gl_device_))) {
+  // The cpu backend draws every mode except the volume modes on the full grid.
+  const bool cpu_draws = frame.settings.mode == runtime::RenderMode::Column ||
+                         frame.settings.grid == runtime::GridKind::Adaptive;
+  if (gl_ && (!is_software(gl_device_) || !cpu_draws)) {
     chosen = gl_.get();
-    reason = column ? "EGL offers the GPU '" + gl_device_ + "'"
-                    : "the cpu backend has no " +
-                          std::string(runtime::mode_name(frame.settings.mode)) +
-                          " mode yet; GL on '" + gl_device_ + "'";
-  } else if (column) {
+    reason = is_software(gl_device_)
+                 ? "--grid full, which the cpu backend does not draw; GL on '" + gl_device_ + "'"
+                 : "EGL offers the GPU '" + gl_device_ + "'";
+  } else if (cpu_draws) {
     if (!cpu_) cpu_ = std::make_unique<runtime::cpu::CpuRenderer>();
     chosen = cpu_.get();
     reason = gl_ ? "EGL offers only the software rasteriser '" + gl_device_ +
@@ -53,9 +54,8 @@ runtime::RenderResult AutoRenderer::render(const runtime::Frame& frame) {
   } else {
     if (!reference_) reference_ = std::make_unique<runtime::ReferenceRenderer>();
     chosen = reference_.get();
-    reason = "no EGL context (" + gl_error_ + ") and the cpu backend has no " +
-             std::string(runtime::mode_name(frame.settings.mode)) +
-             " mode yet: the exact CPU reference";
+    reason = "no EGL context (" + gl_error_ +
+             ") and --grid full, which the cpu backend does not draw: the exact CPU reference";
   }
   runtime::RenderResult result = chosen->render(frame);
   result.stats.backend_reason = reason;

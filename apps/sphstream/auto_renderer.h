@@ -1,9 +1,8 @@
-// AutoRenderer: `--backend auto`, the default. Per frame it takes
-//   column          — the cpu renderer unless EGL offers a hardware GPU: on a software
-//                     rasteriser (llvmpipe, softpipe, swrast) the native CPU renderer is the fast
-//                     path (runtime/cpu), on a GPU the GL renderer;
-//   dvr, iso, mixed — the GL renderer (the cpu renderer has no volume modes yet), or the exact
-//                     CPU reference where no EGL context can be made at all.
+// AutoRenderer: `--backend auto`, the default. Per frame it takes the cpu renderer unless EGL
+// offers a hardware GPU: on a software rasteriser (llvmpipe, softpipe, swrast), or with no EGL
+// context at all, the native CPU renderer is the fast path (runtime/cpu); on a GPU the GL
+// renderer. The volume modes on --grid full, which the cpu renderer does not draw, take GL on
+// any EGL device, else the exact CPU reference.
 // EGL is probed once, at the first frame, on the rendering thread (a GL context belongs to the
 // thread that makes it current), and the context is kept for the GL frames. Every frame's stats
 // name the backend taken and why (RenderStats::backend_reason).

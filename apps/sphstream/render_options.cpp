@@ -118,7 +118,7 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
   c->add_option("--grid", o.grid,
                 "dvr/iso/mixed: adaptive (each brick of the perspective grid at the coarsest "
                 "level resolving its particles, empty bricks skipped) or full (every vertex); "
-                "auto = adaptive for gl, full for the reference")
+                "auto = adaptive for gl and cpu, full for the reference")
       ->check(CLI::IsMember({"auto", "adaptive", "full"}))
       ->capture_default_str();
   c->add_option("--grid-cell", o.settings.grid_cell_factor,
@@ -141,8 +141,8 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
       ->check(between(0.0, 1.0))
       ->capture_default_str();
   c->add_option("--backend", o.backend,
-                "auto (column: cpu on a software rasteriser, gl on a GPU; other modes: gl) | gl | "
-                "cpu (the native CPU renderer, column mode) | reference (the exact "
+                "auto (gl on a GPU, else cpu; --grid full: gl, else reference) | gl | cpu (the "
+                "native CPU renderer; volume modes on --grid adaptive) | reference (the exact "
                 "double-precision CPU renderer)")
       ->check(CLI::IsMember({"auto", "gl", "cpu", "reference"}))
       ->capture_default_str();
@@ -175,9 +175,11 @@ void resolve_look(RenderOptions& o) {
                : runtime::parse_grid(o.grid);
   if (o.backend != "auto" && o.backend != "gl" && o.backend != "cpu" && o.backend != "reference")
     throw std::invalid_argument("--backend must be auto, gl, cpu or reference");
-  if (o.backend == "cpu" && !runtime::cpu::CpuRenderer::supports(s.mode))
-    throw std::invalid_argument("--backend cpu renders --mode column only so far; --mode " +
-                                o.mode + " needs --backend auto, gl or reference");
+  if (o.backend == "cpu" && s.mode != runtime::RenderMode::Column &&
+      s.grid != runtime::GridKind::Adaptive)
+    throw std::invalid_argument("--backend cpu draws --mode " + o.mode +
+                                " on --grid adaptive only; --grid full needs --backend gl or "
+                                "reference");
   if (o.z_near > 0.0 && o.z_far > 0.0 && !(o.z_far > o.z_near))
     throw std::invalid_argument("--near must be smaller than --far");
 }

@@ -48,12 +48,14 @@ struct RayState {
 inline void composite_segment(RayState& ray, double er, double eg, double eb, double sigma,
                               double length) {
   const double tau = sigma * length;
-  // (1 − e^{−τ})/σ, with its series near τ = 0 so no 0/0 and no cancellation.
-  const double weight = tau > 1e-4 ? -std::expm1(-tau) / sigma : length * (1.0 - 0.5 * tau);
+  // (1 − e^{−τ})/σ, with its series near τ = 0 so no 0/0 and no cancellation; e^{−τ} from the
+  // same expm1 (one transcendental per segment, not two: they were a tenth of a CPU ray march).
+  const double em1 = std::expm1(-tau);
+  const double weight = tau > 1e-4 ? -em1 / sigma : length * (1.0 - 0.5 * tau);
   ray.r += ray.transmittance * er * weight;
   ray.g += ray.transmittance * eg * weight;
   ray.b += ray.transmittance * eb * weight;
-  ray.transmittance *= std::exp(-tau);
+  ray.transmittance *= 1.0 + em1;
 }
 
 inline void composite_surface(RayState& ray, double r, double g, double b, double alpha) {

@@ -182,6 +182,14 @@ double tf_coordinate(double value, const RenderSettings& s) {
   return (value - s.range_min) / (s.range_max - s.range_min);
 }
 
+Classifier::Classifier(const RenderSettings& s)
+    : baked_(TransferFunction::from_spec(s.tf).bake()), log_(s.log_scale) {
+  const double lo = log_ ? std::log10(s.range_min) : s.range_min;
+  const double hi = log_ ? std::log10(s.range_max) : s.range_max;
+  lo_ = lo;
+  span_ = hi - lo;
+}
+
 double opacity_at_zero(const RenderSettings& s) {
   return sample_baked(TransferFunction::from_spec(s.tf).bake(), tf_coordinate(0.0, s))[3];
 }

@@ -10,6 +10,8 @@
 #pragma once
 
 #include <array>
+#include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -54,5 +56,25 @@ double opacity_at_zero(const RenderSettings& s);
 // Linear interpolation into a baked table as the GPU does (clamp to edge, entry centres at
 // t_i = i/(n−1)), in double.
 Rgba sample_baked(const std::vector<float>& baked, double t);
+
+// The transfer function as the CPU renderers classify with it per sample: the baked table and
+// tf_coordinate with the range's logarithms taken once (bit for bit the same coordinate; three
+// log10 per sample were a quarter of a log-scale ray march).
+class Classifier {
+ public:
+  explicit Classifier(const RenderSettings& s);
+  double coordinate(double value) const {
+    if (!log_) return (value - lo_) / span_;
+    if (!(value > 0.0)) return -std::numeric_limits<double>::infinity();
+    return (std::log10(value) - lo_) / span_;
+  }
+  Rgba at(double value) const { return sample_baked(baked_, coordinate(value)); }
+  const std::vector<float>& baked() const { return baked_; }
+
+ private:
+  std::vector<float> baked_;
+  bool log_;
+  double lo_, span_;  // range_min and its span, or their log10
+};
 
 }  // namespace sphstream::runtime

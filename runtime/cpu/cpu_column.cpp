@@ -12,6 +12,7 @@
 
 #include "runtime/core/column_splats.h"
 #include "runtime/core/line_integral.h"
+#include "runtime/cpu/simd.h"
 
 namespace sphstream::runtime::cpu {
 namespace {
@@ -114,16 +115,6 @@ struct Segment {
 // boxes a dozen pixels wide would cost as much as the vector part.
 constexpr int kLanes = 8;
 constexpr int kAccStride = kColumnTile + kLanes;  // a tile row and its padding
-
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-// The tile loop is compiled once more for AVX2 + FMA (x86-64-v3), chosen at run time once per
-// tile; the row loops are inlined into each version (a dispatch per row cost more than the row).
-#define SPHSTREAM_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
-#define SPHSTREAM_INLINE inline __attribute__((always_inline))
-#else
-#define SPHSTREAM_VECTOR_CLONES
-#define SPHSTREAM_INLINE inline
-#endif
 
 // R/h of the ray x = σ (u, v, 1) from the particle (px, py, pz), its closest approach at
 // σ = p·d / |d|²; vv1 = v² + 1 and pyz = py v + pz are the row's.

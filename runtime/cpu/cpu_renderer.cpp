@@ -4,18 +4,14 @@
 #include <tbb/task_arena.h>
 
 #include <chrono>
-#include <stdexcept>
 #include <string>
 
 #include "runtime/cpu/cpu_column.h"
+#include "runtime/cpu/cpu_volume.h"
 
 namespace sphstream::runtime::cpu {
 
 RenderResult CpuRenderer::render(const Frame& frame) {
-  if (!supports(frame.settings.mode))
-    throw std::invalid_argument(
-        "the cpu backend renders --mode column only so far; use --backend gl or reference (or "
-        "auto) for dvr, iso and mixed");
   const auto t0 = std::chrono::steady_clock::now();
   RenderResult result;
   RenderStats& stats = result.stats;
@@ -25,7 +21,14 @@ RenderResult CpuRenderer::render(const Frame& frame) {
   stats.extra = nlohmann::json::object();
   stats.grid_columns = frame.view.camera().width;
   stats.grid_rows = frame.view.camera().height;
-  result.image = render_column(frame, stats);
+  const bool column = frame.settings.mode == RenderMode::Column;
+  if (column)
+    result.image = render_column(frame, stats);
+  else if (frame.depth.empty || frame.particles.size() == 0 ||
+           !(frame.depth.z_far > frame.depth.z_near))
+    result.image = Image(stats.grid_columns, stats.grid_rows, 4);  // black, A = 0
+  else
+    result.image = render_volume(frame, stats);
   stats.stage_seconds["total"] =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;

@@ -3,8 +3,9 @@
 //
 //   column          — cpu_column.h: the 2D level of detail of column_splats.h, each level's
 //                     image in screen tiles, then the levels upsampled into the final image.
-//   dvr, iso, mixed — not yet: render() refuses them (std::invalid_argument); `--backend auto`
-//                     takes the GL renderer for them.
+//   dvr, iso, mixed — cpu_volume.h: the data-adaptive grid (brick_grid.h) resampled per slab
+//                     in float brick by brick (cpu_bricks.h), rays marched per screen tile;
+//                     the adaptive grid only (render() refuses --grid full).
 //
 // Unlike the reference (runtime/reference, double, exact) it approximates as GL does, so the two
 // agree to float precision at equal settings (tests/cpu).
@@ -17,8 +18,6 @@ namespace sphstream::runtime::cpu {
 class CpuRenderer : public Renderer {
  public:
   RenderResult render(const Frame& frame) override;
-  // Whether render() draws `mode`.
-  static bool supports(RenderMode mode) { return mode == RenderMode::Column; }
 };
 
 }  // namespace sphstream::runtime::cpu

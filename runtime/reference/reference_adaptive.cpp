@@ -24,11 +24,11 @@
 #include "runtime/core/brick_grid.h"
 #include "runtime/core/brick_march.h"
 #include "runtime/core/compositing.h"
+#include "runtime/core/segment_compositing.h"
 #include "runtime/core/transfer_function.h"
 #include "runtime/reference/column_field.h"
 #include "runtime/reference/reference_modes.h"
 #include "runtime/reference/reference_renderer.h"
-#include "runtime/reference/segment_compositing.h"
 
 namespace sphstream::runtime {
 namespace {
@@ -241,7 +241,7 @@ class AdaptiveSlab {
 struct MarchContext {
   const BrickGrid& bg;
   const RenderSettings& s;
-  const std::vector<float>& baked;
+  const Classifier& tf;
   const ClipBox& clip;
   bool normalize, coverage;
 };
@@ -297,7 +297,7 @@ void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, 
     double dka = 0.0, dkb = 0.0;
     bool have_differences = false;
     composite_ray_segment(
-        ray, c.s, c.baked, c.coverage, e, d / dlen, crossings,
+        ray, c.s, c.tf, c.coverage, e, d / dlen, crossings,
         [&](double f) {
           if (!have_differences) {
             da = lateral_difference(slab, bg, i, j, ka, st);
@@ -384,8 +384,8 @@ RenderResult render_adaptive_reference(const Frame& frame) {
   const BrickGrid& bg = setup.bg;
   const ColumnField& field = setup.field;
   const bool normalize = field.normalize;
-  const std::vector<float> baked = TransferFunction::from_spec(s.tf).bake();
-  const MarchContext ctx{bg, s, baked, frame.particles.clip, normalize, field.coverage};
+  const Classifier tf(s);
+  const MarchContext ctx{bg, s, tf, frame.particles.clip, normalize, field.coverage};
   RenderResult result;
   result.image = Image(grid.columns(), grid.rows(), 4);
   std::vector<RayState> rays(std::size_t(grid.columns()) * grid.rows());

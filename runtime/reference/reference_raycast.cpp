@@ -17,11 +17,11 @@
 #include <utility>
 
 #include "runtime/core/compositing.h"
+#include "runtime/core/segment_compositing.h"
 #include "runtime/core/transfer_function.h"
 #include "runtime/reference/column_field.h"
 #include "runtime/reference/reference_modes.h"
 #include "runtime/reference/reference_renderer.h"
-#include "runtime/reference/segment_compositing.h"
 
 namespace sphstream::runtime {
 namespace {
@@ -30,7 +30,7 @@ struct VolumeContext {
   const ColumnField& field;
   const ScreenBins& bins;
   const RenderSettings& s;
-  const std::vector<float>& baked;
+  const Classifier& tf;
   const ClipBox& clip;  // periodic box: the field is zero at vertices outside it
 
   bool outside(int i, int j, int k) const {
@@ -44,13 +44,7 @@ class LazyColumn {
  public:
   LazyColumn(const VolumeContext& c, int t, int i, int j, std::vector<double>& num,
              std::vector<double>& den, std::vector<double>& col)
-      : c_(c),
-        i_(i),
-        j_(j),
-        num_(num),
-        den_(den),
-        col_(col),
-        chunk_(std::max(1, c.s.slab_slices)) {
+      : c_(c), i_(i), j_(j), num_(num), den_(den), col_(col), chunk_(std::max(1, c.s.slab_slices)) {
     c.field.gather(i, j, 0, c.field.grid.slices(), c.bins.begin(t), c.bins.end(t), hits_);
   }
 
@@ -129,7 +123,7 @@ int cast_column(const VolumeContext& c, int t, int i, int j, LazyColumn& col, Ra
     glm::dvec3 ga, gb;
     bool have_gradients = false;
     composite_ray_segment(
-        ray, c.s, c.baked, coverage, e, dir, crossings,
+        ray, c.s, c.tf, coverage, e, dir, crossings,
         [&](double f) {
           if (!have_gradients) {
             ga = vertex_gradient(c, t, i, j, k, col);
@@ -163,8 +157,8 @@ struct VolumeSetup {
         bins(grid_rays(grid), frame.particles, support_radii(h), 1),
         field(frame.particles, h, grid, s.kernel, check_weights(frame),
               s.coverage && frame.particles.w.size() == frame.particles.size()),
-        baked(TransferFunction::from_spec(s.tf).bake()),
-        ctx{field, bins, s, baked, frame.particles.clip} {}
+        tf(s),
+        ctx{field, bins, s, tf, frame.particles.clip} {}
   int tile_of(int i, int j) const {
     return (j / ScreenBins::kTile) * bins.tiles_x() + i / ScreenBins::kTile;
   }
@@ -174,7 +168,7 @@ struct VolumeSetup {
   std::vector<double> h;
   ScreenBins bins;
   ColumnField field;
-  std::vector<float> baked;
+  Classifier tf;
   VolumeContext ctx;
 };
 

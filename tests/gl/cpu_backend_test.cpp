@@ -1,6 +1,6 @@
-// The cpu renderer (runtime/cpu) against the GL renderer at equal settings: both evaluate the
-// same float line-integral tables at the same pixel-centre rays with the same 2D level of detail
-// (column_splats.h), so they differ by float rounding only (the order of additions, the GL
+// The cpu renderer (runtime/cpu) against the GL renderer at equal settings. Column: both evaluate
+// the same float line-integral tables at the same pixel-centre rays with the same 2D level of
+// detail (column_splats.h), so they differ by float rounding only (the order of additions, the GL
 // sampler's interpolation weights): measured 1.3e-7 to 1.9e-7 rel. L2 on 10⁵ particles at 512².
 #include <gtest/gtest.h>
 
@@ -31,6 +31,36 @@ TEST(CpuBackend, ColumnMatchesGlAtEqualSettings) {
     std::printf("cpu vs gl, eye z %.1f, LOD %g: rel. L2 %.3g\n", c.eye.z, c.lod, d.rel_l2);
     EXPECT_LT(d.rel_l2, 1e-5) << c.lod;
     EXPECT_LT(d.max_rel_peak, 1e-5) << c.lod;
+  }
+}
+
+// Volume modes on the adaptive grid: the same bricks, lattices and marching in float on both
+// (cpu_bricks.h, brick_renderer.h), so dvr differs by rounding (the order of additions, GL's
+// atomics); the bounds are those both meet against the double reference (adaptive_grid_test).
+// Iso and mixed flip a pixel where a sample lies within rounding of an iso value.
+TEST(CpuBackend, VolumeModesMatchGlAtEqualSettings) {
+  for (const auto mode :
+       {runtime::RenderMode::Dvr, runtime::RenderMode::Iso, runtime::RenderMode::Mixed}) {
+    runtime::RenderSettings s;
+    s.mode = mode;
+    s.grid = runtime::GridKind::Adaptive;
+    s.iso_values = {0.02, 0.2};
+    s.iso_opacity = 0.6;
+    s.log_scale = true;
+    auto f = prepare(plummer(20000), make_camera(96, 80, {2.0, 0.3, 7.0}, {2.0, 0.3, 0.0}), s);
+    const auto gl = gl_renderer().render(f->frame());
+    const auto cpu = runtime::cpu::CpuRenderer().render(f->frame());
+    EXPECT_EQ(gl.stats.extra["grid"], cpu.stats.extra["grid"]);
+    const ImageDiff d = compare(cpu.image, gl.image, 1e-2);
+    std::printf("cpu vs gl, %s: rel. L2 %.3g, %.3g of pixels beyond 1e-2\n",
+                runtime::mode_name(mode), d.rel_l2, d.frac_above);
+    if (mode == runtime::RenderMode::Dvr) {
+      EXPECT_LT(d.rel_l2, 1e-4);
+      EXPECT_LT(d.max_rel_peak, 5e-4);
+    } else {
+      EXPECT_LT(d.frac_above, 0.01) << runtime::mode_name(mode);
+      EXPECT_LT(d.mean_abs, 1e-3) << runtime::mode_name(mode);
+    }
   }
 }
 

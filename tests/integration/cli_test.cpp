@@ -228,17 +228,16 @@ TEST(Cli, AutoBackendSaysWhichAndWhy) {
     const nlohmann::json j = nlohmann::json::parse(in);
     const std::string backend = j["backend"], reason = j["backend_reason"], device = j["device"];
     std::printf("%s: %s (%s)\n", mode, backend.c_str(), reason.c_str());
-    if (std::string(mode) == "column") {
-      const bool software = reason.find("software rasteriser") != std::string::npos;
-      EXPECT_EQ(backend, software ? "cpu" : "gl") << reason;
-      EXPECT_TRUE(software || reason.find("GPU") != std::string::npos) << reason;
-    } else {
-      EXPECT_EQ(backend, "gl") << reason;
-    }
+    // Both modes: cpu where EGL offers only a software rasteriser, else GL on the GPU.
+    const bool software = reason.find("software rasteriser") != std::string::npos;
+    EXPECT_EQ(backend, software ? "cpu" : "gl") << reason;
+    EXPECT_TRUE(software || reason.find("GPU") != std::string::npos) << reason;
     EXPECT_NE(r.out.find("via " + backend), std::string::npos) << r.out;
   }
-  const CommandResult refused = run_sphstream("render '" + file + "' --mode iso --iso 1 " +
-                                              "--backend cpu -o '" + dir.file("iso.png") + "'");
+  // The full grid is GL's and the reference's only.
+  const CommandResult refused =
+      run_sphstream("render '" + file + "' --mode iso --iso 1 --grid full --backend cpu -o '" +
+                    dir.file("iso.png") + "'");
   EXPECT_NE(refused.exit_code, 0);
   EXPECT_NE(refused.err.find("--backend cpu"), std::string::npos) << refused.err;
   EXPECT_FALSE(fs::exists(dir.file("iso.png")));

@@ -1,5 +1,6 @@
-// One ray segment of the reference's volume modes, as compositing.h defines it, shared by the
-// full grid (reference_raycast.cpp) and the adaptive grid (reference_adaptive.cpp): the segment's
+// One ray segment of the CPU renderers' volume modes, as compositing.h defines it, shared by the
+// reference's full and adaptive grids (reference_raycast.cpp, reference_adaptive.cpp) and the cpu
+// backend (cpu_volume.cpp): the segment's
 // volume part at the mean value (dvr, mixed) split at the iso crossings in order of f (ties in
 // the order of the iso values), each surface Blinn–Phong shaded, opacities faded by the coverage
 // when it is resampled. The normal is asked for only at crossings.
@@ -28,7 +29,7 @@ struct IsoCrossing {
 
 // normal_at(f): view-space gradient at fraction f; on_hit(f, value) after each surface.
 template <class NormalAt, class OnHit>
-void composite_ray_segment(RayState& ray, const RenderSettings& s, const std::vector<float>& baked,
+void composite_ray_segment(RayState& ray, const RenderSettings& s, const Classifier& tf,
                            bool coverage, const SegmentEnds& e, const glm::dvec3& dir,
                            std::vector<IsoCrossing>& crossings, NormalAt&& normal_at,
                            OnHit&& on_hit) {
@@ -36,7 +37,7 @@ void composite_ray_segment(RayState& ray, const RenderSettings& s, const std::ve
   const bool surfaces = s.mode == RenderMode::Iso || s.mode == RenderMode::Mixed;
   double er = 0.0, eg = 0.0, eb = 0.0, sigma = 0.0;
   if (volume) {
-    const Rgba cl = sample_baked(baked, tf_coordinate(0.5 * (e.sa + e.sb), s));
+    const Rgba cl = tf.at(0.5 * (e.sa + e.sb));
     const double alpha = coverage ? segment_opacity(cl[3], e.ca, e.cb) : cl[3];
     er = s.emission * alpha * cl[0];
     eg = s.emission * alpha * cl[1];
@@ -63,7 +64,7 @@ void composite_ray_segment(RayState& ray, const RenderSettings& s, const std::ve
     const double n_len = glm::length(n);
     // A vanishing gradient (no defined normal) is shaded as if facing the light.
     const double n_dot_l = n_len > 0.0 ? glm::dot(n / n_len, -dir) : 1.0;
-    const Rgba cl = sample_baked(baked, tf_coordinate(x.value, s));
+    const Rgba cl = tf.at(x.value);
     const auto shaded = blinn_phong({cl[0], cl[1], cl[2]}, n_dot_l);
     const double alpha =
         coverage ? crossing_opacity(s.iso_opacity, e.ca, e.cb, x.f) : s.iso_opacity;

@@ -1,0 +1,422 @@
+// One slab of the adaptive grid in float (cpu_bricks.h).
+#include "runtime/cpu/cpu_bricks.h"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+
+#include "runtime/core/brick_march.h"
+#include "runtime/cpu/simd.h"
+
+namespace sphstream::runtime::cpu {
+namespace {
+
+// A lattice row holds cells + kLanes floats: a particle's row loop runs over whole chunks of
+// kLanes vertices from its first vertex a0 <= cells, so it never leaves the row; the vertices it
+// passes beyond the support get W = 0, those beyond the row's end are padding nobody reads.
+constexpr int kLanes = 8;
+constexpr int kLevels = BrickGrid::kMaxLevel + 1;
+
+// floor/ceil of a lattice coordinate clamped to [lo, hi] (far-off particles give huge ones).
+int floor_index(double x, int lo, int hi) {
+  return int(std::clamp(std::floor(x), double(lo - 1), double(hi)));
+}
+int ceil_index(double x, int lo, int hi) {
+  return int(std::clamp(std::ceil(x), double(lo), double(hi + 1)));
+}
+
+// The kernel profiles of kernel.h in float without their norms (folded into qw, ww), branch-free
+// so that the row loops vectorise; 0 for q >= 2.
+struct M4 {
+  static constexpr double kNorm = 1.0 / std::numbers::pi;
+  SPHSTREAM_INLINE static float w(float q) {
+    const float t = std::max(2.0f - q, 0.0f);
+    const float inner = 1.0f - q * q * (1.5f - 0.75f * q);
+    return q < 1.0f ? inner : 0.25f * t * t * t;
+  }
+};
+struct Wendland2 {
+  static constexpr double kNorm = 21.0 / (16.0 * std::numbers::pi);
+  SPHSTREAM_INLINE static float w(float q) {
+    const float t = std::max(1.0f - 0.5f * q, 0.0f);
+    const float t2 = t * t;
+    return t2 * t2 * (1.0f + 2.0f * q);
+  }
+};
+
+// Adds one particle's kernel to `chunks` chunks of a row: vertex a at X = x0 + a·dx (in units of
+// h), the row's squared offset yz2 = (dy² + dz²)/h².
+template <class K, bool kDen>
+SPHSTREAM_INLINE void add_row(float* __restrict num, float* __restrict den, int chunks, float x0,
+                              float dx, float yz2, float qw, float ww) {
+  // One flat loop: with a loop over chunks around one over lanes GCC vectorised the outer one,
+  // eight chunks at a time, and rows of one or two chunks ran its scalar remainder.
+  const int n = chunks * kLanes;
+  for (int a = 0; a < n; ++a) {
+    const float x = x0 + float(a) * dx;
+    const float w = K::w(std::sqrt(x * x + yz2));
+    num[a] += qw * w;
+    if constexpr (kDen) den[a] += ww * w;
+  }
+}
+
+// A brick-aligned lattice (the brick's own, or a level-P lattice of its particle LOD) and where
+// its sums go.
+struct Lattice {
+  int i0, j0;       // full-resolution index of local vertex (0, 0)
+  int st;           // lateral step 2^level
+  int cells;        // lateral cells
+  int depth_cells;  // slices − 1
+  int depth_step;   // in slices
+  int c_first;      // first slice resampled (1 when the near face comes from the last slab)
+  std::size_t row, slice;
+  float *num, *den;
+};
+
+struct SlabGeometry {
+  const PerspectiveGrid& grid;
+  const double* z;  // slice depths k0 … k0 + S
+};
+
+// Adds particles [first, last) of the list (those whose slab range holds s and whose level passes
+// `take`) to lattice L, each exactly at the vertices its support meets.
+template <class K, bool kDen, class Take>
+SPHSTREAM_INLINE void scatter(const SlabGeometry& sg, const BrickParticles& p, const BrickGrid& bg,
+                              int s, const std::uint32_t* first, const std::uint32_t* last,
+                              const Lattice& L, Take&& take) {
+  const PerspectiveGrid& g = sg.grid;
+  const double u0 = g.u(L.i0), du = g.u(L.i0 + L.st) - u0;
+  const double v0 = g.v(L.j0), dv = g.v(L.j0 + L.st) - v0;  // < 0
+  for (const std::uint32_t* it = first; it != last; ++it) {
+    const std::uint32_t n = *it;
+    if (bg.slab_lo(n) > s || bg.slab_hi(n) < s || !take(bg.particle_level(n))) continue;
+    const double px = p.x[n], py = p.y[n], pz = p.z[n], rad = p.support[n];
+    const double rad2 = rad * rad, ih = p.inv_h[n], ih2 = ih * ih;
+    const float qw = p.qw[n], ww = p.ww[n];
+    for (int c = L.c_first; c <= L.depth_cells; ++c) {
+      const double zc = sg.z[c * L.depth_step], dz = zc - pz;
+      const double rc2 = rad2 - dz * dz;
+      if (rc2 <= 0.0) continue;
+      const double rc = std::sqrt(rc2);
+      // The rows b with |dy(b)| < rc, dy(b) = d0 + b·e (e < 0), and the columns a with
+      // |dx(a)| < rc, dx(a) = f0 + a·gx: the box around the support's disc in this slice. Its
+      // corners cost a few lanes of W = 0; bounding each row instead cost more than it saved.
+      const double d0 = v0 * zc - py, e = dv * zc;
+      const int b_lo = ceil_index((rc - d0) / e, 0, L.cells);
+      const int b_hi = floor_index((-rc - d0) / e, 0, L.cells);
+      const double f0 = u0 * zc - px, gx = du * zc;
+      const int a_lo = ceil_index((-rc - f0) / gx, 0, L.cells);
+      const int a_hi = floor_index((rc - f0) / gx, 0, L.cells);
+      if (a_lo > a_hi) continue;
+      const int chunks = (a_hi - a_lo) / kLanes + 1;
+      const float x0 = float((f0 + a_lo * gx) * ih), dx = float(gx * ih);
+      const float fe = float(e * ih), fd0 = float(d0 * ih), dz2 = float(dz * dz * ih2);
+      float* num = L.num + c * L.slice + a_lo;
+      float* den = kDen ? L.den + c * L.slice + a_lo : nullptr;
+      for (int b = b_lo; b <= b_hi; ++b) {
+        const float dy = fd0 + float(b) * fe;
+        add_row<K, kDen>(num + b * L.row, kDen ? den + b * L.row : nullptr, chunks, x0, dx,
+                         dy * dy + dz2, qw, ww);
+      }
+    }
+  }
+}
+
+// Adds the trilinear interpolant of the level-P lattice `coarse` (brick-aligned, isotropic step
+// 2^P) to every vertex of lattice L from slice L.c_first on.
+void upsample(const Lattice& coarse, const Lattice& L, bool den) {
+  const int ratio = coarse.st / L.st, ratio_z = coarse.depth_step / L.depth_step;
+  std::array<int, BrickGrid::kTile + 1> A{};
+  std::array<double, BrickGrid::kTile + 1> fa{};
+  for (int a = 0; a <= L.cells; ++a) lattice_coordinate(a, 0, ratio, coarse.cells, A[a], fa[a]);
+  for (int c = L.c_first; c <= L.depth_cells; ++c) {
+    int C;
+    double fc;
+    lattice_coordinate(c, 0, ratio_z, coarse.depth_cells, C, fc);
+    for (int b = 0; b <= L.cells; ++b)
+      for (int a = 0; a <= L.cells; ++a) {
+        const std::size_t v0 = C * coarse.slice + A[b] * coarse.row + A[a];
+        const std::size_t v = c * L.slice + b * L.row + a;
+        auto lerp3 = [&](const float* f) {
+          auto bil = [&](const float* s) {
+            const double lo = s[0] + fa[a] * (s[1] - s[0]);
+            const double hi = s[coarse.row] + fa[a] * (s[coarse.row + 1] - s[coarse.row]);
+            return lo + fa[b] * (hi - lo);
+          };
+          const double near = bil(f + v0), far = bil(f + v0 + coarse.slice);
+          return float(near + fc * (far - near));
+        };
+        L.num[v] += lerp3(coarse.num);
+        if (den) L.den[v] += lerp3(coarse.den);
+      }
+  }
+}
+
+// The brick's lattice L (level `level`): its own particles exactly, then those of each particle
+// level P > level on the brick's level-P lattice lod[P].
+template <class K, bool kDen>
+SPHSTREAM_VECTOR_CLONES void resample_lattices(const SlabGeometry& sg, const BrickParticles& p,
+                                               const BrickGrid& bg, int s, int t, int level,
+                                               const Lattice& L,
+                                               const std::array<Lattice, kLevels>& lod,
+                                               std::uint32_t used) {
+  scatter<K, kDen>(sg, p, bg, s, bg.begin(t), bg.end(t), L, [&](int P) { return P <= level; });
+  for (int P = level + 1; P < kLevels; ++P)
+    if (used & (1u << P))
+      scatter<K, kDen>(sg, p, bg, s, bg.begin(t), bg.end(t), lod[P], [&](int Q) { return Q == P; });
+}
+
+}  // namespace
+
+BrickParticles::BrickParticles(const ViewParticles& vp, const std::vector<double>& h_eff,
+                               KernelType k, bool den)
+    : x(vp.x),
+      y(vp.y),
+      z(vp.z),
+      support(vp.size()),
+      inv_h(vp.size()),
+      qw(vp.size()),
+      ww(vp.size()),
+      kernel(k),
+      denominator(den) {
+  const double norm = k == KernelType::CubicSplineM4 ? M4::kNorm : Wendland2::kNorm;
+  tbb::parallel_for(std::size_t(0), vp.size(), [&](std::size_t n) {
+    const double h = h_eff[n], ih3 = 1.0 / (h * h * h);
+    support[n] = kKernelSupport * h;
+    inv_h[n] = float(1.0 / h);
+    qw[n] = float(vp.q[n] * ih3 * norm);
+    ww[n] = den ? float(vp.w[n] * ih3 * norm) : 0.0f;
+  });
+}
+
+CpuSlab::CpuSlab(const BrickGrid& bg, const BrickParticles& particles)
+    : bg_(bg), p_(particles), bricks_(bg.tile_count()) {}
+
+std::size_t CpuSlab::row_stride(int level) const { return bg_.lattice_cells(level) + kLanes; }
+
+CpuSlab::View CpuSlab::brick(int tx, int ty) const {
+  const Brick& b = bricks_[ty * bg_.tiles_x() + tx];
+  View v;
+  v.level = b.level;
+  if (b.level == BrickGrid::kEmpty) return v;
+  v.cells = bg_.lattice_cells(b.level);
+  v.depth_cells = bg_.depth_cells(b.level);
+  v.depth_step = bg_.depth_step(b.level);
+  v.row = row_stride(b.level);
+  v.slice = v.row * (v.cells + 1);
+  v.num = storage_.data() + b.offset;
+  v.den = p_.denominator ? v.num + v.slice * (v.depth_cells + 1) : nullptr;
+  return v;
+}
+
+void CpuSlab::build(int s) {
+  s_ = s;
+  k0_ = s * bg_.slab_slices();
+  const std::int8_t* lv = bg_.slab_levels(s);
+  nonempty_.clear();
+  std::size_t total = 0;
+  const int arrays = p_.denominator ? 2 : 1;
+  for (int t = 0; t < bg_.tile_count(); ++t) {
+    bricks_[t].level = lv[t];
+    if (lv[t] == BrickGrid::kEmpty) continue;
+    nonempty_.push_back(t);
+    bricks_[t].offset = total;
+    total += std::size_t(arrays) * row_stride(lv[t]) * (bg_.lattice_cells(lv[t]) + 1) *
+             (bg_.depth_cells(lv[t]) + 1);
+  }
+  storage_.resize(total);
+  z_.resize(bg_.slab_slices() + 1);
+  for (int c = 0; c <= bg_.slab_slices(); ++c) z_[c] = bg_.grid().slice_depth(k0_ + c);
+
+  tbb::parallel_for(std::size_t(0), nonempty_.size(),
+                    [&](std::size_t n) { resample_brick(nonempty_[n]); });
+  if (s > 0)
+    tbb::parallel_for(std::size_t(0), nonempty_.size(),
+                      [&](std::size_t n) { take_near_face(nonempty_[n]); });
+  for (int level = BrickGrid::kMaxLevel - 1; level >= 0; --level)
+    tbb::parallel_for(std::size_t(0), nonempty_.size(), [&](std::size_t n) {
+      if (bricks_[nonempty_[n]].level == level) stitch_brick(nonempty_[n]);
+    });
+  keep_far_face();
+}
+
+void CpuSlab::resample_brick(int t) {
+  static tbb::enumerable_thread_specific<std::vector<float>> lod_storage;
+  const int tx = t % bg_.tiles_x(), ty = t / bg_.tiles_x(), level = bricks_[t].level;
+  const int cells = bg_.lattice_cells(level), depth_cells = bg_.depth_cells(level);
+  const std::size_t row = row_stride(level), slice = row * (cells + 1);
+  const std::size_t count = slice * (depth_cells + 1);
+  float* num = storage_.data() + bricks_[t].offset;
+  std::fill_n(num, count * (p_.denominator ? 2 : 1), 0.0f);
+  // Slice 0 is the near face, which the previous slab's far face overwrites.
+  const Lattice L{kTile * tx,
+                  kTile * ty,
+                  1 << level,
+                  cells,
+                  depth_cells,
+                  bg_.depth_step(level),
+                  s_ > 0 ? 1 : 0,
+                  row,
+                  slice,
+                  num,
+                  p_.denominator ? num + count : nullptr};
+  // The particle levels above the brick's that its list holds, each with a level-P lattice
+  // (isotropic, every 2^P-th slice from slice 0 on).
+  std::uint32_t used = 0;
+  for (const std::uint32_t* it = bg_.begin(t); it != bg_.end(t); ++it)
+    if (bg_.slab_lo(*it) <= s_ && bg_.slab_hi(*it) >= s_ && bg_.particle_level(*it) > level)
+      used |= 1u << bg_.particle_level(*it);
+  std::array<Lattice, kLevels> lod{};
+  std::vector<float>& buffer = lod_storage.local();
+  auto lod_size = [&](int P) {
+    return row_stride(P) * (bg_.lattice_cells(P) + 1) * ((bg_.slab_slices() >> P) + 1);
+  };
+  std::size_t need = 0;
+  for (int P = level + 1; P < kLevels; ++P)
+    if (used & (1u << P)) need += 2 * lod_size(P);
+  buffer.assign(need, 0.0f);
+  need = 0;
+  for (int P = level + 1; P < kLevels; ++P)
+    if (used & (1u << P)) {
+      const std::size_t n = lod_size(P), r = row_stride(P);
+      lod[P] = {kTile * tx,
+                kTile * ty,
+                1 << P,
+                bg_.lattice_cells(P),
+                bg_.slab_slices() >> P,
+                1 << P,
+                0,
+                r,
+                r * (bg_.lattice_cells(P) + 1),
+                buffer.data() + need,
+                buffer.data() + need + n};
+      need += 2 * n;
+    }
+  const SlabGeometry sg{bg_.grid(), z_.data()};
+  const bool den = p_.denominator;
+  if (p_.kernel == KernelType::CubicSplineM4)
+    den ? resample_lattices<M4, true>(sg, p_, bg_, s_, t, level, L, lod, used)
+        : resample_lattices<M4, false>(sg, p_, bg_, s_, t, level, L, lod, used);
+  else
+    den ? resample_lattices<Wendland2, true>(sg, p_, bg_, s_, t, level, L, lod, used)
+        : resample_lattices<Wendland2, false>(sg, p_, bg_, s_, t, level, L, lod, used);
+  for (int P = level + 1; P < kLevels; ++P)
+    if (used & (1u << P)) upsample(lod[P], L, den);
+}
+
+void CpuSlab::take_near_face(int t) {
+  const int tx = t % bg_.tiles_x(), ty = t / bg_.tiles_x();
+  const View v = brick(tx, ty);
+  const int st = 1 << v.level, pc = bg_.padded_columns();
+  float* num = storage_.data() + bricks_[t].offset;
+  float* den = v.den ? num + (v.den - v.num) : nullptr;
+  for (int b = 0; b <= v.cells; ++b)
+    for (int a = 0; a <= v.cells; ++a) {
+      const std::size_t f = std::size_t(kTile * ty + b * st) * pc + kTile * tx + a * st;
+      num[b * v.row + a] = face_num_[f];
+      if (den) den[b * v.row + a] = face_den_[f];
+    }
+}
+
+const CpuSlab::Brick* CpuSlab::coarsest_containing(int i, int j) const {
+  const Brick* best = nullptr;
+  for (int tx : {i / kTile - 1, i / kTile})
+    for (int ty : {j / kTile - 1, j / kTile}) {
+      if (tx < 0 || ty < 0 || tx >= bg_.tiles_x() || ty >= bg_.tiles_y()) continue;
+      if (i < kTile * tx || i > kTile * (tx + 1) || j < kTile * ty || j > kTile * (ty + 1))
+        continue;
+      const Brick& b = bricks_[ty * bg_.tiles_x() + tx];
+      if (b.level != BrickGrid::kEmpty && (!best || b.level > best->level)) best = &b;
+    }
+  return best;
+}
+
+void CpuSlab::stitch_brick(int t) {
+  const int tx = t % bg_.tiles_x(), ty = t / bg_.tiles_x();
+  const View v = brick(tx, ty);
+  const int st = 1 << v.level;
+  float* num = storage_.data() + bricks_[t].offset;
+  float* den = v.den ? num + (v.den - v.num) : nullptr;
+  for (int b = 0; b <= v.cells; ++b)
+    for (int a = 0; a <= v.cells; ++a) {
+      if (a != 0 && a != v.cells && b != 0 && b != v.cells) continue;
+      const int i = kTile * tx + a * st, j = kTile * ty + b * st;
+      const Brick* coarse = coarsest_containing(i, j);
+      if (!coarse || coarse->level <= v.level) continue;
+      const int ct = int(coarse - bricks_.data());
+      for (int c = 0; c <= v.depth_cells; ++c) {
+        float n, d;
+        interpolate(*coarse, ct % bg_.tiles_x(), ct / bg_.tiles_x(), i, j, k0_ + c * v.depth_step,
+                    n, d);
+        num[c * v.slice + b * v.row + a] = n;
+        if (den) den[c * v.slice + b * v.row + a] = d;
+      }
+    }
+}
+
+void CpuSlab::interpolate(const Brick& b, int tx, int ty, double i, double j, double k, float& num,
+                          float& den) const {
+  const View v = brick(tx, ty);
+  int a, bb, c;
+  double fa, fb, fc;
+  lattice_coordinate(i, kTile * tx, 1 << b.level, v.cells, a, fa);
+  lattice_coordinate(j, kTile * ty, 1 << b.level, v.cells, bb, fb);
+  lattice_coordinate(k, k0_, v.depth_step, v.depth_cells, c, fc);
+  double n = 0.0, d = 0.0;
+  for (int corner = 0; corner < 8; ++corner) {
+    const int da = corner & 1, db = (corner >> 1) & 1, dc = corner >> 2;
+    const double w = (da ? fa : 1.0 - fa) * (db ? fb : 1.0 - fb) * (dc ? fc : 1.0 - fc);
+    if (w == 0.0) continue;
+    const std::size_t at = (c + dc) * v.slice + (bb + db) * v.row + a + da;
+    n += w * v.num[at];
+    if (v.den) d += w * v.den[at];
+  }
+  num = float(n);
+  den = float(d);
+}
+
+void CpuSlab::sums_at(double i, double j, double k, float& num, float& den) const {
+  const int tx = tile_of_index(i, bg_.tiles_x()), ty = tile_of_index(j, bg_.tiles_y());
+  const Brick& b = bricks_[ty * bg_.tiles_x() + tx];
+  num = den = 0.0f;
+  if (b.level != BrickGrid::kEmpty) interpolate(b, tx, ty, i, j, k, num, den);
+}
+
+void CpuSlab::keep_far_face() {
+  const int pc = bg_.padded_columns(), pr = bg_.padded_rows();
+  face_num_.assign(std::size_t(pc) * pr, 0.0f);
+  face_den_.assign(p_.denominator ? face_num_.size() : 0, 0.0f);
+  // Each padded vertex belongs to the brick tile_of_index names: columns [16tx, 16tx + 16) and
+  // the grid's last column to the last tile.
+  tbb::parallel_for(std::size_t(0), nonempty_.size(), [&](std::size_t n) {
+    const int t = nonempty_[n], tx = t % bg_.tiles_x(), ty = t / bg_.tiles_x();
+    const View v = brick(tx, ty);
+    const int st = 1 << v.level;
+    const int i1 = tx + 1 == bg_.tiles_x() ? kTile : kTile - 1;
+    const int j1 = ty + 1 == bg_.tiles_y() ? kTile : kTile - 1;
+    const std::size_t far = std::size_t(v.depth_cells) * v.slice;
+    for (int y = 0; y <= j1; ++y) {
+      const int b = std::min(y / st, v.cells - 1);
+      const float fb = float(y - b * st) / float(st);
+      for (int x = 0; x <= i1; ++x) {
+        const int a = std::min(x / st, v.cells - 1);
+        const float fa = float(x - a * st) / float(st);
+        auto bil = [&](const float* f) {
+          const float* s = f + far + b * v.row + a;
+          const float lo = s[0] + fa * (s[1] - s[0]);
+          const float hi = s[v.row] + fa * (s[v.row + 1] - s[v.row]);
+          return lo + fb * (hi - lo);
+        };
+        const std::size_t at = std::size_t(kTile * ty + y) * pc + kTile * tx + x;
+        face_num_[at] = bil(v.num);
+        if (v.den) face_den_[at] = bil(v.den);
+      }
+    }
+  });
+}
+
+}  // namespace sphstream::runtime::cpu

@@ -1,0 +1,12 @@
+// Function multiversioning for the cpu backend's inner loops: the hot function is compiled once
+// more for AVX2 + FMA (x86-64-v3) and chosen at run time; the loops it calls are forced inline so
+// that each version holds its own vector code (a dispatch per row costs more than the row).
+#pragma once
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define SPHSTREAM_VECTOR_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#define SPHSTREAM_INLINE inline __attribute__((always_inline))
+#else
+#define SPHSTREAM_VECTOR_CLONES
+#define SPHSTREAM_INLINE inline
+#endif
