@@ -14,6 +14,25 @@
 
 namespace sphstream::runtime {
 
+BrickGridOptions brick_grid_options(const RenderSettings& s) {
+  return {s.grid_cell_factor, BrickGrid::kMaxLevel, s.resample_max_radius_cells,
+          s.grid_depth_finer};
+}
+
+int BrickGrid::coarsest_tile_containing(int s, int i, int j) const {
+  const std::int8_t* lv = slab_levels(s);
+  int best = -1;
+  for (int tx : {i / kTile - 1, i / kTile})
+    for (int ty : {j / kTile - 1, j / kTile}) {
+      if (tx < 0 || ty < 0 || tx >= tiles_x_ || ty >= tiles_y_) continue;
+      if (i < kTile * tx || i > kTile * (tx + 1) || j < kTile * ty || j > kTile * (ty + 1))
+        continue;
+      const int t = ty * tiles_x_ + tx;
+      if (lv[t] != kEmpty && (best < 0 || lv[t] > lv[best])) best = t;
+    }
+  return best;
+}
+
 bool disc_slope_range(double a, double z, double r, double& lo, double& hi) {
   const double den = z * z - r * r;
   if (!(z > r) || !(den > 0.0)) return false;

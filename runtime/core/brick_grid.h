@@ -58,6 +58,11 @@ struct BrickGridOptions {
   int depth_finer = 1;
 };
 
+struct RenderSettings;
+// The options RenderSettings asks for (grid_cell_factor, resample_max_radius_cells,
+// grid_depth_finer; every level up to kMaxLevel).
+BrickGridOptions brick_grid_options(const RenderSettings& s);
+
 class BrickGrid {
  public:
   static constexpr int kTile = 16;     // columns and rows per brick
@@ -129,6 +134,11 @@ class BrickGrid {
     const std::size_t n = lattice_cells(level) + 1;
     return n * n * std::size_t(depth_cells(level) + 1);
   }
+
+  // The tile of the non-empty brick of slab s with the highest level whose closed box contains
+  // column (i, j) (up to four bricks share a corner), or −1: where lateral seams are stitched
+  // from (the coarser side's interpolant).
+  int coarsest_tile_containing(int s, int i, int j) const;
 
   // Bricks per level (index 0 … kMaxLevel) and empty bricks; lattice vertices of all bricks.
   std::vector<std::uint64_t> bricks_per_level() const;

@@ -23,10 +23,15 @@
 // brick containing x (0 in an empty brick).
 #pragma once
 
+#include <glm/glm.hpp>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include "runtime/core/brick_grid.h"
+#include "runtime/core/segment_compositing.h"
 
 namespace sphstream::runtime {
 
@@ -41,6 +46,79 @@ inline void lattice_coordinate(double x, int origin, int st, int cells, int& c, 
 // Tile of full-resolution index x (clamped to the grid's tiles).
 inline int tile_of_index(double x, int tiles) {
   return std::clamp(int(std::floor(x / BrickGrid::kTile)), 0, tiles - 1);
+}
+
+// Index-space lateral differences D_i, D_j of the adaptive field F = field_at(x, y, k) at
+// (i, j, k) with step st: central, one-sided where i ± st leaves the padded grid.
+template <class FieldAt>
+glm::dvec2 lateral_difference(const BrickGrid& bg, int i, int j, double k, int st,
+                              FieldAt&& field_at) {
+  auto diff = [&](int x, int limit, auto&& at) {
+    const bool lo = x - st >= 0, hi = x + st <= limit;
+    if (lo && hi) return (at(x + st) - at(x - st)) / (2.0 * st);
+    if (hi) return (at(x + st) - at(x)) / double(st);
+    if (lo) return (at(x) - at(x - st)) / double(st);
+    return 0.0;
+  };
+  const double di = diff(i, bg.padded_columns() - 1, [&](int x) { return field_at(x, j, k); });
+  const double dj = diff(j, bg.padded_rows() - 1, [&](int y) { return field_at(i, y, k); });
+  return {di, dj};
+}
+
+// One ray's march through its brick of a slab, as above, the loop both CPU renderers run
+// (reference_adaptive.cpp in double, cpu_volume.cpp over float lattices). The brick has level
+// `level`, depth step sz and nk depth cells from slice k0; sample(m, cov) is the field (and
+// coverage) at its lattice slice m on this ray, field_at(x, y, k) the adaptive field anywhere in
+// the slab, depth(k) the depth of slice k. Returns the samples taken.
+template <class Sample, class FieldAt, class Depth>
+std::uint64_t march_brick_ray(RayState& ray, const RenderSettings& s, const Classifier& tf,
+                              bool coverage, const BrickGrid& bg, int i, int j, int k0, int level,
+                              std::vector<IsoCrossing>& crossings, Sample&& sample,
+                              FieldAt&& field_at, Depth&& depth) {
+  const PerspectiveGrid& g = bg.grid();
+  const int st = 1 << level, sz = bg.depth_step(level), nk = bg.depth_cells(level);
+  const int last = g.slices() - 1;
+  const glm::dvec3 d{g.u(i), g.v(j), 1.0};
+  const double dlen = glm::length(d);
+  std::uint64_t samples = 0;
+  double ca;
+  double sa = sample(0, ca);
+  double s_before = sa;  // the sample before sa (sa itself at the brick's first slice)
+  for (int m = 1; m <= nk; ++m) {
+    const int ka = k0 + (m - 1) * sz, kb = ka + sz;
+    if (ka >= last) break;
+    double cb;
+    const double sb = sample(m, cb);
+    ++samples;
+    const SegmentEnds e{sa, sb, ca, cb, dlen * (depth(kb) - depth(ka))};
+    glm::dvec2 da, db;
+    double dka = 0.0, dkb = 0.0;
+    bool have_differences = false;
+    composite_ray_segment(
+        ray, s, tf, coverage, e, d / dlen, crossings,
+        [&](double f) {
+          if (!have_differences) {
+            da = lateral_difference(bg, i, j, ka, st, field_at);
+            db = lateral_difference(bg, i, j, kb, st, field_at);
+            // Depth differences at both samples: central inside the brick, one-sided at its
+            // faces.
+            double c_after;
+            const double s_after = m < nk ? sample(m + 1, c_after) : sb;
+            dka = m > 1 ? (sb - s_before) / (2.0 * sz) : (sb - sa) / sz;
+            dkb = m < nk ? (s_after - sa) / (2.0 * sz) : (sb - sa) / sz;
+            have_differences = true;
+          }
+          const glm::dvec2 gl = (1.0 - f) * da + f * db;
+          const glm::dvec3 gi{gl.x, gl.y, (1.0 - f) * dka + f * dkb};
+          return glm::inverse(glm::transpose(g.jacobian(i, j, ka + f * sz))) * gi;
+        },
+        [](double, double) {});
+    s_before = sa;
+    sa = sb;
+    ca = cb;
+    if (ray.transmittance < s.min_transmittance) break;
+  }
+  return samples;
 }
 
 }  // namespace sphstream::runtime

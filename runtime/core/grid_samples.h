@@ -11,6 +11,12 @@
 
 namespace sphstream::runtime {
 
+// The field from its sums: num/den when normalising (0 where den = 0), else num.
+inline double field_value(double num, double den, bool normalize) {
+  if (!normalize) return num;
+  return den > 0.0 ? num / den : 0.0;
+}
+
 struct GridSamples {
   int k0 = 0, k1 = 0, columns = 0, rows = 0;
   std::vector<double> numerator, denominator;

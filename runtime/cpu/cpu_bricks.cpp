@@ -323,16 +323,8 @@ void CpuSlab::take_near_face(int t) {
 }
 
 const CpuSlab::Brick* CpuSlab::coarsest_containing(int i, int j) const {
-  const Brick* best = nullptr;
-  for (int tx : {i / kTile - 1, i / kTile})
-    for (int ty : {j / kTile - 1, j / kTile}) {
-      if (tx < 0 || ty < 0 || tx >= bg_.tiles_x() || ty >= bg_.tiles_y()) continue;
-      if (i < kTile * tx || i > kTile * (tx + 1) || j < kTile * ty || j > kTile * (ty + 1))
-        continue;
-      const Brick& b = bricks_[ty * bg_.tiles_x() + tx];
-      if (b.level != BrickGrid::kEmpty && (!best || b.level > best->level)) best = &b;
-    }
-  return best;
+  const int t = bg_.coarsest_tile_containing(s_, i, j);
+  return t < 0 ? nullptr : &bricks_[t];
 }
 
 void CpuSlab::stitch_brick(int t) {

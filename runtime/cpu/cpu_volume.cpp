@@ -12,7 +12,7 @@
 #include "runtime/core/brick_grid.h"
 #include "runtime/core/brick_march.h"
 #include "runtime/core/compositing.h"
-#include "runtime/core/segment_compositing.h"
+#include "runtime/core/grid_samples.h"
 #include "runtime/core/transfer_function.h"
 #include "runtime/cpu/cpu_bricks.h"
 
@@ -24,12 +24,6 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// The field from its sums (num/den when normalising, 0 where den = 0).
-double field_value(double num, double den, bool normalize) {
-  if (!normalize) return num;
-  return den > 0.0 ? num / den : 0.0;
-}
-
 struct March {
   const BrickGrid& bg;
   const CpuSlab& slab;
@@ -38,90 +32,37 @@ struct March {
   const ClipBox& clip;
   bool normalize, coverage;
 
-  // The adaptive field at any point of the slab (0 in empty bricks).
-  double field_at(double i, double j, double k) const {
-    float num, den;
-    slab.sums_at(i, j, k, num, den);
-    return field_value(num, den, normalize);
-  }
-
-  // Index-space lateral differences D_i, D_j at (i, j, k) with step st (brick_march.h).
-  glm::dvec2 lateral_difference(int i, int j, double k, int st) const {
-    auto diff = [&](int x, int limit, auto&& at) {
-      const bool lo = x - st >= 0, hi = x + st <= limit;
-      if (lo && hi) return (at(x + st) - at(x - st)) / (2.0 * st);
-      if (hi) return (at(x + st) - at(x)) / double(st);
-      if (lo) return (at(x) - at(x - st)) / double(st);
-      return 0.0;
-    };
-    const double di = diff(i, bg.padded_columns() - 1, [&](int x) { return field_at(x, j, k); });
-    const double dj = diff(j, bg.padded_rows() - 1, [&](int y) { return field_at(i, y, k); });
-    return {di, dj};
-  }
-
-  // Ray (i, j) through its brick v of the slab; returns the samples taken.
+  // Ray (i, j) through its brick v of the slab (brick_march.h); returns the samples taken.
   std::uint64_t ray(const CpuSlab::View& v, int tx, int ty, int i, int j, RayState& ray,
                     std::vector<IsoCrossing>& crossings) const {
     const PerspectiveGrid& g = bg.grid();
-    const int st = 1 << v.level, sz = v.depth_step, nk = v.depth_cells, k0 = slab.k0();
-    const int last = g.slices() - 1;
+    const int st = 1 << v.level, k0 = slab.k0();
     int a, b;
     double fa, fb;
     lattice_coordinate(i, BrickGrid::kTile * tx, st, v.cells, a, fa);
     lattice_coordinate(j, BrickGrid::kTile * ty, st, v.cells, b, fb);
+    // The ray's bilinear weights in its lattice column, the same for every slice.
     const std::size_t o = b * v.row + a;
     const double w00 = (1 - fa) * (1 - fb), w10 = fa * (1 - fb), w01 = (1 - fa) * fb, w11 = fa * fb;
     auto bilinear = [&](const float* f) {
       return w00 * f[0] + w10 * f[1] + w01 * f[v.row] + w11 * f[v.row + 1];
     };
-    const glm::dvec3 d{g.u(i), g.v(j), 1.0};
-    const double dlen = glm::length(d);
     // The field and the coverage (1 without RenderSettings::coverage) at lattice slice m.
     auto sample = [&](int m, double& cov) {
       cov = coverage ? 0.0 : 1.0;
-      if (clip.enabled && !clip.contains(g.vertex(i, j, k0 + m * sz))) return 0.0;
+      if (clip.enabled && !clip.contains(g.vertex(i, j, k0 + m * v.depth_step))) return 0.0;
       const std::size_t at = m * v.slice + o;
       const double num = bilinear(v.num + at), den = v.den ? bilinear(v.den + at) : 0.0;
       if (coverage) cov = den;
       return field_value(num, den, normalize);
     };
-    std::uint64_t samples = 0;
-    double ca;
-    double sa = sample(0, ca);
-    double s_before = sa;
-    for (int m = 1; m <= nk; ++m) {
-      const int ka = k0 + (m - 1) * sz, kb = ka + sz;
-      if (ka >= last) break;
-      double cb;
-      const double sb = sample(m, cb);
-      ++samples;
-      const SegmentEnds e{sa, sb, ca, cb, dlen * (slab.depth(m * sz) - slab.depth((m - 1) * sz))};
-      glm::dvec2 da, db;
-      double dka = 0.0, dkb = 0.0;
-      bool have_differences = false;
-      composite_ray_segment(
-          ray, s, tf, coverage, e, d / dlen, crossings,
-          [&](double f) {
-            if (!have_differences) {
-              da = lateral_difference(i, j, ka, st);
-              db = lateral_difference(i, j, kb, st);
-              double c_after;
-              const double s_after = m < nk ? sample(m + 1, c_after) : sb;
-              dka = m > 1 ? (sb - s_before) / (2.0 * sz) : (sb - sa) / sz;
-              dkb = m < nk ? (s_after - sa) / (2.0 * sz) : (sb - sa) / sz;
-              have_differences = true;
-            }
-            const glm::dvec2 gl = (1.0 - f) * da + f * db;
-            const glm::dvec3 gi{gl.x, gl.y, (1.0 - f) * dka + f * dkb};
-            return glm::inverse(glm::transpose(g.jacobian(i, j, ka + f * sz))) * gi;
-          },
-          [](double, double) {});
-      s_before = sa;
-      sa = sb;
-      ca = cb;
-      if (ray.transmittance < s.min_transmittance) break;
-    }
-    return samples;
+    auto field_at = [&](double x, double y, double k) {
+      float num, den;
+      slab.sums_at(x, y, k, num, den);
+      return field_value(num, den, normalize);
+    };
+    return march_brick_ray(ray, s, tf, coverage, bg, i, j, k0, v.level, crossings, sample, field_at,
+                           [&](int k) { return slab.depth(k - k0); });
   }
 };
 
@@ -142,9 +83,7 @@ Image render_volume(const Frame& frame, RenderStats& st) {
   const PerspectiveGrid grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0,
                              frame.depth.z_uniform);
   const std::vector<double> h = widened_smoothing(p, grid.kappa(), s.min_h_cells);
-  const BrickGrid bg(
-      grid, p, h, s.slab_slices,
-      {s.grid_cell_factor, BrickGrid::kMaxLevel, s.resample_max_radius_cells, s.grid_depth_finer});
+  const BrickGrid bg(grid, p, h, s.slab_slices, brick_grid_options(s));
   const BrickParticles particles(p, h, s.kernel, normalize || coverage);
   const Classifier tf(s);
   std::vector<RayState> rays(std::size_t(grid.columns()) * grid.rows());

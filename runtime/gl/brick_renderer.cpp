@@ -149,9 +149,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   const PerspectiveGrid grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0,
                              frame.depth.z_uniform);
   const std::vector<double> h = widened_smoothing(p, grid.kappa(), s.min_h_cells);
-  const BrickGrid bg(
-      grid, p, h, s.slab_slices,
-      {s.grid_cell_factor, BrickGrid::kMaxLevel, s.resample_max_radius_cells, s.grid_depth_finer});
+  const BrickGrid bg(grid, p, h, s.slab_slices, brick_grid_options(s));
   const std::vector<LevelParticles> classes = level_particles(frame, bg, h, denominator);
   stats.stage_seconds["bricks"] = seconds_since(t0);
   stats.grid_columns = grid.columns();

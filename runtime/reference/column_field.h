@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "runtime/core/grid_samples.h"
 #include "runtime/core/kernel.h"
 #include "runtime/core/perspective_grid.h"
 #include "runtime/core/view_particles.h"
@@ -55,12 +56,6 @@ class ColumnField {
 // Support radii for ScreenBins: 2·h_eff, or −1 (not binned) for particles whose support's depth
 // extent misses slices [k0, k1).
 std::vector<double> slab_support_radii(const ColumnField& field, int k0, int k1);
-
-// The field from its sums: num/den when normalising (0 where den = 0), else num.
-inline double field_value(double num, double den, bool normalize) {
-  if (!normalize) return num;
-  return den > 0.0 ? num / den : 0.0;
-}
 
 // Support radii 2·h_eff (widened_smoothing: view_particles.h).
 std::vector<double> support_radii(const std::vector<double>& h_eff);

@@ -220,16 +220,8 @@ class AdaptiveSlab {
 
   // The non-empty brick of the slab containing column (i, j) with the highest level.
   const Brick* coarsest_containing(int i, int j) const {
-    const Brick* best = nullptr;
-    for (int tx : {i / kTile - 1, i / kTile})
-      for (int ty : {j / kTile - 1, j / kTile}) {
-        if (tx < 0 || ty < 0 || tx >= bg_.tiles_x() || ty >= bg_.tiles_y()) continue;
-        if (i < kTile * tx || i > kTile * (tx + 1) || j < kTile * ty || j > kTile * (ty + 1))
-          continue;
-        const Brick& b = brick(tx, ty);
-        if (b.level != BrickGrid::kEmpty && (!best || b.level > best->level)) best = &b;
-      }
-    return best;
+    const int t = bg_.coarsest_tile_containing(s_, i, j);
+    return t < 0 ? nullptr : &bricks_[t];
   }
 
   const BrickGrid& bg_;
@@ -246,35 +238,17 @@ struct MarchContext {
   bool normalize, coverage;
 };
 
-// Index-space lateral differences D_i, D_j of the adaptive field at (i, j, k) with step st.
-glm::dvec2 lateral_difference(const AdaptiveSlab& slab, const BrickGrid& bg, int i, int j, double k,
-                              int st) {
-  auto diff = [&](int x, int limit, auto&& at) {
-    const bool lo = x - st >= 0, hi = x + st <= limit;
-    if (lo && hi) return (at(x + st) - at(x - st)) / (2.0 * st);
-    if (hi) return (at(x + st) - at(x)) / double(st);
-    if (lo) return (at(x) - at(x - st)) / double(st);
-    return 0.0;
-  };
-  const double di = diff(i, bg.padded_columns() - 1, [&](int x) { return slab.field_at(x, j, k); });
-  const double dj = diff(j, bg.padded_rows() - 1, [&](int y) { return slab.field_at(i, y, k); });
-  return {di, dj};
-}
-
 // Marches ray (i, j) through its brick of the slab (brick_march.h).
 void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, RayState& ray,
-                 std::uint64_t& samples) {
+                 std::uint64_t& samples, std::vector<IsoCrossing>& crossings) {
   const BrickGrid& bg = c.bg;
   const PerspectiveGrid& g = bg.grid();
   const Brick& b = slab.brick(i / BrickGrid::kTile, j / BrickGrid::kTile);
   if (b.level == BrickGrid::kEmpty) return;
-  // Lateral step st, depth step sz (brick_grid.h).
-  const int st = 1 << b.level, sz = bg.depth_step(b.level), nk = bg.depth_cells(b.level);
-  const int last = g.slices() - 1;
-  const glm::dvec3 d{g.u(i), g.v(j), 1.0};
-  const double dlen = glm::length(d);
-  // The field and the coverage (1 without RenderSettings::coverage) at lattice slice k.
-  auto sample = [&](int k, double& cov) {
+  const int sz = bg.depth_step(b.level);
+  // The field and the coverage (1 without RenderSettings::coverage) at lattice slice m.
+  auto sample = [&](int m, double& cov) {
+    const int k = slab.k0() + m * sz;
     cov = c.coverage ? 0.0 : 1.0;
     if (c.clip.enabled && !c.clip.contains(g.vertex(i, j, k))) return 0.0;
     double num, den;
@@ -282,44 +256,10 @@ void march_brick(const MarchContext& c, const AdaptiveSlab& slab, int i, int j, 
     if (c.coverage) cov = den;
     return field_value(num, den, c.normalize);
   };
-  double ca;
-  double sa = sample(slab.k0(), ca);
-  double s_before = sa;  // the sample before sa (sa itself at the brick's first slice)
-  std::vector<IsoCrossing> crossings;
-  for (int m = 1; m <= nk; ++m) {
-    const int ka = slab.k0() + (m - 1) * sz, kb = ka + sz;
-    if (ka >= last) break;
-    double cb;
-    const double sb = sample(kb, cb);
-    ++samples;
-    const SegmentEnds e{sa, sb, ca, cb, dlen * (g.slice_depth(kb) - g.slice_depth(ka))};
-    glm::dvec2 da, db;
-    double dka = 0.0, dkb = 0.0;
-    bool have_differences = false;
-    composite_ray_segment(
-        ray, c.s, c.tf, c.coverage, e, d / dlen, crossings,
-        [&](double f) {
-          if (!have_differences) {
-            da = lateral_difference(slab, bg, i, j, ka, st);
-            db = lateral_difference(slab, bg, i, j, kb, st);
-            // Depth differences at both samples: central inside the brick, one-sided at its
-            // faces.
-            double c_after;
-            const double s_after = m < nk ? sample(kb + sz, c_after) : sb;
-            dka = m > 1 ? (sb - s_before) / (2.0 * sz) : (sb - sa) / sz;
-            dkb = m < nk ? (s_after - sa) / (2.0 * sz) : (sb - sa) / sz;
-            have_differences = true;
-          }
-          const glm::dvec2 gl = (1.0 - f) * da + f * db;
-          const glm::dvec3 gi{gl.x, gl.y, (1.0 - f) * dka + f * dkb};
-          return glm::inverse(glm::transpose(g.jacobian(i, j, ka + f * sz))) * gi;
-        },
-        [](double, double) {});
-    s_before = sa;
-    sa = sb;
-    ca = cb;
-    if (ray.transmittance < c.s.min_transmittance) break;
-  }
+  samples += march_brick_ray(
+      ray, c.s, c.tf, c.coverage, bg, i, j, slab.k0(), b.level, crossings, sample,
+      [&](double x, double y, double k) { return slab.field_at(x, y, k); },
+      [&](int k) { return g.slice_depth(k); });
 }
 
 // What every slab of a frame shares.
@@ -328,8 +268,7 @@ struct AdaptiveSetup {
       : grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0, frame.depth.z_uniform),
         h(widened_smoothing(frame.particles, grid.kappa(), frame.settings.min_h_cells)),
         bg(grid, frame.particles, h, frame.settings.slab_slices,
-           {frame.settings.grid_cell_factor, BrickGrid::kMaxLevel,
-            frame.settings.resample_max_radius_cells, frame.settings.grid_depth_finer}),
+           brick_grid_options(frame.settings)),
         field(frame.particles, h, grid, frame.settings.kernel, check(frame),
               frame.settings.coverage && frame.particles.w.size() == frame.particles.size()) {}
   static bool check(const Frame& frame) {
@@ -406,10 +345,11 @@ RenderResult render_adaptive_reference(const Frame& frame) {
     tbb::parallel_for(0, grid.rows(), [&](int j) {
       std::uint64_t local = 0;
       bool any = false;
+      std::vector<IsoCrossing> crossings;
       for (int i = 0; i < grid.columns(); ++i) {
         RayState& ray = rays[std::size_t(j) * grid.columns() + i];
         if (ray.transmittance < s.min_transmittance) continue;
-        march_brick(ctx, as, i, j, ray, local);
+        march_brick(ctx, as, i, j, ray, local, crossings);
         any = any || ray.transmittance >= s.min_transmittance;
       }
       samples += local;

@@ -20,17 +20,6 @@
 namespace sphstream::test {
 namespace {
 
-runtime::RenderSettings adaptive_settings(runtime::RenderMode mode) {
-  runtime::RenderSettings s;
-  s.mode = mode;
-  s.grid = runtime::GridKind::Adaptive;
-  s.grid_cell_factor = 1.0;  // coarser than the default: more levels and seams in these scenes
-  s.iso_values = {0.02, 0.2};
-  s.iso_opacity = 0.6;
-  s.log_scale = true;
-  return s;
-}
-
 // The scenes of tests/gl/adaptive_grid_test.cpp (several brick levels, empty bricks, the particle
 // LOD), plus the Wendland kernel with coverage. Both renderers discretise identically; the cpu
 // renderer sums in float (about 100 terms a vertex, each rounded to 6e-8 relative) and

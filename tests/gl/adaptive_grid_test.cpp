@@ -9,17 +9,6 @@
 namespace sphstream::test {
 namespace {
 
-runtime::RenderSettings adaptive_settings(runtime::RenderMode mode) {
-  runtime::RenderSettings s;
-  s.mode = mode;
-  s.grid = runtime::GridKind::Adaptive;
-  s.grid_cell_factor = 1.0;  // coarser than the default: more levels and seams in these scenes
-  s.iso_values = {0.02, 0.2};
-  s.iso_opacity = 0.6;
-  s.log_scale = true;
-  return s;
-}
-
 // The sphere fills the left of this view: its bricks take several levels and a good part of
 // them are empty (asserted), so every kind of seam and the skipping are exercised. Bounds as for
 // the full grid (volume_modes_test: float resampling and compositing, ~1e-6 measured).

@@ -48,6 +48,17 @@ runtime::RenderSettings column_settings(double lod_px) {
   return s;
 }
 
+runtime::RenderSettings adaptive_settings(runtime::RenderMode mode) {
+  runtime::RenderSettings s;
+  s.mode = mode;
+  s.grid = runtime::GridKind::Adaptive;
+  s.grid_cell_factor = 1.0;
+  s.iso_values = {0.02, 0.2};
+  s.iso_opacity = 0.6;
+  s.log_scale = true;
+  return s;
+}
+
 std::unique_ptr<PreparedFrame> prepare(const formats::ParticleBatch& batch,
                                        const runtime::Camera& camera,
                                        const runtime::RenderSettings& settings) {

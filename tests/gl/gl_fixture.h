@@ -25,6 +25,9 @@ runtime::Camera make_camera(int width, int height, glm::dvec3 eye = {0.0, 0.0, 8
 
 // Column-mode settings with the 2D level of detail at lod_px (0: exact), the rest default.
 runtime::RenderSettings column_settings(double lod_px);
+// Volume-mode settings on the adaptive grid with c = 1 (coarser than the default: more levels
+// and seams in the tests' scenes), iso values 0.02 and 0.2 at opacity 0.6, log scale.
+runtime::RenderSettings adaptive_settings(runtime::RenderMode mode);
 
 // Everything a Frame refers to, kept alive together.
 struct PreparedFrame {
