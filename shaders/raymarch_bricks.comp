@@ -166,7 +166,7 @@ bool march(const ivec2 ij, const int level) {
   if (ij.x >= u_grid.x || ij.y >= u_grid.y) return false;
   const int r = ij.y * u_grid.x + ij.x;
   vec4 carried = ray_state[r];
-  if (carried.a < u_min_transmittance) return false;  // terminated in an earlier slab
+  if (transmittance(carried) < u_min_transmittance) return false;  // terminated in an earlier slab
   // Depth step sz (brick_grid.h: finer than the lateral step 2^level).
   const int sz = 1 << depth_level(level), nk = u_slab_slices / sz;
   const int last = u_slices - 1;
@@ -225,10 +225,10 @@ bool march(const ivec2 ij, const int level) {
       const float s_after = m < nk ? sample_ray(col, level, ij.x, ij.y, m + 1, c_after) : sb;
       const float dka = m > 1 ? (sb - s_before) / (2.0 * float(sz)) : (sb - sa) / float(sz);
       const float dkb = m < nk ? (s_after - sa) / (2.0 * float(sz)) : (sb - sa) / float(sz);
-      held_colour = vec4(tf_sample(tf_coordinate(v_best)).rgb, ray.a * opacity);
+      held_colour = vec4(tf_sample(tf_coordinate(v_best)).rgb, transmittance(ray) * opacity);
       held_where = vec3(float((m - 1) * sz), f_best, mix(dka, dkb, f_best));
       held = true;
-      ray.a *= 1.0 - opacity;
+      ray.a += transmittance(ray) * opacity;
     }
 #if MODE == 3
     volume(ray, mean, ca, cb, (1.0 - done) * len);
@@ -237,13 +237,13 @@ bool march(const ivec2 ij, const int level) {
     s_before = sa;
     sa = sb;
     ca = cb;
-    if (ray.a < u_min_transmittance) break;  // early ray termination
+    if (transmittance(ray) < u_min_transmittance) break;  // early ray termination
   }
 #if MODE != 1
   shade_held(ray, ij.x, ij.y, level, light);
 #endif
   ray_state[r] = vec4(carried.rgb + ray.rgb, ray.a);
-  return ray.a >= u_min_transmittance;
+  return transmittance(ray) >= u_min_transmittance;
 }
 
 void main() {

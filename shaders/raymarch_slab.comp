@@ -149,7 +149,7 @@ void main() {
   if (ij.x >= u_grid.x || ij.y >= u_grid.y) return;
   const int r = ij.y * u_grid.x + ij.x;
   const vec4 carried = ray_state[r];
-  if (carried.a < u_min_transmittance) return;  // terminated in an earlier slab
+  if (transmittance(carried) < u_min_transmittance) return;  // terminated in an earlier slab
   // Blocked summation: the slab's colour is summed from zero and added to the carried colour
   // once, so the float sum over thousands of segments errs by ~(slab + slab count)·u rather than
   // ~(segment count)·u.
@@ -174,12 +174,12 @@ void main() {
     if (k > 0) segment(ray, last.x, s, last_c, c, last.yzw, g, slice_depth[k - 1].y * dlen, light);
     last = vec4(s, g);
     last_c = c;
-    if (ray.a < u_min_transmittance) break;  // early ray termination
+    if (transmittance(ray) < u_min_transmittance) break;  // early ray termination
   }
   ray_state[r] = vec4(carried.rgb + ray.rgb, ray.a);
   ray_last[r] = last;
 #if COVERAGE
   ray_coverage[r] = last_c;
 #endif
-  if (ray.a >= u_min_transmittance) atomicCounterIncrement(active_rays);
+  if (transmittance(ray) >= u_min_transmittance) atomicCounterIncrement(active_rays);
 }

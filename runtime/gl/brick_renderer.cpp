@@ -211,7 +211,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   Buffer depth_buf = make_buffer(depths.size() * sizeof(float), &rc.tally(), depths.data());
   const std::size_t rays = std::size_t(grid.columns()) * grid.rows();
   const Buffer& ray_state = rc.scratch("bricks.ray_state", rays * 16);
-  const float init_state[4] = {0.0f, 0.0f, 0.0f, 1.0f};
+  const float init_state[4] = {0.0f, 0.0f, 0.0f, 0.0f};
   glClearNamedBufferData(ray_state.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, init_state);
   // Live rays per tile (tile_live in raymarch_bricks.comp): a tile leaves the ray casting once
   // all its rays have terminated. The list of the tiles one slab marches.

@@ -373,7 +373,7 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   Buffer ray_state = make_buffer(rays * 16, &rc.tally());
   Buffer ray_last = make_buffer(rays * 16, &rc.tally());
   Buffer ray_coverage = make_buffer(coverage ? rays * 4 : 4, &rc.tally());
-  const float init_state[4] = {0.0f, 0.0f, 0.0f, 1.0f}, zero4[4] = {0, 0, 0, 0};
+  const float init_state[4] = {0.0f, 0.0f, 0.0f, 0.0f}, zero4[4] = {0, 0, 0, 0};
   glClearNamedBufferData(ray_state.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, init_state);
   glClearNamedBufferData(ray_last.id(), GL_RGBA32F, GL_RGBA, GL_FLOAT, zero4);
   glClearNamedBufferData(ray_coverage.id(), GL_R32F, GL_RED, GL_FLOAT, zero4);

@@ -53,7 +53,7 @@ void read_ray_image(const Buffer& ray_state, Image& image) {
                           state.data());
   for (std::size_t r = 0; r < rays; ++r) {
     for (int c = 0; c < 3; ++c) image.pixels[4 * r + c] = state[4 * r + c];
-    image.pixels[4 * r + 3] = 1.0f - state[4 * r + 3];
+    image.pixels[4 * r + 3] = state[4 * r + 3];  // the opacity (compositing.glsl)
   }
 }
 

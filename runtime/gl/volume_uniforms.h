@@ -36,8 +36,8 @@ inline void pack_particle(const ViewParticles& p, const std::vector<double>& h, 
   weights[2 * k + 1] = denominator ? float(p.w[i]) : 0.0f;
 }
 
-// The ray state buffer (premultiplied rgb, transmittance T per pixel) as the RGBA image
-// (alpha = 1 − T).
+// The ray state buffer (premultiplied rgb, opacity A = 1 − T per pixel: compositing.glsl says
+// why A and not T) as the RGBA image.
 void read_ray_image(const Buffer& ray_state, Image& image);
 
 }  // namespace sphstream::runtime::gl

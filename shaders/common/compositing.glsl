@@ -1,5 +1,8 @@
 // Front-to-back emission-absorption compositing, mirroring runtime/core/compositing.h (same
-// formulas, same order of operations). Ray state: rgb premultiplied colour, a = transmittance T.
+// formulas). Ray state: rgb premultiplied colour, a = opacity A = 1 − T, not the transmittance T
+// itself: a faint ray's 1 − T taken at the end from a float T keeps only ~1e-7 absolute (a ray
+// of opacity 1e-4 was 3% off after 2000 segments), while A summed from its increments T·(1 − e^−τ)
+// keeps float's relative precision, and T = 1 − A stays within ~1e-7 of T.
 
 // e^x − 1 without cancellation (GLSL has no expm1): Kahan's (u − 1)·x / ln u, accurate to a few
 // ulp in float, where the naive exp(x) − 1 loses log10(1/|x|) digits for small |x|.
@@ -16,14 +19,18 @@ void composite_segment(inout vec4 ray, vec3 e, float sigma, float len) {
   float tau = sigma * len;
   // (1 - e^{-tau})/sigma, with its series near tau = 0 (no 0/0, no cancellation).
   float weight = tau > 1e-4 ? -expm1_accurate(-tau) / sigma : len * (1.0 - 0.5 * tau);
-  ray.rgb += ray.a * e * weight;
-  ray.a *= exp(-tau);
+  const float t = 1.0 - ray.a;
+  ray.rgb += t * e * weight;
+  ray.a += t * sigma * weight;  // T·(1 − e^{−τ})
 }
 
 void composite_surface(inout vec4 ray, vec3 colour, float alpha) {
-  ray.rgb += ray.a * alpha * colour;
-  ray.a *= 1.0 - alpha;
+  const float t = 1.0 - ray.a;
+  ray.rgb += t * alpha * colour;
+  ray.a += t * alpha;
 }
+
+float transmittance(vec4 ray) { return 1.0 - ray.a; }
 
 // Blinn–Phong with a headlight (ĥ = l̂), constants and terms as compositing.h.
 const float kAmbient = 0.15, kDiffuse = 0.6, kSpecular = 0.25, kShininess = 32.0;
