@@ -26,7 +26,8 @@ const Scene& plummer_scene(std::uint64_t n, int width) {
     // As the program fits it: the camera sits inside the 50a-truncated sphere, so the grid's
     // evenly spaced zone near the eye applies (perspective_grid.h).
     const double kappa = 2.0 * slot->view->tan_half_fov_y() / width;
-    slot->depth = runtime::fit_depth_range(slot->particles, 1e-6, kappa);
+    slot->depth = runtime::fit_depth_range(slot->particles, 1e-6, kappa,
+                                           runtime::RenderSettings{}.min_h_cells);
   }
   return *slot;
 }

@@ -94,15 +94,17 @@ class GadgetHdf5Writer final : public MultiFileWriter {
     H5E_END_TRY;
     file_id_ = Hid(fid, H5Fclose, "create " + tmp);
     write_header();
-    Hid group(H5Gcreate2(file_id_.get(), "PartType0", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+    Hid group(H5Gcreate2(file_id_.get(), "PartType0", H5P_DEFAULT, untimed(H5P_GROUP_CREATE).get(),
+                         H5P_DEFAULT),
               H5Gclose, "create PartType0 in " + tmp);
+    const Hid dcpl = untimed(H5P_DATASET_CREATE);
     for (auto& c : columns_) {
       const int comps = c.components;
       const std::array<hsize_t, 2> dims{file_count(), static_cast<hsize_t>(comps)};
       Hid space(H5Screate_simple(comps == 1 ? 1 : 2, dims.data(), nullptr), H5Sclose,
                 "create dataspace");
       c.dataset = Hid(H5Dcreate2(group.get(), c.name.c_str(), c.file_type, space.get(), H5P_DEFAULT,
-                                 H5P_DEFAULT, H5P_DEFAULT),
+                                 dcpl.get(), H5P_DEFAULT),
                       H5Dclose, "create PartType0/" + c.name + " in " + tmp);
     }
   }
@@ -121,9 +123,18 @@ class GadgetHdf5Writer final : public MultiFileWriter {
     }
   }
 
+  // Creation properties without the objects' modification times, which HDF5 records by default:
+  // the same particles then give the same bytes (reproducible outputs, comparable by checksum).
+  static Hid untimed(hid_t property_class) {
+    Hid p(H5Pcreate(property_class), H5Pclose, "create a property list");
+    H5Pset_obj_track_times(p.get(), false);
+    return p;
+  }
+
   void write_header() {
-    Hid h(H5Gcreate2(file_id_.get(), "Header", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
-          "create Header");
+    Hid h(H5Gcreate2(file_id_.get(), "Header", H5P_DEFAULT, untimed(H5P_GROUP_CREATE).get(),
+                     H5P_DEFAULT),
+          H5Gclose, "create Header");
     const SnapshotWriteOptions& o = options();
     const std::uint64_t total = o.total_count;
     const std::array<std::int32_t, 6> this_file{static_cast<std::int32_t>(file_count())};

@@ -184,8 +184,8 @@ double tf_coordinate(double value, const RenderSettings& s) {
 
 Classifier::Classifier(const RenderSettings& s)
     : baked_(TransferFunction::from_spec(s.tf).bake()), log_(s.log_scale) {
-  const double lo = log_ ? std::log10(s.range_min) : s.range_min;
-  const double hi = log_ ? std::log10(s.range_max) : s.range_max;
+  const double lo = log_ ? std::log(s.range_min) : s.range_min;
+  const double hi = log_ ? std::log(s.range_max) : s.range_max;
   lo_ = lo;
   span_ = hi - lo;
 }

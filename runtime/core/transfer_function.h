@@ -58,15 +58,15 @@ double opacity_at_zero(const RenderSettings& s);
 Rgba sample_baked(const std::vector<float>& baked, double t);
 
 // The transfer function as the CPU renderers classify with it per sample: the baked table and
-// tf_coordinate with the range's logarithms taken once (bit for bit the same coordinate; three
-// log10 per sample were a quarter of a log-scale ray march).
+// tf_coordinate with the range's logarithms taken once and natural logarithms (the same
+// coordinate to rounding; three log10 per sample were a quarter of a log-scale ray march).
 class Classifier {
  public:
   explicit Classifier(const RenderSettings& s);
   double coordinate(double value) const {
     if (!log_) return (value - lo_) / span_;
     if (!(value > 0.0)) return -std::numeric_limits<double>::infinity();
-    return (std::log10(value) - lo_) / span_;
+    return (std::log(value) - lo_) / span_;
   }
   Rgba at(double value) const { return sample_baked(baked_, coordinate(value)); }
   const std::vector<float>& baked() const { return baked_; }
@@ -74,7 +74,7 @@ class Classifier {
  private:
   std::vector<float> baked_;
   bool log_;
-  double lo_, span_;  // range_min and its span, or their log10
+  double lo_, span_;  // range_min and the range's span, or their natural logarithms
 };
 
 }  // namespace sphstream::runtime

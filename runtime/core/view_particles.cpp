@@ -132,7 +132,8 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
   return out;
 }
 
-DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio, double kappa) {
+DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio, double kappa,
+                           double min_h_cells) {
   DepthRange range;
   if (p.size() == 0) return range;
   // The nearest support front, the farthest back, and the near plane: each particle's own front,
@@ -147,7 +148,8 @@ DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio, doub
       tbb::blocked_range<std::size_t>(0, p.size()), Extent{inf, -inf, inf},
       [&](const auto& r, Extent acc) {
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
-          const double front = p.z[i] - 2.0 * p.h[i], back = p.z[i] + 2.0 * p.h[i];
+          const double h = widened_h(p.h[i], p.z[i], kappa, min_h_cells);
+          const double front = p.z[i] - 2.0 * h, back = p.z[i] + 2.0 * h;
           acc.front = std::min(acc.front, front);
           acc.back = std::max(acc.back, back);
           acc.near = std::min(acc.near, std::max(front, back * near_floor_ratio));

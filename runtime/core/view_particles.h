@@ -78,7 +78,10 @@ struct DepthRange {
 
 // Fits [near, far] to the supports of the particles in view, so that nothing in front of the
 // camera is lost: near = min over particles of max(z − 2h, (z + 2h)·near_floor_ratio) (> 0: no
-// particle loses more than that fraction of its own depth), far = max(z + 2h).
+// particle loses more than that fraction of its own depth), far = max(z + 2h), with h the
+// smoothing length the renderers draw: widened_h(h, z, kappa, min_h_cells) (a particle far below
+// a cell is drawn a cell wide, and its support must not be clipped to its own tiny one: a sheet
+// of such particles facing the camera drew nothing at all).
 //
 // With kappa > 0 (the grid's lateral cell size per unit depth) and supports reaching behind the
 // eye, it also sets z_uniform so that the evenly spaced slices near the eye are δ = h_min/4 apart,
@@ -86,6 +89,6 @@ struct DepthRange {
 // [0, z_uniform] (found by fixed-point iteration: z_uniform only shrinks); supports wider than
 // four such slices are then sampled at least as finely as by the geometric slices further out.
 DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio = 1e-6,
-                           double kappa = 0.0);
+                           double kappa = 0.0, double min_h_cells = 0.0);
 
 }  // namespace sphstream::runtime

@@ -79,6 +79,7 @@ struct Lattice {
 
 struct SlabGeometry {
   const PerspectiveGrid& grid;
+  int k0;
   const double* z;  // slice depths k0 … k0 + S
 };
 
@@ -91,26 +92,41 @@ SPHSTREAM_INLINE void scatter(const SlabGeometry& sg, const BrickParticles& p, c
   const PerspectiveGrid& g = sg.grid;
   const double u0 = g.u(L.i0), du = g.u(L.i0 + L.st) - u0;
   const double v0 = g.v(L.j0), dv = g.v(L.j0 + L.st) - v0;  // < 0
+  // Per lattice slice: its depth, the view-space offsets of local row and column 0 and of one
+  // lattice step there, and the steps' reciprocals (no division per particle).
+  struct Slice {
+    double z, v0z, e, inv_e, u0z, gx, inv_gx;
+  };
+  std::vector<Slice> slices(L.depth_cells + 1);
+  for (int c = L.c_first; c <= L.depth_cells; ++c) {
+    const double zc = sg.z[c * L.depth_step];
+    slices[c] = {zc, v0 * zc, dv * zc, 1.0 / (dv * zc), u0 * zc, du * zc, 1.0 / (du * zc)};
+  }
+  const double k0 = sg.k0, inv_step = 1.0 / L.depth_step;
   for (const std::uint32_t* it = first; it != last; ++it) {
     const std::uint32_t n = *it;
     if (bg.slab_lo(n) > s || bg.slab_hi(n) < s || !take(bg.particle_level(n))) continue;
     const double px = p.x[n], py = p.y[n], pz = p.z[n], rad = p.support[n];
     const double rad2 = rad * rad, ih = p.inv_h[n], ih2 = ih * ih;
     const float qw = p.qw[n], ww = p.ww[n];
-    for (int c = L.c_first; c <= L.depth_cells; ++c) {
-      const double zc = sg.z[c * L.depth_step], dz = zc - pz;
+    // The lattice slices its depth extent may reach (one of slack each side against rounding).
+    const int c_lo = ceil_index((p.k_lo[n] - k0) * inv_step - 1.0, L.c_first, L.depth_cells);
+    const int c_hi = floor_index((p.k_hi[n] - k0) * inv_step + 1.0, L.c_first, L.depth_cells);
+    for (int c = c_lo; c <= c_hi; ++c) {
+      const Slice& sl = slices[c];
+      const double zc = sl.z, dz = zc - pz;
       const double rc2 = rad2 - dz * dz;
       if (rc2 <= 0.0) continue;
       const double rc = std::sqrt(rc2);
       // The rows b with |dy(b)| < rc, dy(b) = d0 + b·e (e < 0), and the columns a with
       // |dx(a)| < rc, dx(a) = f0 + a·gx: the box around the support's disc in this slice. Its
       // corners cost a few lanes of W = 0; bounding each row instead cost more than it saved.
-      const double d0 = v0 * zc - py, e = dv * zc;
-      const int b_lo = ceil_index((rc - d0) / e, 0, L.cells);
-      const int b_hi = floor_index((-rc - d0) / e, 0, L.cells);
-      const double f0 = u0 * zc - px, gx = du * zc;
-      const int a_lo = ceil_index((-rc - f0) / gx, 0, L.cells);
-      const int a_hi = floor_index((rc - f0) / gx, 0, L.cells);
+      const double d0 = sl.v0z - py, e = sl.e;
+      const int b_lo = ceil_index((rc - d0) * sl.inv_e, 0, L.cells);
+      const int b_hi = floor_index((-rc - d0) * sl.inv_e, 0, L.cells);
+      const double f0 = sl.u0z - px, gx = sl.gx;
+      const int a_lo = ceil_index((-rc - f0) * sl.inv_gx, 0, L.cells);
+      const int a_hi = floor_index((rc - f0) * sl.inv_gx, 0, L.cells);
       if (a_lo > a_hi) continue;
       const int chunks = (a_hi - a_lo) / kLanes + 1;
       const float x0 = float((f0 + a_lo * gx) * ih), dx = float(gx * ih);
@@ -173,11 +189,13 @@ SPHSTREAM_VECTOR_CLONES void resample_lattices(const SlabGeometry& sg, const Bri
 }  // namespace
 
 BrickParticles::BrickParticles(const ViewParticles& vp, const std::vector<double>& h_eff,
-                               KernelType k, bool den)
+                               const PerspectiveGrid& grid, KernelType k, bool den)
     : x(vp.x),
       y(vp.y),
       z(vp.z),
       support(vp.size()),
+      k_lo(vp.size()),
+      k_hi(vp.size()),
       inv_h(vp.size()),
       qw(vp.size()),
       ww(vp.size()),
@@ -187,6 +205,9 @@ BrickParticles::BrickParticles(const ViewParticles& vp, const std::vector<double
   tbb::parallel_for(std::size_t(0), vp.size(), [&](std::size_t n) {
     const double h = h_eff[n], ih3 = 1.0 / (h * h * h);
     support[n] = kKernelSupport * h;
+    const double lo = vp.z[n] - support[n], hi = vp.z[n] + support[n];
+    k_lo[n] = lo > grid.z_near() ? grid.slice_of_depth(lo) : -1e300;
+    k_hi[n] = grid.slice_of_depth(std::max(hi, grid.z_near()));
     inv_h[n] = float(1.0 / h);
     qw[n] = float(vp.q[n] * ih3 * norm);
     ww[n] = den ? float(vp.w[n] * ih3 * norm) : 0.0f;
@@ -296,7 +317,7 @@ void CpuSlab::resample_brick(int t) {
                 buffer.data() + need + n};
       need += 2 * n;
     }
-  const SlabGeometry sg{bg_.grid(), z_.data()};
+  const SlabGeometry sg{bg_.grid(), k0_, z_.data()};
   const bool den = p_.denominator;
   if (p_.kernel == KernelType::CubicSplineM4)
     den ? resample_lattices<M4, true>(sg, p_, bg_, s_, t, level, L, lod, used)

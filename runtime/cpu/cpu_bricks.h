@@ -25,9 +25,10 @@ namespace sphstream::runtime::cpu {
 
 // The frame's particles as the resampling reads them.
 struct BrickParticles {
-  BrickParticles(const ViewParticles& p, const std::vector<double>& h_eff, KernelType kernel,
-                 bool denominator);
+  BrickParticles(const ViewParticles& p, const std::vector<double>& h_eff,
+                 const PerspectiveGrid& grid, KernelType kernel, bool denominator);
   std::vector<double> x, y, z, support;  // view space; support radius 2 h_eff
+  std::vector<double> k_lo, k_hi;        // continuous slice indices of z ∓ support
   std::vector<float> inv_h, qw, ww;      // 1/h_eff; q/h_eff³ and w/h_eff³ times the kernel's norm
   KernelType kernel;
   bool denominator;  // den (w) is summed: normalising or coverage

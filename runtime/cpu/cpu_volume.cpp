@@ -84,7 +84,7 @@ Image render_volume(const Frame& frame, RenderStats& st) {
                              frame.depth.z_uniform);
   const std::vector<double> h = widened_smoothing(p, grid.kappa(), s.min_h_cells);
   const BrickGrid bg(grid, p, h, s.slab_slices, brick_grid_options(s));
-  const BrickParticles particles(p, h, s.kernel, normalize || coverage);
+  const BrickParticles particles(p, h, grid, s.kernel, normalize || coverage);
   const Classifier tf(s);
   std::vector<RayState> rays(std::size_t(grid.columns()) * grid.rows());
   st.stage_seconds["setup"] = seconds_since(t0);

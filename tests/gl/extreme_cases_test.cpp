@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <string>
 
 #include "gl_fixture.h"
@@ -123,6 +124,47 @@ TEST(ExtremeCases, SmoothingLengthsAndDepthsOverManyDecades) {
       std::printf("h over 1e6, depths over 1e8, LOD %g, %s: rel. L2 %.3g, max of peak %.3g\n", lod,
                   r[k].name, d.rel_l2, d.max_rel_peak);
       EXPECT_LT(d.rel_l2, lod == 0.0 ? 1e-4 : 1e-3) << r[k].name << " LOD " << lod;
+    }
+  }
+}
+
+// Particles far below a cell (h = 1e-9, 1e-7 of a pixel's footprint; 2000 in a disc facing the
+// camera at depth z0) are widened to min_h_cells = 1 cell and must keep their mass: the image's
+// integral over the plane z = z0, Σ_pixels col·cosθ·(κ z0)² (a pixel's footprint on that plane is
+// (κ z0)² in tangent coordinates; the ray crosses the sheet at θ, its column 1/cosθ the normal
+// one), is the total mass. Before the depth range was fitted to the widened supports it clipped
+// them to their own 4e-9 and the image was black. What is left is the lattice sum's error for a
+// kernel a pixel wide, which varies with each particle's sub-pixel phase (by the kernel's Fourier
+// transform at the pixel frequency, ~1e-5 of its mass for M4) and averages out over 2000 random
+// phases: measured 5e-7 to 6e-7 on all three renderers with and without LOD, bound 1e-4.
+TEST(ExtremeCases, ParticlesFarBelowACellKeepTheirMass) {
+  formats::ParticleBatch b;
+  const double z0 = 5.0, m = 1e-3;
+  std::uint64_t state = 12345;
+  auto uniform = [&] {  // a fixed LCG: the same particles on every platform
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return double(state >> 11) * 0x1.0p-53;
+  };
+  for (int n = 0; n < 2000; ++n) {
+    const double r = 0.3 * std::sqrt(uniform()), phi = 2.0 * std::numbers::pi * uniform();
+    add(b, r * std::cos(phi), r * std::sin(phi), 0.0, 1e-9, m);
+  }
+  const runtime::Camera cam = make_camera(128, 128, {0, 0, z0}, {0, 0, 0}, 10.0);
+  for (const double lod : {0.0, 16.0}) {
+    auto f = prepare(b, cam, column_settings(lod));
+    const double kappa = 2.0 * std::tan(0.5 * 10.0 * std::numbers::pi / 180.0) / cam.height;
+    for (const Rendered& r : render_all(*f)) {
+      double mass = 0.0;
+      for (int j = 0; j < cam.height; ++j)
+        for (int i = 0; i < cam.width; ++i) {
+          const glm::dvec3 d = f->view.pixel_ray(i, j);  // (u, v, 1) up to orientation
+          const double cos_theta = 1.0 / glm::length(d / std::fabs(d.z));
+          mass += r.image.at(i, j) * cos_theta * (kappa * z0) * (kappa * z0);
+        }
+      const double err = std::fabs(mass / (2000 * m) - 1.0);
+      std::printf("2000 particles of h = 1e-7 cells, LOD %g, %s: mass off by %.3g\n", lod, r.name,
+                  err);
+      EXPECT_LT(err, 1e-4) << r.name << " LOD " << lod;
     }
   }
 }
