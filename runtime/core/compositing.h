@@ -1,5 +1,6 @@
 // Front-to-back compositing along one ray, the formulas both renderers use
-// (shaders/common/compositing.glsl mirrors them).
+// (shaders/common/compositing.glsl mirrors them, carrying the opacity 1 − T in float where these
+// carry T in double: the same sums, and a faint ray's opacity keeps its digits in float).
 //
 // Samples s_k are the field at the perspective-grid vertices of the ray's column. The segment
 // between samples k and k+1 has length L_k = |d|·(z_{k+1} − z_k) (PerspectiveGrid::
@@ -48,14 +49,15 @@ struct RayState {
 inline void composite_segment(RayState& ray, double er, double eg, double eb, double sigma,
                               double length) {
   const double tau = sigma * length;
-  // (1 − e^{−τ})/σ, with its series near τ = 0 so no 0/0 and no cancellation; e^{−τ} from the
-  // same expm1 (one transcendental per segment, not two: they were a tenth of a CPU ray march).
-  const double em1 = std::expm1(-tau);
-  const double weight = tau > 1e-4 ? -em1 / sigma : length * (1.0 - 0.5 * tau);
+  // (1 − e^{−τ})/σ, with its series near τ = 0 so no 0/0; beyond τ = 1e-4 the cancellation in
+  // 1 − e^{−τ} costs at most 1e-16/τ <= 1e-12 relative. One exp per segment (expm1 and exp were
+  // a tenth of a CPU ray march).
+  const double e = std::exp(-tau);
+  const double weight = tau > 1e-4 ? (1.0 - e) / sigma : length * (1.0 - 0.5 * tau);
   ray.r += ray.transmittance * er * weight;
   ray.g += ray.transmittance * eg * weight;
   ray.b += ray.transmittance * eb * weight;
-  ray.transmittance *= 1.0 + em1;
+  ray.transmittance *= e;
 }
 
 inline void composite_surface(RayState& ray, double r, double g, double b, double alpha) {
