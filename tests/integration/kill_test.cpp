@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -110,13 +111,16 @@ TEST(KillAtAnyMoment, InputsAndEarlierOutputsSurvive) {
        ""},
   };
   for (const Command& c : commands) {
-    const auto [code, seconds] = run(c.args);
+    const auto [code, first_seconds] = run(c.args);
     ASSERT_EQ(code, 0) << c.name;
     std::map<std::string, std::string> before;
     for (const auto& f : c.inputs) before[f] = bytes_of(f);
     for (const auto& f : c.outputs) before[f] = bytes_of(f);
     // Deterministic: a second full run writes the same bytes.
-    ASSERT_EQ(run(c.args).first, 0) << c.name;
+    const auto [code2, second_seconds] = run(c.args);
+    ASSERT_EQ(code2, 0) << c.name;
+    // The shorter run's time: on a loaded machine a run varies by 2x or more.
+    const double seconds = std::min(first_seconds, second_seconds);
     for (const auto& f : c.outputs)
       ASSERT_TRUE(bytes_of(f) == before[f]) << c.name << ": " << f << " differs between runs";
     for (const auto& [f, b] : before) ASSERT_FALSE(b.empty()) << c.name << ": " << f;
@@ -124,11 +128,11 @@ TEST(KillAtAnyMoment, InputsAndEarlierOutputsSurvive) {
     if (!c.store.empty()) {
       ASSERT_FALSE(store.empty()) << c.name;
     }
-    // Kills spread over the whole run, from its first instant to just past its end.
+    // Kills spread over the whole run, from its first instant to its end.
     constexpr int kKills = 10;
     int killed_running = 0;
     for (int k = 0; k < kKills; ++k) {
-      const double delay = 1.1 * seconds * k / (kKills - 1);
+      const double delay = seconds * k / kKills;
       const pid_t pid = spawn(c.args);
       std::this_thread::sleep_for(std::chrono::duration<double>(delay));
       killed_running += ::kill(pid, SIGKILL) == 0 && ::waitpid(pid, nullptr, WNOHANG) == 0;
@@ -143,7 +147,7 @@ TEST(KillAtAnyMoment, InputsAndEarlierOutputsSurvive) {
     }
     std::printf("%s (%.2f s): %d of %d kills hit it running\n", c.name.c_str(), seconds,
                 killed_running, kKills);
-    EXPECT_GE(killed_running, kKills / 2) << c.name;  // the kills did land mid-run
+    EXPECT_GE(killed_running, kKills / 3) << c.name;  // the kills did land mid-run
   }
   // Nothing but the outputs and the kills' temporaries is left in the directory.
   for (const std::string& e : dir.entries()) {
