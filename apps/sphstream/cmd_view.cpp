@@ -128,6 +128,7 @@ class RenderThread {
         RenderOptions o = command_.look;
         o.settings = r.settings;
         const runtime::ViewTransform view(r.camera);
+        source.set_quality(r.quality);
         const SourceFrame particles = source.acquire(view, !r.preview);
         const FrameOutput out = render_frame(*renderer, view, particles, o, o.inputs.front());
         Shown s;

@@ -58,6 +58,8 @@ class FrameSource {
   // Bounds of the data's kernel supports, for fitting a camera to the data.
   void support_bounds(glm::dvec3& lo, glm::dvec3& hi) const;
 
+  // λ asked for from the next frame on (stores; `view`'s +/- keys).
+  void set_quality(double quality) { options_.quality = quality; }
   // exact: the cut itself (waits for loads); otherwise resident nodes and stand-ins only.
   SourceFrame acquire(const runtime::ViewTransform& view, bool exact);
   // Starts loading what `view`'s cut needs (stores; a no-op for snapshots).

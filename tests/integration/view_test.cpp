@@ -91,5 +91,52 @@ TEST(View, ScriptedOrbitAndModeSwitch) {
             1);
 }
 
+// The quality keys change λ of a store's LOD cut: each '-' coarsens it by √2, each '+' refines it
+// (they once changed a value the render thread never read). Eight '-' are λ = 16, shown as
+// `render --quality 16` writes it (2% rel. L2 from λ = 1 here: at λ <= 2 this view's cut is all
+// leaves); eight '+' more return to λ = 1.
+TEST(View, QualityKeysChangeTheLodCut) {
+  if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
+  TempDir dir;
+  const std::string snap = dir.file("p.hdf5"), store = dir.file("p.store");
+  ASSERT_EQ(run_sphstream("generate plummer --n 20000 --truncate 5 -o '" + snap + "'").exit_code,
+            0);
+  ASSERT_EQ(
+      run_sphstream("preprocess '" + snap + "' -o '" + store + "' --leaf-capacity 256").exit_code,
+      0);
+  {
+    std::ofstream script(dir.file("script"));
+    script << "wait\n";
+    for (int k = 0; k < 8; ++k) script << "key -\n";
+    script << "wait\ngrab " << dir.file("q16.npy") << "\n";
+    for (int k = 0; k < 8; ++k) script << "key +\n";
+    script << "wait\ngrab " << dir.file("q1.npy") << "\n";
+  }
+  const std::string look = " --width 96 --height 96 --eye 0,0,6 --look-at 0,0,0 --fov 50 ";
+  const std::string cmd = "xvfb-run -a -s '-screen 0 640x480x24' " SPHSTREAM_BINARY " view '" +
+                          store + "'" + look + "--script '" + dir.file("script") + "' > '" +
+                          dir.file("log") + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  for (const char* q : {"1", "16"})
+    ASSERT_EQ(run_sphstream("render '" + store + "'" + look + "--quality " + q + " --raw '" +
+                            dir.file(std::string("r") + q + ".npy") + "'")
+                  .exit_code,
+              0);
+  auto worst_level = [](const runtime::Image& a, const runtime::Image& rendered) {
+    const std::vector<unsigned char> b = runtime::to_rgb8(rendered);
+    int worst = 0;
+    for (std::size_t i = 0; i < b.size(); ++i)
+      worst = std::max(worst, std::abs(int(std::lround(a.pixels[i])) - int(b[i])));
+    return worst;
+  };
+  const runtime::Image q1 = runtime::read_npy(dir.file("q1.npy"));
+  const runtime::Image q16 = runtime::read_npy(dir.file("q16.npy"));
+  const runtime::Image r1 = runtime::read_npy(dir.file("r1.npy"));
+  const runtime::Image r16 = runtime::read_npy(dir.file("r16.npy"));
+  EXPECT_LE(worst_level(q16, r16), 1);
+  EXPECT_LE(worst_level(q1, r1), 1);
+  EXPECT_GT(worst_level(q16, r1), 2);  // λ = 16 is not λ = 1: the test can tell them apart
+}
+
 }  // namespace
 }  // namespace sphstream::test
