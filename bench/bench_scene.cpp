@@ -25,9 +25,7 @@ const Scene& plummer_scene(std::uint64_t n, int width) {
     slot->particles = runtime::make_view_particles(batch, *slot->view, {}, "plummer");
     // As the program fits it: the camera sits inside the 50a-truncated sphere, so the grid's
     // evenly spaced zone near the eye applies (perspective_grid.h).
-    const double kappa = 2.0 * slot->view->tan_half_fov_y() / slot->camera.height;
-    slot->depth = runtime::fit_depth_range(slot->particles, 1e-6, kappa,
-                                           runtime::RenderSettings{}.min_h_cells);
+    slot->depth = runtime::fit_frame_depth(slot->particles, *slot->view, runtime::RenderSettings{});
   }
   return *slot;
 }

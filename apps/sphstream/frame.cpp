@@ -39,9 +39,7 @@ FrameOutput render_frame(runtime::Renderer& renderer, const runtime::ViewTransfo
   const runtime::ViewParticles particles =
       runtime::make_view_particles(parts, view, o.settings.field, source_name,
                                    runtime::clip_box(source.box, view), source.shifts);
-  const double kappa = 2.0 * view.tan_half_fov_y() / view.camera().height;
-  runtime::DepthRange depth =
-      runtime::fit_depth_range(particles, 1e-6, kappa, o.settings.min_h_cells);
+  runtime::DepthRange depth = runtime::fit_frame_depth(particles, view, o.settings);
   if (o.z_near > 0.0) depth.z_near = o.z_near, depth.z_uniform = 0.0;  // the user's near
   if (o.z_far > 0.0) depth.z_far = o.z_far;
   if ((o.z_near > 0.0 || o.z_far > 0.0) && !(depth.z_far > depth.z_near))

@@ -43,6 +43,12 @@ bool needs_coverage(const RenderSettings& r, const ViewParticles& p) {
 
 }  // namespace
 
+DepthRange fit_frame_depth(const ViewParticles& p, const ViewTransform& view,
+                           const RenderSettings& s) {
+  const double kappa = 2.0 * view.tan_half_fov_y() / view.camera().height;
+  return fit_depth_range(p, 1e-6, kappa, s.min_h_cells);
+}
+
 RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,
                                 const DepthRange& depth) {
   RenderSettings r = s;

@@ -52,6 +52,12 @@ class Renderer {
   virtual RenderResult render(const Frame& frame) = 0;
 };
 
+// The depth range of a frame as the program fits it: fit_depth_range (view_particles.h) with the
+// perspective grid's κ = 2 tan(θ/2)/rows of the camera and the widening s.min_h_cells (one
+// function, so tests and benchmarks prepare frames exactly as `render` does).
+DepthRange fit_frame_depth(const ViewParticles& p, const ViewTransform& view,
+                           const RenderSettings& s);
+
 // Fills the NaN defaults of `s` (transfer-function range from the particles' values, absorption
 // from the depth range); a log range with min <= 0 becomes [max·1e-6, max].
 RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,

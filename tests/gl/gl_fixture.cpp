@@ -71,9 +71,7 @@ std::unique_ptr<PreparedFrame> prepare(const formats::ParticleBatch& batch,
     depth.z_far = camera.z_far;
     depth.empty = particles.size() == 0;
   } else {
-    // As the program fits it (apps/sphstream/frame.cpp).
-    const double kappa = 2.0 * view.tan_half_fov_y() / camera.height;
-    depth = runtime::fit_depth_range(particles, 1e-6, kappa, settings.min_h_cells);
+    depth = runtime::fit_frame_depth(particles, view, settings);
   }
   runtime::RenderSettings resolved = runtime::resolve_settings(settings, particles, depth);
   return std::unique_ptr<PreparedFrame>(

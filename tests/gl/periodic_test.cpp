@@ -47,7 +47,7 @@ runtime::Frame frame_of(runtime::ViewTransform& view, runtime::ViewParticles& vp
   const formats::ParticleBatch* parts[2] = {&p.wrapped, &p.images};
   vp = runtime::make_view_particles(std::span<const formats::ParticleBatch* const>(parts, 2), view,
                                     s.field, "periodic", runtime::clip_box(p.box, view));
-  depth = runtime::fit_depth_range(vp);
+  depth = runtime::fit_frame_depth(vp, view, s);
   return {view, vp, depth, s};
 }
 
