@@ -218,7 +218,7 @@ TEST(NoNonFiniteImage, HugeSmoothingLength) {
   d["Masses"].assign(n, 1.0 / double(n));
   d["Density"].assign(n, 1.0);
   write_gadget_hdf5(snap, n, d);
-  for (const char* backend : {"gl", "reference"}) {
+  for (const char* backend : {"gl", "cpu", "reference"}) {
     const std::string npy = dir.file(std::string(backend) + ".npy");
     const CommandResult r = run_sphstream("render " + quoted(snap) + " --raw " + quoted(npy) +
                                           " --width 32 --height 32 --backend " + backend);
