@@ -28,18 +28,17 @@ for target in hdf5_snapshot gadget_snapshot raw_snapshot store; do
   # metadata are suppressed (scripts/asan_libhdf5.supp), and a failed malloc returns NULL as it
   # does outside ASan (libhdf5 sizes allocations from corrupt metadata, 0x808080808080858 bytes
   # in H5C_protect, and fails cleanly when refused); a std::bad_alloc must still name the file.
-  # libFuzzer's own single-malloc limit (rss_limit_mb by default) is lifted for the same reason:
-  # a 2 GiB buffer H5C_protect asked for on a corrupt local heap stopped a 10-minute campaign,
-  # while the Release program refuses that file in 0.05 s and 18 MB, naming file and dataset;
-  # -rss_limit_mb still bounds what is really used.
-  options="$ASAN_OPTIONS" limits=()
+  # Allocations past 1 GiB fail there too (max_allocation_size_mb), as a smaller machine's would:
+  # libhdf5 asked for 2 GiB and more on corrupt local heaps, which stopped 10-minute campaigns
+  # (libFuzzer's single-malloc limit, or ASan poisoning the buffer for 56 s), while the Release
+  # program refuses those files in 0.06 s and 18 MB, naming file and dataset.
+  options="$ASAN_OPTIONS"
   if [[ "$target" == hdf5_snapshot ]]; then
     options+=":suppressions=$PWD/scripts/asan_libhdf5.supp:allocator_may_return_null=1"
-    limits=(-malloc_limit_mb=16384)
+    options+=":max_allocation_size_mb=1024"
   fi
   if ! ASAN_OPTIONS="$options" "build-asan/fuzz/${target}_fuzz" "$corpus" "$work/seeds/$seeds" -max_total_time="$seconds" \
-    -timeout=10 -rss_limit_mb=2048 "${limits[@]}" -print_final_stats=1 \
-    -artifact_prefix="$work/artifacts/$target-" \
+    -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$work/artifacts/$target-" \
     >"$log" 2>&1; then
     status=1
     echo "fuzz: $target FAILED (log: $log)"
