@@ -23,6 +23,7 @@ namespace sphstream::formats {
 namespace {
 
 using hdf5::attribute;
+using hdf5::CrashGuard;
 using hdf5::exists;
 using hdf5::group_members;
 using hdf5::Hid;
@@ -123,6 +124,7 @@ class Hdf5Reader final : public SnapshotReader {
 Hdf5Reader::Hdf5Reader(const std::vector<std::string>& paths, const ReadOptions& options)
     : type_(options.particle_type) {
   if (type_ < 0) throw InputError(paths.front(), "", -1, "particle type must be >= 0");
+  const CrashGuard guard(paths.front());
   layout_.group = fmt::format("PartType{}", type_);
   open_parts(paths);
 
@@ -172,6 +174,7 @@ void Hdf5Reader::open_parts(const std::vector<std::string>& paths) {
   for (std::size_t i = 0; i < info_.files.size(); ++i) {
     Header h = h0;
     if (i > 0) {
+      const CrashGuard guard(info_.files[i]);
       const Hid f = open_file(info_.files[i]);
       h = read_header(f.get(), info_.files[i]);
     }
@@ -297,6 +300,7 @@ void Hdf5Reader::select_fields(const Part& ref, const ReadOptions& options) {
 }
 
 void Hdf5Reader::check_part(const Part& part) {
+  const CrashGuard guard(part.path);
   const Hid f = open_file(part.path);
   const std::string& g = layout_.group;
   auto require = [&](const std::string& dataset, int components) {
@@ -351,6 +355,7 @@ void Hdf5Reader::read_rows(std::size_t part, const std::string& dataset, const S
 }
 
 void Hdf5Reader::read_span(const PartSpan& s, ParticleBatch& b) {
+  const CrashGuard guard(parts_[s.part].path);
   const std::size_t o = s.out_offset, n = s.count;
   scratch_.resize(3 * n);
   read_rows(s.part, "Coordinates", {2, 3}, s.first, n, scratch_.data());

@@ -1,5 +1,11 @@
 #include "formats/hdf5_util.h"
 
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <csignal>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -7,6 +13,61 @@
 #include "formats/input_error.h"
 
 namespace sphstream::formats::hdf5 {
+
+namespace {
+
+// The handler may only call async-signal-safe functions: the message is formatted beforehand.
+char crash_message[4096];
+std::size_t crash_length = 0;
+volatile std::sig_atomic_t crash_armed = 0;
+struct sigaction previous_segv, previous_bus;
+
+void on_library_crash(int signal) {
+  if (crash_armed) {
+    [[maybe_unused]] const ssize_t n = ::write(2, crash_message, crash_length);
+    ::_exit(1);
+  }
+  // Not inside a guard: the fault is ours; the previous action (a core dump) takes it when the
+  // faulting instruction runs again.
+  ::sigaction(signal, signal == SIGSEGV ? &previous_segv : &previous_bus, nullptr);
+}
+
+void arm(const std::string& file) {
+  const std::string m = "sphstream: error: " + file +
+                        ": libhdf5 crashed reading it (corrupt HDF5 metadata; README, Limits)\n";
+  crash_length = std::min(m.size(), sizeof crash_message);
+  std::memcpy(crash_message, m.data(), crash_length);
+  crash_armed = 1;
+}
+
+}  // namespace
+
+CrashGuard::CrashGuard(const std::string& file) {
+#ifndef SPHSTREAM_SANITIZED
+  static std::once_flag installed;
+  std::call_once(installed, [] {
+    struct sigaction action {};
+    action.sa_handler = on_library_crash;
+    sigemptyset(&action.sa_mask);
+    ::sigaction(SIGSEGV, &action, &previous_segv);
+    ::sigaction(SIGBUS, &action, &previous_bus);
+  });
+  armed_before_ = crash_armed;
+  previous_.assign(crash_message, crash_length);
+  arm(file);
+#else
+  (void)file;
+#endif
+}
+
+CrashGuard::~CrashGuard() {
+#ifndef SPHSTREAM_SANITIZED
+  crash_armed = 0;
+  crash_length = previous_.size();
+  std::memcpy(crash_message, previous_.data(), crash_length);
+  crash_armed = armed_before_;
+#endif
+}
 
 bool standard_numeric(hid_t type) {
   const hid_t standard[] = {H5T_IEEE_F32LE, H5T_IEEE_F32BE, H5T_IEEE_F64LE, H5T_IEEE_F64BE,

@@ -52,6 +52,24 @@ class Hid {
   Closer close_ = nullptr;
 };
 
+// libhdf5 1.10 dereferences NULL when an allocation it sized from corrupt metadata fails (a
+// 278 GB local heap in H5C_protect, then a memcpy from NULL in H5F__accum_read: found by the
+// fuzz campaign), so the program died of SIGSEGV before sphstream saw an error. While a guard
+// lives, a SIGSEGV or SIGBUS prints one line naming `file` and exits with status 1; outputs are
+// only ever renamed into place when whole, so nothing half-written is left at their paths.
+// Guards nest (the innermost file is named). Not in sanitizer builds: their reports say more.
+class CrashGuard {
+ public:
+  explicit CrashGuard(const std::string& file);
+  ~CrashGuard();
+  CrashGuard(const CrashGuard&) = delete;
+  CrashGuard& operator=(const CrashGuard&) = delete;
+
+ private:
+  std::string previous_;
+  bool armed_before_ = false;
+};
+
 // Silences HDF5's error-stack printing while a failure is expected and reported by us.
 class QuietErrors {
  public:

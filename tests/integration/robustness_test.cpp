@@ -256,5 +256,25 @@ TEST(NoNonFiniteImage, MutatedGadgetFile) {
   }
 }
 
+// A mutated GADGET HDF5 file from the fuzz campaign (tests/regression/) whose corrupt local heap
+// makes libhdf5 1.10 allocate 278 GB, fail, and memcpy from NULL: the program died of SIGSEGV
+// inside the library. Now the crash guard (formats/hdf5_util.h) names the file and exits 1, and
+// an earlier output at the path is left as it was. Sanitizer builds leave the report to ASan.
+TEST(LibraryCrash, CorruptLocalHeapNamesTheFile) {
+  TempDir dir;
+  const std::string snap = std::string(SPHSTREAM_SHARED_DATA) +
+                           "/../regression/hdf5_corrupt_local_heap.hdf5",
+                    png = dir.file("out.png");
+  std::ofstream(png) << "earlier";
+  const CommandResult r = run_sphstream("render " + quoted(snap) + " -o " + quoted(png) +
+                                        " --width 16 --height 16 --force");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_EQ(bytes_of(png), "earlier");
+#ifndef SPHSTREAM_SANITIZED
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find(snap + ": libhdf5 crashed reading it"), std::string::npos) << r.err;
+#endif
+}
+
 }  // namespace
 }  // namespace sphstream::test
