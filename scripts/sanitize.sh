@@ -16,7 +16,11 @@ source scripts/sanitizer_env.sh
 # Left to the Release suite, to keep CI within its time: the GL-against-reference comparisons of
 # the volume modes, 30 s to 3 min each here (the CPU reference's double-precision ray casting,
 # instrumented); they ran clean under ASan + UBSan when the suite was measured whole (16 min).
-slow='^(CameraInside\.EvenlySpacedZone|VolumeModes\.(Dvr|IsoAndMixed)MatchReference|'
+# The cpu backend's comparisons with the same reference are left out likewise (1.5–3.5 min each);
+# its own code still runs under the sanitizers in CpuVolume's other tests, CpuBackend.* and
+# ExtremeVolume.SmoothingLengthsAndDepthsOverManyDecades.
+slow='^(CameraInside\.EvenlySpacedZone|VolumeModes\.(Dvr|IsoAndMixed)Match(es)?Reference|'
 slow+='VolumeModes\.EarlyTermination|AdaptiveGrid\.|Lod\.(Dvr|IsoAndMixed|ResampledField)|'
-slow+='GlPeriodic\.DvrMatches)'
+slow+='GlPeriodic\.DvrMatches|CpuVolume\.(Dvr|IsoAndMixed)Match(es)?AdaptiveReference|'
+slow+='ExtremeVolume\.CoordinatesOffsetByABillion)'
 ctest --test-dir build-asan --output-on-failure -j2 --timeout 900 -E "$slow"
