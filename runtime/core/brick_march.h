@@ -65,6 +65,55 @@ glm::dvec2 lateral_difference(const BrickGrid& bg, int i, int j, double k, int s
   return {di, dj};
 }
 
+// The view-space gradient at fraction f of the segment [ka, kb = ka + sz] of ray (i, j), the
+// m-th (1 … nk) of its brick of level `level`, as above: s_before, sa, sb the ray's samples at
+// ka − sz, ka and kb (s_before = sa when m = 1), after() the one at kb + sz (asked for only when
+// m < nk), field_at(x, y, k) the adaptive field anywhere in the slab. The differences are taken
+// at the first call, so a segment without a crossing costs nothing.
+template <class FieldAt, class After>
+class SegmentGradient {
+ public:
+  SegmentGradient(const BrickGrid& bg, int i, int j, int ka, int level, int m, int nk,
+                  double s_before, double sa, double sb, FieldAt& field_at, After& after)
+      : bg_(bg),
+        i_(i),
+        j_(j),
+        ka_(ka),
+        st_(1 << level),
+        sz_(bg.depth_step(level)),
+        m_(m),
+        nk_(nk),
+        s_before_(s_before),
+        sa_(sa),
+        sb_(sb),
+        field_at_(field_at),
+        after_(after) {}
+
+  glm::dvec3 operator()(double f) {
+    if (!ready_) {
+      da_ = lateral_difference(bg_, i_, j_, ka_, st_, field_at_);
+      db_ = lateral_difference(bg_, i_, j_, ka_ + sz_, st_, field_at_);
+      // Depth differences at both samples: central inside the brick, one-sided at its faces.
+      dka_ = m_ > 1 ? (sb_ - s_before_) / (2.0 * sz_) : (sb_ - sa_) / sz_;
+      dkb_ = m_ < nk_ ? (after_() - sa_) / (2.0 * sz_) : (sb_ - sa_) / sz_;
+      ready_ = true;
+    }
+    const glm::dvec2 gl = (1.0 - f) * da_ + f * db_;
+    const glm::dvec3 gi{gl.x, gl.y, (1.0 - f) * dka_ + f * dkb_};
+    return glm::inverse(glm::transpose(bg_.grid().jacobian(i_, j_, ka_ + f * sz_))) * gi;
+  }
+
+ private:
+  const BrickGrid& bg_;
+  int i_, j_, ka_, st_, sz_, m_, nk_;
+  double s_before_, sa_, sb_;
+  FieldAt& field_at_;
+  After& after_;
+  bool ready_ = false;
+  glm::dvec2 da_{0.0}, db_{0.0};
+  double dka_ = 0.0, dkb_ = 0.0;
+};
+
 // One ray's march through its brick of a slab, as above, the loop both CPU renderers run
 // (reference_adaptive.cpp in double, cpu_volume.cpp over float lattices). The brick has level
 // `level`, depth step sz and nk depth cells from slice k0; sample(m, cov) is the field (and
@@ -76,7 +125,7 @@ std::uint64_t march_brick_ray(RayState& ray, const RenderSettings& s, const Clas
                               std::vector<IsoCrossing>& crossings, Sample&& sample,
                               FieldAt&& field_at, Depth&& depth) {
   const PerspectiveGrid& g = bg.grid();
-  const int st = 1 << level, sz = bg.depth_step(level), nk = bg.depth_cells(level);
+  const int sz = bg.depth_step(level), nk = bg.depth_cells(level);
   const int last = g.slices() - 1;
   const glm::dvec3 d{g.u(i), g.v(j), 1.0};
   const double dlen = glm::length(d);
@@ -91,28 +140,13 @@ std::uint64_t march_brick_ray(RayState& ray, const RenderSettings& s, const Clas
     const double sb = sample(m, cb);
     ++samples;
     const SegmentEnds e{sa, sb, ca, cb, dlen * (depth(kb) - depth(ka))};
-    glm::dvec2 da, db;
-    double dka = 0.0, dkb = 0.0;
-    bool have_differences = false;
-    composite_ray_segment(
-        ray, s, tf, coverage, e, d / dlen, crossings,
-        [&](double f) {
-          if (!have_differences) {
-            da = lateral_difference(bg, i, j, ka, st, field_at);
-            db = lateral_difference(bg, i, j, kb, st, field_at);
-            // Depth differences at both samples: central inside the brick, one-sided at its
-            // faces.
-            double c_after;
-            const double s_after = m < nk ? sample(m + 1, c_after) : sb;
-            dka = m > 1 ? (sb - s_before) / (2.0 * sz) : (sb - sa) / sz;
-            dkb = m < nk ? (s_after - sa) / (2.0 * sz) : (sb - sa) / sz;
-            have_differences = true;
-          }
-          const glm::dvec2 gl = (1.0 - f) * da + f * db;
-          const glm::dvec3 gi{gl.x, gl.y, (1.0 - f) * dka + f * dkb};
-          return glm::inverse(glm::transpose(g.jacobian(i, j, ka + f * sz))) * gi;
-        },
-        [](double, double) {});
+    auto after = [&] {
+      double c_after;
+      return sample(m + 1, c_after);
+    };
+    SegmentGradient normal(bg, i, j, ka, level, m, nk, s_before, sa, sb, field_at, after);
+    composite_ray_segment(ray, s, tf, coverage, e, d / dlen, crossings, normal,
+                          [](double, double) {});
     s_before = sa;
     sa = sb;
     ca = cb;

@@ -70,6 +70,10 @@ class Classifier {
   }
   Rgba at(double value) const { return sample_baked(baked_, coordinate(value)); }
   const std::vector<float>& baked() const { return baked_; }
+  // coordinate(v) = (v − lo)/span, or (ln v − lo)/span on a log scale.
+  bool log_scale() const { return log_; }
+  double lo() const { return lo_; }
+  double span() const { return span_; }
 
  private:
   std::vector<float> baked_;

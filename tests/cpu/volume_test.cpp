@@ -22,9 +22,10 @@ namespace {
 
 // The scenes of tests/gl/adaptive_grid_test.cpp (several brick levels, empty bricks, the particle
 // LOD), plus the Wendland kernel with coverage. Both renderers discretise identically; the cpu
-// renderer sums in float (about 100 terms a vertex, each rounded to 6e-8 relative) and
-// interpolates from float lattices: measured 4e-8 rel. L2 on the dam break; the bounds are the GL
-// renderer's, which rounds likewise.
+// renderer sums in float (about 100 terms a vertex, each rounded to 6e-8 relative), interpolates
+// from float lattices and composites in float (ray_packet.h): measured 1.3-1.4e-7 rel. L2 and
+// at most 4.8e-7 of the peak in these five cases; the bounds are the GL renderer's, which rounds
+// likewise.
 TEST(CpuVolume, DvrMatchesAdaptiveReference) {
   struct Case {
     bool normalize;
