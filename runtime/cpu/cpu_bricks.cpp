@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include "runtime/core/brick_march.h"
 #include "runtime/cpu/simd.h"
@@ -83,11 +84,11 @@ struct SlabGeometry {
   const double* z;  // slice depths k0 … k0 + S
 };
 
-// Adds particles [first, last) of the list (those whose slab range holds s and whose level passes
-// `take`) to lattice L, each exactly at the vertices its support meets.
+// Adds particles [first, last) of the tile's active list (those whose level passes `take`) to
+// lattice L, each exactly at the vertices its support meets.
 template <class K, bool kDen, class Take>
 SPHSTREAM_INLINE void scatter(const SlabGeometry& sg, const BrickParticles& p, const BrickGrid& bg,
-                              int s, const std::uint32_t* first, const std::uint32_t* last,
+                              const std::uint32_t* first, const std::uint32_t* last,
                               const Lattice& L, Take&& take) {
   const PerspectiveGrid& g = sg.grid;
   const double u0 = g.u(L.i0), du = g.u(L.i0 + L.st) - u0;
@@ -105,7 +106,7 @@ SPHSTREAM_INLINE void scatter(const SlabGeometry& sg, const BrickParticles& p, c
   const double k0 = sg.k0, inv_step = 1.0 / L.depth_step;
   for (const std::uint32_t* it = first; it != last; ++it) {
     const std::uint32_t n = *it;
-    if (bg.slab_lo(n) > s || bg.slab_hi(n) < s || !take(bg.particle_level(n))) continue;
+    if (!take(bg.particle_level(n))) continue;
     const double px = p.x[n], py = p.y[n], pz = p.z[n], rad = p.support[n];
     const double rad2 = rad * rad, ih = p.inv_h[n], ih2 = ih * ih;
     const float qw = p.qw[n], ww = p.ww[n];
@@ -176,14 +177,16 @@ void upsample(const Lattice& coarse, const Lattice& L, bool den) {
 // level P > level on the brick's level-P lattice lod[P].
 template <class K, bool kDen>
 SPHSTREAM_VECTOR_CLONES void resample_lattices(const SlabGeometry& sg, const BrickParticles& p,
-                                               const BrickGrid& bg, int s, int t, int level,
+                                               const BrickGrid& bg,
+                                               const std::vector<std::uint32_t>& active, int level,
                                                const Lattice& L,
                                                const std::array<Lattice, kLevels>& lod,
                                                std::uint32_t used) {
-  scatter<K, kDen>(sg, p, bg, s, bg.begin(t), bg.end(t), L, [&](int P) { return P <= level; });
+  const std::uint32_t *first = active.data(), *last = first + active.size();
+  scatter<K, kDen>(sg, p, bg, first, last, L, [&](int P) { return P <= level; });
   for (int P = level + 1; P < kLevels; ++P)
     if (used & (1u << P))
-      scatter<K, kDen>(sg, p, bg, s, bg.begin(t), bg.end(t), lod[P], [&](int Q) { return Q == P; });
+      scatter<K, kDen>(sg, p, bg, first, last, lod[P], [&](int Q) { return Q == P; });
 }
 
 }  // namespace
@@ -215,7 +218,35 @@ BrickParticles::BrickParticles(const ViewParticles& vp, const std::vector<double
 }
 
 CpuSlab::CpuSlab(const BrickGrid& bg, const BrickParticles& particles)
-    : bg_(bg), p_(particles), bricks_(bg.tile_count()) {}
+    : bg_(bg),
+      p_(particles),
+      bricks_(bg.tile_count()),
+      order_begin_(bg.tile_count() + 1, 0),
+      cursor_(bg.tile_count()),
+      active_(bg.tile_count()) {
+  for (int t = 0; t < bg.tile_count(); ++t)
+    order_begin_[t + 1] = order_begin_[t] + std::size_t(bg.end(t) - bg.begin(t));
+  order_.resize(order_begin_.back());
+  // A counting sort of each list by first slab keeps the list order within a slab.
+  tbb::parallel_for(0, bg.tile_count(), [&](int t) {
+    cursor_[t] = order_begin_[t];
+    auto first_slab = [&](std::uint32_t n) { return std::clamp(bg.slab_lo(n), 0, bg.slabs()); };
+    std::vector<std::size_t> next(bg.slabs() + 2, 0);  // per first slab, where its next goes
+    for (const std::uint32_t* it = bg.begin(t); it != bg.end(t); ++it) ++next[first_slab(*it) + 1];
+    next[0] = order_begin_[t];
+    for (std::size_t k = 1; k < next.size(); ++k) next[k] += next[k - 1];
+    for (const std::uint32_t* it = bg.begin(t); it != bg.end(t); ++it)
+      order_[next[first_slab(*it)]++] = *it;
+  });
+}
+
+void CpuSlab::update_active(int t) {
+  std::vector<std::uint32_t>& active = active_[t];
+  std::erase_if(active, [&](std::uint32_t n) { return bg_.slab_hi(n) < s_; });
+  const std::size_t end = order_begin_[t + 1];
+  for (std::size_t& c = cursor_[t]; c < end && bg_.slab_lo(order_[c]) <= s_; ++c)
+    if (bg_.slab_hi(order_[c]) >= s_) active.push_back(order_[c]);
+}
 
 std::size_t CpuSlab::row_stride(int level) const { return bg_.lattice_cells(level) + kLanes; }
 
@@ -253,6 +284,7 @@ void CpuSlab::build(int s) {
   z_.resize(bg_.slab_slices() + 1);
   for (int c = 0; c <= bg_.slab_slices(); ++c) z_[c] = bg_.grid().slice_depth(k0_ + c);
 
+  tbb::parallel_for(0, bg_.tile_count(), [&](int t) { update_active(t); });
   tbb::parallel_for(std::size_t(0), nonempty_.size(),
                     [&](std::size_t n) { resample_brick(nonempty_[n]); });
   if (s > 0)
@@ -288,9 +320,8 @@ void CpuSlab::resample_brick(int t) {
   // The particle levels above the brick's that its list holds, each with a level-P lattice
   // (isotropic, every 2^P-th slice from slice 0 on).
   std::uint32_t used = 0;
-  for (const std::uint32_t* it = bg_.begin(t); it != bg_.end(t); ++it)
-    if (bg_.slab_lo(*it) <= s_ && bg_.slab_hi(*it) >= s_ && bg_.particle_level(*it) > level)
-      used |= 1u << bg_.particle_level(*it);
+  for (const std::uint32_t n : active_[t])
+    if (bg_.particle_level(n) > level) used |= 1u << bg_.particle_level(n);
   std::array<Lattice, kLevels> lod{};
   std::vector<float>& buffer = lod_storage.local();
   auto lod_size = [&](int P) {
@@ -320,11 +351,11 @@ void CpuSlab::resample_brick(int t) {
   const SlabGeometry sg{bg_.grid(), k0_, z_.data()};
   const bool den = p_.denominator;
   if (p_.kernel == KernelType::CubicSplineM4)
-    den ? resample_lattices<M4, true>(sg, p_, bg_, s_, t, level, L, lod, used)
-        : resample_lattices<M4, false>(sg, p_, bg_, s_, t, level, L, lod, used);
+    den ? resample_lattices<M4, true>(sg, p_, bg_, active_[t], level, L, lod, used)
+        : resample_lattices<M4, false>(sg, p_, bg_, active_[t], level, L, lod, used);
   else
-    den ? resample_lattices<Wendland2, true>(sg, p_, bg_, s_, t, level, L, lod, used)
-        : resample_lattices<Wendland2, false>(sg, p_, bg_, s_, t, level, L, lod, used);
+    den ? resample_lattices<Wendland2, true>(sg, p_, bg_, active_[t], level, L, lod, used)
+        : resample_lattices<Wendland2, false>(sg, p_, bg_, active_[t], level, L, lod, used);
   for (int P = level + 1; P < kLevels; ++P)
     if (used & (1u << P)) upsample(lod[P], L, den);
 }

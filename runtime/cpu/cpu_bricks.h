@@ -3,8 +3,12 @@
 // stitch_bricks.comp. It discretises exactly as they and the double reference
 // (reference_adaptive.cpp) do; what differs is how the work is laid out for a CPU:
 //   - per brick, not per particle: TBB takes the non-empty bricks in parallel, each brick adds its
-//     tile's particles in list order into its own lattice, so there are no atomics and the sums
+//     tile's particles in a fixed order into its own lattice, so there are no atomics and the sums
 //     are deterministic;
+//   - each tile keeps the particles of its list that reach the current slab (its active list):
+//     slabs are built front to back, so a particle joins at its first slab and leaves after its
+//     last, and a slab walks only its own particles, not the whole tile list (which holds every
+//     depth: the list walks were a third of the resampling at 54 slabs);
 //   - each particle visits only the lattice rows and slices its support meets, and its offsets
 //     to a row's vertices are affine in the lattice index (formed in double per row, so depths of
 //     1e8 lose nothing), the row loop a float kernel evaluation over whole 8-lane chunks;
@@ -82,6 +86,13 @@ class CpuSlab {
   std::vector<std::int8_t> levels_;
   std::vector<Brick> bricks_;
   std::vector<int> nonempty_;  // tiles with a non-empty brick in this slab
+  void update_active(int t);
+  // Each tile's list in order of first slab (stable), [order_begin_[t], order_begin_[t + 1]);
+  // cursor_[t] is the first entry not yet taken into active_[t], the tile's particles reaching
+  // slab s_ in the order they joined.
+  std::vector<std::uint32_t> order_;
+  std::vector<std::size_t> order_begin_, cursor_;
+  std::vector<std::vector<std::uint32_t>> active_;
   std::vector<float> storage_;
   std::vector<double> z_;                   // depths of slices k0 … k0 + S
   std::vector<float> face_num_, face_den_;  // the previous slab's far face, [j][i] padded
