@@ -143,33 +143,48 @@ SPHSTREAM_INLINE void scatter(const SlabGeometry& sg, const BrickParticles& p, c
   }
 }
 
+// Adds to n vertices out[a] of a fine row the trilinear interpolant of the coarse lattice from
+// its cell corner s (row and slice strides given): column cell A[a] at fraction fa[a], the row's
+// fraction fb and the slice's fc. Float, one flat loop, so that it vectorises.
+SPHSTREAM_INLINE void upsample_row(float* __restrict out, const float* __restrict s,
+                                   std::size_t row, std::size_t slice, const int* __restrict A,
+                                   const float* __restrict fa, float fb, float fc, int n) {
+  for (int a = 0; a < n; ++a) {
+    const float* p = s + A[a];
+    const float f = fa[a];
+    auto bil = [&](const float* q) {
+      const float lo = q[0] + f * (q[1] - q[0]);
+      const float hi = q[row] + f * (q[row + 1] - q[row]);
+      return lo + fb * (hi - lo);
+    };
+    const float near = bil(p), far = bil(p + slice);
+    out[a] += near + fc * (far - near);
+  }
+}
+
 // Adds the trilinear interpolant of the level-P lattice `coarse` (brick-aligned, isotropic step
 // 2^P) to every vertex of lattice L from slice L.c_first on.
-void upsample(const Lattice& coarse, const Lattice& L, bool den) {
+SPHSTREAM_VECTOR_CLONES void upsample(const Lattice& coarse, const Lattice& L, bool den) {
   const int ratio = coarse.st / L.st, ratio_z = coarse.depth_step / L.depth_step;
   std::array<int, BrickGrid::kTile + 1> A{};
-  std::array<double, BrickGrid::kTile + 1> fa{};
-  for (int a = 0; a <= L.cells; ++a) lattice_coordinate(a, 0, ratio, coarse.cells, A[a], fa[a]);
+  std::array<float, BrickGrid::kTile + 1> fa{};
+  for (int a = 0; a <= L.cells; ++a) {
+    double t;
+    lattice_coordinate(a, 0, ratio, coarse.cells, A[a], t);
+    fa[a] = float(t);
+  }
   for (int c = L.c_first; c <= L.depth_cells; ++c) {
     int C;
     double fc;
     lattice_coordinate(c, 0, ratio_z, coarse.depth_cells, C, fc);
-    for (int b = 0; b <= L.cells; ++b)
-      for (int a = 0; a <= L.cells; ++a) {
-        const std::size_t v0 = C * coarse.slice + A[b] * coarse.row + A[a];
-        const std::size_t v = c * L.slice + b * L.row + a;
-        auto lerp3 = [&](const float* f) {
-          auto bil = [&](const float* s) {
-            const double lo = s[0] + fa[a] * (s[1] - s[0]);
-            const double hi = s[coarse.row] + fa[a] * (s[coarse.row + 1] - s[coarse.row]);
-            return lo + fa[b] * (hi - lo);
-          };
-          const double near = bil(f + v0), far = bil(f + v0 + coarse.slice);
-          return float(near + fc * (far - near));
-        };
-        L.num[v] += lerp3(coarse.num);
-        if (den) L.den[v] += lerp3(coarse.den);
-      }
+    for (int b = 0; b <= L.cells; ++b) {
+      const std::size_t from = C * coarse.slice + A[b] * coarse.row, to = c * L.slice + b * L.row;
+      upsample_row(L.num + to, coarse.num + from, coarse.row, coarse.slice, A.data(), fa.data(),
+                   fa[b], float(fc), L.cells + 1);
+      if (den)
+        upsample_row(L.den + to, coarse.den + from, coarse.row, coarse.slice, A.data(), fa.data(),
+                     fa[b], float(fc), L.cells + 1);
+    }
   }
 }
 
@@ -227,6 +242,16 @@ CpuSlab::CpuSlab(const BrickGrid& bg, const BrickParticles& particles)
   for (int t = 0; t < bg.tile_count(); ++t)
     order_begin_[t + 1] = order_begin_[t] + std::size_t(bg.end(t) - bg.begin(t));
   order_.resize(order_begin_.back());
+  // The largest slab's lattices, allocated once (growing slab by slab copied them each time).
+  std::size_t most = 0;
+  for (int sl = 0; sl < bg.slabs(); ++sl) {
+    const std::int8_t* lv = bg.slab_levels(sl);
+    std::size_t total = 0;
+    for (int t = 0; t < bg.tile_count(); ++t)
+      if (lv[t] != BrickGrid::kEmpty) total += brick_floats(lv[t]);
+    most = std::max(most, total);
+  }
+  storage_.reserve(most);
   // A counting sort of each list by first slab keeps the list order within a slab.
   tbb::parallel_for(0, bg.tile_count(), [&](int t) {
     cursor_[t] = order_begin_[t];
@@ -250,6 +275,11 @@ void CpuSlab::update_active(int t) {
 
 std::size_t CpuSlab::row_stride(int level) const { return bg_.lattice_cells(level) + kLanes; }
 
+std::size_t CpuSlab::brick_floats(int level) const {
+  return std::size_t(p_.denominator ? 2 : 1) * row_stride(level) * (bg_.lattice_cells(level) + 1) *
+         (bg_.depth_cells(level) + 1);
+}
+
 CpuSlab::View CpuSlab::brick(int tx, int ty) const {
   const Brick& b = bricks_[ty * bg_.tiles_x() + tx];
   View v;
@@ -271,14 +301,12 @@ void CpuSlab::build(int s) {
   const std::int8_t* lv = bg_.slab_levels(s);
   nonempty_.clear();
   std::size_t total = 0;
-  const int arrays = p_.denominator ? 2 : 1;
   for (int t = 0; t < bg_.tile_count(); ++t) {
     bricks_[t].level = lv[t];
     if (lv[t] == BrickGrid::kEmpty) continue;
     nonempty_.push_back(t);
     bricks_[t].offset = total;
-    total += std::size_t(arrays) * row_stride(lv[t]) * (bg_.lattice_cells(lv[t]) + 1) *
-             (bg_.depth_cells(lv[t]) + 1);
+    total += brick_floats(lv[t]);
   }
   storage_.resize(total);
   z_.resize(bg_.slab_slices() + 1);
@@ -368,9 +396,14 @@ void CpuSlab::take_near_face(int t) {
   float* den = v.den ? num + (v.den - v.num) : nullptr;
   for (int b = 0; b <= v.cells; ++b)
     for (int a = 0; a <= v.cells; ++a) {
-      const std::size_t f = std::size_t(kTile * ty + b * st) * pc + kTile * tx + a * st;
-      num[b * v.row + a] = face_num_[f];
-      if (den) den[b * v.row + a] = face_den_[f];
+      const int i = kTile * tx + a * st, j = kTile * ty + b * st;
+      // The face holds what its owner brick wrote (keep_far_face); where that brick was empty
+      // the field is 0 (the face is not cleared between slabs).
+      const bool written = face_levels_[tile_of_index(j, bg_.tiles_y()) * bg_.tiles_x() +
+                                        tile_of_index(i, bg_.tiles_x())] != BrickGrid::kEmpty;
+      const std::size_t f = std::size_t(j) * pc + i;
+      num[b * v.row + a] = written ? face_num_[f] : 0.0f;
+      if (den) den[b * v.row + a] = written ? face_den_[f] : 0.0f;
     }
 }
 
@@ -432,8 +465,12 @@ void CpuSlab::sums_at(double i, double j, double k, float& num, float& den) cons
 
 void CpuSlab::keep_far_face() {
   const int pc = bg_.padded_columns(), pr = bg_.padded_rows();
-  face_num_.assign(std::size_t(pc) * pr, 0.0f);
-  face_den_.assign(p_.denominator ? face_num_.size() : 0, 0.0f);
+  // Only the non-empty bricks' vertices are written; take_near_face reads the others as 0 from
+  // face_levels_ (clearing 2 × 1 MB per slab at 640x360 was a tenth of a small frame).
+  face_num_.resize(std::size_t(pc) * pr);
+  face_den_.resize(p_.denominator ? face_num_.size() : 0);
+  face_levels_.resize(bricks_.size());
+  for (std::size_t t = 0; t < bricks_.size(); ++t) face_levels_[t] = std::int8_t(bricks_[t].level);
   // Each padded vertex belongs to the brick tile_of_index names: columns [16tx, 16tx + 16) and
   // the grid's last column to the last tile.
   tbb::parallel_for(std::size_t(0), nonempty_.size(), [&](std::size_t n) {

@@ -72,6 +72,7 @@ class CpuSlab {
     std::size_t offset = 0;  // into storage_, num then den
   };
   std::size_t row_stride(int level) const;
+  std::size_t brick_floats(int level) const;  // num (and den) of a brick of this level
   void resample_brick(int t);
   void take_near_face(int t);
   void stitch_brick(int t);
@@ -96,6 +97,7 @@ class CpuSlab {
   std::vector<float> storage_;
   std::vector<double> z_;                   // depths of slices k0 … k0 + S
   std::vector<float> face_num_, face_den_;  // the previous slab's far face, [j][i] padded
+  std::vector<std::int8_t> face_levels_;    // the previous slab's brick levels
   bool have_face_ = false;
 };
 

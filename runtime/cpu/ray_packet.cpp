@@ -247,6 +247,17 @@ TileMarcher::TileMarcher(const BrickGrid& bg, const CpuSlab& slab, const RenderS
     table_b.push_back(baked[4 * e + 2]);
     table_a.push_back(baked[4 * e + 3]);
   }
+  const PerspectiveGrid& g = bg.grid();
+  dlen.resize(std::size_t(g.columns()) * g.rows());
+  for (int j = 0; j < g.rows(); ++j)
+    for (int i = 0; i < g.columns(); ++i)
+      dlen[std::size_t(j) * g.columns() + i] = float(glm::length(glm::dvec3(g.u(i), g.v(j), 1.0)));
+  for (int level = 0; level <= BrickGrid::kMaxLevel; ++level)
+    for (int x = 0; x < BrickGrid::kTile; ++x) {
+      double t;
+      lattice_coordinate(x, 0, 1 << level, bg.lattice_cells(level), lattice[level][x].cell, t);
+      lattice[level][x].fraction = float(t);
+    }
 }
 
 std::uint64_t TileMarcher::march(int tx, int ty, RayImage& rays, bool& live) const {
@@ -255,24 +266,22 @@ std::uint64_t TileMarcher::march(int tx, int ty, RayImage& rays, bool& live) con
   constexpr int kTile = BrickGrid::kTile;
   const int i1 = std::min(kTile * (tx + 1), g.columns()), j1 = std::min(kTile * (ty + 1), g.rows());
   Lanes L;
-  const int st = v.level == BrickGrid::kEmpty ? 1 : 1 << v.level;
   for (int j = kTile * ty; j < j1; ++j)
     for (int i = kTile * tx; i < i1; ++i) {
       const std::size_t p = std::size_t(j) * g.columns() + i;
       if (rays.transmittance(p) < min_transmittance) continue;
       live = true;
       if (v.level == BrickGrid::kEmpty) continue;
-      int a, b;
-      double fa, fb;
-      lattice_coordinate(i, kTile * tx, st, v.cells, a, fa);
-      lattice_coordinate(j, kTile * ty, st, v.cells, b, fb);
+      const LatticeCoordinate ca = lattice[v.level][i - kTile * tx];
+      const LatticeCoordinate cb = lattice[v.level][j - kTile * ty];
+      const float fa = ca.fraction, fb = cb.fraction;
       const int q = L.n++;
-      L.off[q] = std::int32_t(std::size_t(b) * v.row + a);
-      L.w00[q] = float((1 - fa) * (1 - fb));
-      L.w10[q] = float(fa * (1 - fb));
-      L.w01[q] = float((1 - fa) * fb);
-      L.w11[q] = float(fa * fb);
-      L.dlen[q] = float(glm::length(glm::dvec3(g.u(i), g.v(j), 1.0)));
+      L.off[q] = std::int32_t(std::size_t(cb.cell) * v.row + ca.cell);
+      L.w00[q] = (1 - fa) * (1 - fb);
+      L.w10[q] = fa * (1 - fb);
+      L.w01[q] = (1 - fa) * fb;
+      L.w11[q] = fa * fb;
+      L.dlen[q] = dlen[p];
       L.r[q] = rays.r[p];
       L.g[q] = rays.g[p];
       L.b[q] = rays.b[p];

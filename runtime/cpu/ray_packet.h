@@ -9,6 +9,7 @@
 // composite_ray_segment, with the normal of SegmentGradient, exactly as the reference does.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -49,6 +50,13 @@ class TileMarcher {
   // The baked table by channel (Classifier::baked() interleaves them), so that each lookup is a
   // gather with a 4-byte stride.
   std::vector<float> table_r, table_g, table_b, table_a;
+  std::vector<float> dlen;  // per pixel, |d| of its ray (segment length per unit depth)
+  // Per brick level and local index 0 … 15 in a tile: the lattice cell and fraction.
+  struct LatticeCoordinate {
+    int cell;
+    float fraction;
+  };
+  std::array<std::array<LatticeCoordinate, BrickGrid::kTile>, BrickGrid::kMaxLevel + 1> lattice;
 };
 
 }  // namespace sphstream::runtime::cpu
