@@ -44,11 +44,11 @@ Image render_volume(const Frame& frame, RenderStats& st) {
   const BrickGrid bg(grid, p, h, s.slab_slices, brick_grid_options(s));
   const BrickParticles particles(p, h, grid, s.kernel, normalize || coverage);
   const Classifier tf(s);
-  RayImage rays(grid.columns(), grid.rows());
-  st.stage_seconds["setup"] = seconds_since(t0);
-
+  Image image(grid.columns(), grid.rows(), 4);  // the rays' state (TileMarcher::march)
   CpuSlab slab(bg, particles);
   const TileMarcher march(bg, slab, s, tf, p.clip, normalize, coverage);
+  st.stage_seconds["setup"] = seconds_since(t0);
+
   std::atomic<std::uint64_t> samples{0};
   double resample_s = 0.0, raycast_s = 0.0;
   int processed = 0;
@@ -60,22 +60,13 @@ Image render_volume(const Frame& frame, RenderStats& st) {
     std::atomic<bool> active{false};
     tbb::parallel_for(0, bg.tile_count(), [&](int t) {
       bool live = false;
-      samples += march.march(t % bg.tiles_x(), t / bg.tiles_x(), rays, live);
+      samples += march.march(t % bg.tiles_x(), t / bg.tiles_x(), image, live);
       if (live) active = true;
     });
     raycast_s += seconds_since(t0);
     ++processed;
     if (!active) break;
   }
-  Image image(grid.columns(), grid.rows(), 4);
-  for (int j = 0; j < grid.rows(); ++j)
-    for (int i = 0; i < grid.columns(); ++i) {
-      const std::size_t at = std::size_t(j) * grid.columns() + i;
-      image.at(i, j, 0) = rays.r[at];
-      image.at(i, j, 1) = rays.g[at];
-      image.at(i, j, 2) = rays.b[at];
-      image.at(i, j, 3) = rays.a[at];
-    }
   st.stage_seconds["resample"] = resample_s;
   st.stage_seconds["raycast"] = raycast_s;
   st.grid_columns = grid.columns();

@@ -223,9 +223,6 @@ std::uint64_t march_lanes(const TileMarcher& c, const CpuSlab::View& v, Lanes& L
 
 }  // namespace
 
-RayImage::RayImage(int width, int height)
-    : columns(width), rows(height), r(std::size_t(width) * height, 0.0f), g(r), b(r), a(r) {}
-
 TileMarcher::TileMarcher(const BrickGrid& bg, const CpuSlab& slab, const RenderSettings& s,
                          const Classifier& tf, const ClipBox& clip, bool normalize, bool coverage)
     : bg(bg),
@@ -248,10 +245,8 @@ TileMarcher::TileMarcher(const BrickGrid& bg, const CpuSlab& slab, const RenderS
     table_a.push_back(baked[4 * e + 3]);
   }
   const PerspectiveGrid& g = bg.grid();
-  dlen.resize(std::size_t(g.columns()) * g.rows());
-  for (int j = 0; j < g.rows(); ++j)
-    for (int i = 0; i < g.columns(); ++i)
-      dlen[std::size_t(j) * g.columns() + i] = float(glm::length(glm::dvec3(g.u(i), g.v(j), 1.0)));
+  for (int i = 0; i < g.columns(); ++i) dir_u.push_back(float(g.u(i)));
+  for (int j = 0; j < g.rows(); ++j) dir_v.push_back(float(g.v(j)));
   for (int level = 0; level <= BrickGrid::kMaxLevel; ++level)
     for (int x = 0; x < BrickGrid::kTile; ++x) {
       double t;
@@ -260,7 +255,7 @@ TileMarcher::TileMarcher(const BrickGrid& bg, const CpuSlab& slab, const RenderS
     }
 }
 
-std::uint64_t TileMarcher::march(int tx, int ty, RayImage& rays, bool& live) const {
+std::uint64_t TileMarcher::march(int tx, int ty, Image& rays, bool& live) const {
   const CpuSlab::View v = slab.brick(tx, ty);
   const PerspectiveGrid& g = bg.grid();
   constexpr int kTile = BrickGrid::kTile;
@@ -268,8 +263,8 @@ std::uint64_t TileMarcher::march(int tx, int ty, RayImage& rays, bool& live) con
   Lanes L;
   for (int j = kTile * ty; j < j1; ++j)
     for (int i = kTile * tx; i < i1; ++i) {
-      const std::size_t p = std::size_t(j) * g.columns() + i;
-      if (rays.transmittance(p) < min_transmittance) continue;
+      const std::size_t p = 4 * (std::size_t(j) * g.columns() + i);
+      if (1.0f - rays.pixels[p + 3] < min_transmittance) continue;
       live = true;
       if (v.level == BrickGrid::kEmpty) continue;
       const LatticeCoordinate ca = lattice[v.level][i - kTile * tx];
@@ -281,11 +276,11 @@ std::uint64_t TileMarcher::march(int tx, int ty, RayImage& rays, bool& live) con
       L.w10[q] = fa * (1 - fb);
       L.w01[q] = (1 - fa) * fb;
       L.w11[q] = fa * fb;
-      L.dlen[q] = dlen[p];
-      L.r[q] = rays.r[p];
-      L.g[q] = rays.g[p];
-      L.b[q] = rays.b[p];
-      L.a[q] = rays.a[p];
+      L.dlen[q] = std::sqrt(dir_u[i] * dir_u[i] + dir_v[j] * dir_v[j] + 1.0f);
+      L.r[q] = rays.pixels[p];
+      L.g[q] = rays.pixels[p + 1];
+      L.b[q] = rays.pixels[p + 2];
+      L.a[q] = rays.pixels[p + 3];
       L.live[q] = 1.0f;
       L.pixel[q] = std::int32_t(p);
       L.i[q] = i;
@@ -296,10 +291,10 @@ std::uint64_t TileMarcher::march(int tx, int ty, RayImage& rays, bool& live) con
   live = false;
   for (int q = 0; q < L.n; ++q) {
     const std::size_t p = std::size_t(L.pixel[q]);
-    rays.r[p] = L.r[q];
-    rays.g[p] = L.g[q];
-    rays.b[p] = L.b[q];
-    rays.a[p] = L.a[q];
+    rays.pixels[p] = L.r[q];
+    rays.pixels[p + 1] = L.g[q];
+    rays.pixels[p + 2] = L.b[q];
+    rays.pixels[p + 3] = L.a[q];
     live = live || L.live[q] > 0.0f;
   }
   return samples;

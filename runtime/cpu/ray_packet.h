@@ -14,20 +14,13 @@
 #include <vector>
 
 #include "runtime/core/brick_grid.h"
+#include "runtime/core/image.h"
 #include "runtime/core/periodic.h"
 #include "runtime/core/render_settings.h"
 #include "runtime/core/transfer_function.h"
 #include "runtime/cpu/cpu_bricks.h"
 
 namespace sphstream::runtime::cpu {
-
-// The rays of a frame, per pixel (row-major from the top): premultiplied colour and opacity.
-struct RayImage {
-  RayImage(int columns, int rows);
-  float transmittance(std::size_t pixel) const { return 1.0f - a[pixel]; }
-  int columns, rows;
-  std::vector<float> r, g, b, a;
-};
 
 class TileMarcher {
  public:
@@ -36,8 +29,10 @@ class TileMarcher {
 
   // Marches the rays of tile (tx, ty) still above the transmittance floor through the tile's
   // brick of the slab built last; returns the samples taken, and sets `live` when a ray of the
-  // tile is still above the floor afterwards.
-  std::uint64_t march(int tx, int ty, RayImage& rays, bool& live) const;
+  // tile is still above the floor afterwards. The rays' state is the image itself (RGBA:
+  // premultiplied colour and opacity, all 0 before the first slab), so no buffer beside it is
+  // allocated and copied per frame (fresh pages cost ~10 µs each to fault in on this machine).
+  std::uint64_t march(int tx, int ty, Image& rays, bool& live) const;
 
   const BrickGrid& bg;
   const CpuSlab& slab;
@@ -50,7 +45,7 @@ class TileMarcher {
   // The baked table by channel (Classifier::baked() interleaves them), so that each lookup is a
   // gather with a 4-byte stride.
   std::vector<float> table_r, table_g, table_b, table_a;
-  std::vector<float> dlen;  // per pixel, |d| of its ray (segment length per unit depth)
+  std::vector<float> dir_u, dir_v;  // per column and row: the ray direction d = (u, v, 1)
   // Per brick level and local index 0 … 15 in a tile: the lattice cell and fraction.
   struct LatticeCoordinate {
     int cell;
