@@ -4,7 +4,7 @@ file(GLOB SPHSTREAM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/
      ${CMAKE_CURRENT_SOURCE_DIR}/bench_scene.cpp)
 if(SPHSTREAM_BENCH_SOURCES)
   add_executable(sphstream_bench ${SPHSTREAM_BENCH_SOURCES})
-  target_link_libraries(sphstream_bench PRIVATE sphstream_gl sphstream_reference sphstream_generate
+  target_link_libraries(sphstream_bench PRIVATE sphstream_stream sphstream_gl sphstream_reference sphstream_generate
                                                 benchmark::benchmark benchmark::benchmark_main)
 endif()
 

@@ -6,6 +6,7 @@
 
 #include "generate/plummer.h"
 #include "runtime/reference/reference_renderer.h"
+#include "runtime/stream/frame_pipeline.h"
 
 namespace sphstream::bench {
 
@@ -22,10 +23,12 @@ const Scene& plummer_scene(std::uint64_t n, int width) {
     slot->camera.fov_y_deg = 40.0;
     slot->camera.width = slot->camera.height = width;
     slot->view = std::make_unique<runtime::ViewTransform>(slot->camera);
-    slot->particles = runtime::make_view_particles(batch, *slot->view, {}, "plummer");
-    // As the program fits it: the camera sits inside the 50a-truncated sphere, so the grid's
-    // evenly spaced zone near the eye applies (perspective_grid.h).
-    slot->depth = runtime::fit_frame_depth(slot->particles, *slot->view, runtime::RenderSettings{});
+    // As the program prepares a frame: the camera sits inside the 50a-truncated sphere, so the
+    // grid's evenly spaced zone near the eye applies (perspective_grid.h).
+    runtime::PreparedFrame f = runtime::prepare_frame(
+        {*slot->view, runtime::RenderSettings{}, 0.0, 0.0, "plummer"}, batch);
+    slot->particles = std::move(f.particles);
+    slot->depth = f.depth;
   }
   return *slot;
 }

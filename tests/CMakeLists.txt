@@ -36,15 +36,21 @@ endfunction()
 sphstream_test_suite(formats_tests formats sphstream_formats)
 sphstream_test_suite(generate_tests generate sphstream_generate)
 sphstream_test_suite(runtime_tests runtime sphstream_core sphstream_reference sphstream_generate)
-sphstream_test_suite(gl_tests gl sphstream_gl sphstream_cpu sphstream_reference sphstream_generate)
+sphstream_test_suite(gl_tests gl sphstream_stream sphstream_gl sphstream_cpu sphstream_reference
+                     sphstream_generate)
 # The cpu renderer's tests use the GL tests' scenes and metrics (gl_fixture.cpp), never a context.
-sphstream_test_suite(cpu_tests cpu sphstream_cpu sphstream_gl sphstream_reference sphstream_generate)
+sphstream_test_suite(cpu_tests cpu sphstream_stream sphstream_cpu sphstream_gl sphstream_reference
+                     sphstream_generate)
 target_sources(cpu_tests PRIVATE gl/gl_fixture.cpp)
 sphstream_test_suite(preprocess_tests preprocess sphstream_preprocess sphstream_generate)
 sphstream_test_suite(pager_tests pager sphstream_pager sphstream_preprocess sphstream_generate)
 # The pager tests build their stores with the preprocess tests' fixtures.
 target_sources(pager_tests PRIVATE preprocess/particles_fixture.cpp
                                    preprocess/store_build_fixture.cpp)
+sphstream_test_suite(stream_tests stream sphstream_stream sphstream_preprocess sphstream_generate)
+# The frame pipeline's tests build their stores with the preprocess tests' fixtures.
+target_sources(stream_tests PRIVATE preprocess/particles_fixture.cpp
+                                    preprocess/store_build_fixture.cpp)
 sphstream_test_suite(integration_tests integration sphstream_formats sphstream_generate)
 if(TARGET integration_tests)
   add_dependencies(integration_tests sphstream)

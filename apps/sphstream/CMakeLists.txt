@@ -1,7 +1,7 @@
 file(GLOB SPHSTREAM_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(sphstream ${SPHSTREAM_APP_SOURCES})
 target_include_directories(sphstream PRIVATE ${CLI11_INCLUDE_DIR} ${SPHSTREAM_ROOT})
-target_link_libraries(sphstream PRIVATE sphstream_formats sphstream_core sphstream_reference
+target_link_libraries(sphstream PRIVATE sphstream_stream sphstream_formats sphstream_core sphstream_reference
                                         sphstream_cpu sphstream_gl sphstream_pager sphstream_generate
                                         sphstream_preprocess)
 # The program lands at build/sphstream, where scripts and benchmarks look for it.

@@ -16,8 +16,7 @@
 #include <vector>
 
 #include "apps/sphstream/commands.h"
-#include "apps/sphstream/frame.h"
-#include "apps/sphstream/frame_source.h"
+#include "apps/sphstream/frame_stats.h"
 #include "apps/sphstream/option_checks.h"
 #include "apps/sphstream/output_guard.h"
 #include "apps/sphstream/render_options.h"
@@ -61,7 +60,7 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-runtime::CameraPath make_path(const FlyCommand& c, const FrameSource& source) {
+runtime::CameraPath make_path(const FlyCommand& c, const runtime::FrameSource& source) {
   if (!c.path.empty()) return runtime::CameraPath::load(c.path);
   glm::dvec3 lo, hi;
   source.support_bounds(lo, hi);
@@ -105,10 +104,10 @@ void run_fly(FlyCommand& c) {
   }
 
   const auto t_start = Clock::now();
-  SourceOptions so = source_options(o);
+  runtime::SourceOptions so = source_options(o);
   so.cache_bytes = c.cache.empty() ? physical_memory() / 4 : size_option("--cache", c.cache, true);
   so.resident_bytes = size_option("--resident", c.resident, true);
-  FrameSource source(o.inputs, so);
+  runtime::FrameSource source(o.inputs, so);
   const runtime::CameraPath path = make_path(c, source);
   const std::vector<double> times = path.frame_times(c.frames);
   auto view_at = [&](double t) {
@@ -136,14 +135,16 @@ void run_fly(FlyCommand& c) {
   for (int k = 0; k < int(times.size()); ++k) {
     const auto t0 = Clock::now();
     const runtime::ViewTransform view = view_at(times[k]);
-    const SourceFrame particles = source.acquire(view, !c.stand_ins);
+    const runtime::SourceFrame particles =
+        source.acquire(view, c.stand_ins ? runtime::Fidelity::Available : runtime::Fidelity::Exact);
     if (!c.no_prefetch && k + 1 < int(times.size())) source.prefetch(view_at(times[k + 1]));
     coarsened += source.is_store() && particles.quality != o.quality;
-    const FrameOutput out = render_frame(*renderer, view, particles, o, o.inputs.front());
-    if (!c.output.empty()) runtime::write_png(frame_name(c.output, k), out.result.image);
-    if (!c.raw.empty()) runtime::write_npy(frame_name(c.raw, k), out.result.image);
+    const runtime::FrameResult out =
+        runtime::render_frame(*renderer, frame_request(o, view), particles);
+    if (!c.output.empty()) runtime::write_png(frame_name(c.output, k), out.render.image);
+    if (!c.raw.empty()) runtime::write_npy(frame_name(c.raw, k), out.render.image);
     nlohmann::json fs = frame_stats(out, particles, view);
-    if (k == 0) backend = out.result.stats.backend;
+    if (k == 0) backend = out.render.stats.backend;
     fs["frame"] = k;
     fs["time"] = times[k];
     fs["frame_seconds"] = seconds_since(t0);
@@ -165,7 +166,7 @@ void run_fly(FlyCommand& c) {
                             {"frames_coarsened_to_budget", coarsened},
                             {"stand_ins", c.stand_ins},
                             {"prefetch", !c.no_prefetch}};
-  if (source.is_store()) summary["pager"] = source.pager_json();
+  if (source.is_store()) summary["pager"] = pager_json(source);
   if (!o.stats.empty()) write_json(o.stats, {{"summary", summary}, {"frames", frames}});
   std::printf(
       "fly: %zu frames of %s, %dx%d %s via %s in %.2f s (%.3g frames/s, median frame %.3f "
@@ -173,7 +174,7 @@ void run_fly(FlyCommand& c) {
       times.size(), o.inputs.front().c_str(), o.width, o.height, o.mode.c_str(), backend.c_str(),
       total, times.size() / total, median(frame_seconds), median(read_seconds));
   if (source.is_store()) {
-    const nlohmann::json p = source.pager_json();
+    const nlohmann::json p = pager_json(source);
     std::printf(
         "  pager: %llu nodes resident (top levels), %llu read, %.1f MB decoded, cache %.1f of "
         "%.1f MB, %llu evictions%s\n",

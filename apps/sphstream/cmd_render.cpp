@@ -11,8 +11,7 @@
 #include <vector>
 
 #include "apps/sphstream/commands.h"
-#include "apps/sphstream/frame.h"
-#include "apps/sphstream/frame_source.h"
+#include "apps/sphstream/frame_stats.h"
 #include "apps/sphstream/option_checks.h"
 #include "apps/sphstream/output_guard.h"
 #include "apps/sphstream/render_options.h"
@@ -48,7 +47,8 @@ void run_render(RenderCommand& c) {
   if (!c.raw.empty()) guard.claim("--raw", c.raw, OutputKind::Npy);
   if (!o.stats.empty()) guard.claim("--stats", o.stats, OutputKind::Json);
   const auto t_start = Clock::now();
-  FrameSource source(o.inputs, source_options(o));  // one frame: no cache, only the root resident
+  runtime::FrameSource source(o.inputs,
+                              source_options(o));  // one frame: no cache, only the root resident
 
   runtime::Camera cam;
   cam.width = o.width;
@@ -64,25 +64,26 @@ void run_render(RenderCommand& c) {
   fit_camera(lo, hi, cam, !c.eye.empty(), !c.look_at.empty());
   const runtime::ViewTransform view = checked_view(cam, o.inputs.front());
 
-  SourceFrame particles = source.acquire(view, /*exact=*/true);
+  runtime::SourceFrame particles = source.acquire(view, runtime::Fidelity::Exact);
   if (source.is_store() && particles.quality != o.quality)
     std::fprintf(stderr,
                  "sphstream: note: the cut at --quality %g needs more than the %s memory budget "
                  "(about %llu bytes per particle); rendering at --quality %.3g: %llu "
                  "particles\n",
                  o.quality, o.memory.empty() ? "default (half the RAM)" : o.memory.c_str(),
-                 static_cast<unsigned long long>(kRenderBytesPerParticle), particles.quality,
-                 static_cast<unsigned long long>(particles.particles));
+                 static_cast<unsigned long long>(runtime::kRenderBytesPerParticle),
+                 particles.quality, static_cast<unsigned long long>(particles.particles));
   const auto renderer = make_renderer(o);
-  const FrameOutput frame = render_frame(*renderer, view, particles, o, o.inputs.front());
+  const runtime::FrameResult frame =
+      runtime::render_frame(*renderer, frame_request(o, view), particles);
 
   const auto t_write = Clock::now();
   std::vector<std::unique_ptr<formats::AtomicFile>> outputs;
   auto staged = [&](const std::string& path) {
     return outputs.emplace_back(std::make_unique<formats::AtomicFile>(path))->temp_path();
   };
-  if (!c.output.empty()) runtime::write_png(staged(c.output), frame.result.image);
-  if (!c.raw.empty()) runtime::write_npy(staged(c.raw), frame.result.image);
+  if (!c.output.empty()) runtime::write_png(staged(c.output), frame.render.image);
+  if (!c.raw.empty()) runtime::write_npy(staged(c.raw), frame.render.image);
   nlohmann::json stats = frame_stats(frame, particles, view);
   stats["stage_seconds"]["write"] = seconds_since(t_write);
   const auto& info = source.info();
@@ -95,7 +96,7 @@ void run_render(RenderCommand& c) {
               info.files.empty() ? o.inputs.front().c_str() : info.files.front().c_str(),
               static_cast<unsigned long long>(particles.particles),
               static_cast<unsigned long long>(frame.particles_in_view), o.width, o.height,
-              o.mode.c_str(), frame.result.stats.backend.c_str(), seconds_since(t_start),
+              o.mode.c_str(), frame.render.stats.backend.c_str(), seconds_since(t_start),
               c.output.empty() ? "" : " -> ", c.output.c_str());
 }
 

@@ -34,8 +34,7 @@
 #include <thread>
 #include <vector>
 
-#include "apps/sphstream/frame.h"
-#include "apps/sphstream/frame_source.h"
+#include "apps/sphstream/frame_stats.h"
 #include "apps/sphstream/option_checks.h"
 #include "apps/sphstream/render_options.h"
 #include "apps/sphstream/view_controls.h"
@@ -66,7 +65,7 @@ struct Request {
 
 class RenderThread {
  public:
-  RenderThread(const ViewCommand& c, SourceOptions so) : command_(c), so_(std::move(so)) {
+  RenderThread(const ViewCommand& c, runtime::SourceOptions so) : command_(c), so_(std::move(so)) {
     thread_ = std::thread([this] { run(); });
   }
   ~RenderThread() {
@@ -107,7 +106,7 @@ class RenderThread {
  private:
   void run() {
     try {
-      FrameSource source(command_.look.inputs, so_);
+      runtime::FrameSource source(command_.look.inputs, so_);
       auto renderer = make_renderer(command_.look);
       {
         std::lock_guard lock(mutex_);
@@ -129,12 +128,14 @@ class RenderThread {
         o.settings = r.settings;
         const runtime::ViewTransform view(r.camera);
         source.set_quality(r.quality);
-        const SourceFrame particles = source.acquire(view, !r.preview);
-        const FrameOutput out = render_frame(*renderer, view, particles, o, o.inputs.front());
+        const runtime::SourceFrame particles = source.acquire(
+            view, r.preview ? runtime::Fidelity::Available : runtime::Fidelity::Exact);
+        const runtime::FrameResult out =
+            runtime::render_frame(*renderer, frame_request(o, view), particles);
         Shown s;
-        s.width = out.result.image.width;
-        s.height = out.result.image.height;
-        s.rgb = runtime::to_rgb8(out.result.image);
+        s.width = out.render.image.width;
+        s.height = out.render.image.height;
+        s.rgb = runtime::to_rgb8(out.render.image);
         s.preview = r.preview;
         s.id = r.id;
         char caption[256];
@@ -160,7 +161,7 @@ class RenderThread {
   }
 
   const ViewCommand& command_;
-  SourceOptions so_;
+  runtime::SourceOptions so_;
   std::mutex mutex_;
   std::condition_variable wake_;
   std::optional<Request> pending_;
@@ -180,7 +181,7 @@ void run_view(ViewCommand& c) {
   struct Terminate {
     ~Terminate() { glfwTerminate(); }
   } terminate;
-  SourceOptions so = source_options(o);
+  runtime::SourceOptions so = source_options(o);
   so.cache_bytes = c.cache.empty() ? physical_memory() / 4 : size_option("--cache", c.cache, true);
   so.resident_bytes = size_option("--resident", c.resident, true);
   RenderThread worker(c, so);

@@ -6,13 +6,13 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "apps/sphstream/auto_renderer.h"
 #include "apps/sphstream/option_checks.h"
 #include "formats/atomic_file.h"
 #include "formats/input_error.h"
 #include "runtime/cpu/cpu_renderer.h"
 #include "runtime/gl/gl_renderer.h"
 #include "runtime/reference/reference_renderer.h"
+#include "runtime/stream/auto_renderer.h"
 
 namespace sphstream::app {
 
@@ -184,8 +184,8 @@ void resolve_look(RenderOptions& o) {
     throw std::invalid_argument("--near must be smaller than --far");
 }
 
-SourceOptions source_options(const RenderOptions& o) {
-  SourceOptions so;
+runtime::SourceOptions source_options(const RenderOptions& o) {
+  runtime::SourceOptions so;
   so.particle_type = o.particle_type;
   so.field = o.field;
   so.quality = o.quality;
@@ -197,10 +197,14 @@ SourceOptions source_options(const RenderOptions& o) {
   return so;
 }
 
+runtime::FrameRequest frame_request(const RenderOptions& o, const runtime::ViewTransform& view) {
+  return {view, o.settings, o.z_near, o.z_far, o.inputs.front()};
+}
+
 std::unique_ptr<runtime::Renderer> make_renderer(const RenderOptions& o) {
   if (o.backend == "gl") return std::make_unique<runtime::gl::GlRenderer>();
   if (o.backend == "cpu") return std::make_unique<runtime::cpu::CpuRenderer>();
-  if (o.backend == "auto") return std::make_unique<AutoRenderer>();
+  if (o.backend == "auto") return std::make_unique<runtime::AutoRenderer>();
   return std::make_unique<runtime::ReferenceRenderer>();
 }
 

@@ -13,8 +13,9 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
-#include "apps/sphstream/frame_source.h"
 #include "runtime/core/renderer.h"
+#include "runtime/stream/frame_pipeline.h"
+#include "runtime/stream/frame_source.h"
 
 namespace sphstream::app {
 
@@ -41,16 +42,14 @@ void add_input_options(CLI::App* c, RenderOptions& o);
 void add_look_options(CLI::App* c, RenderOptions& o);
 
 // What a FrameSource needs from the options (cache and resident sizes are the caller's).
-SourceOptions source_options(const RenderOptions& o);
+runtime::SourceOptions source_options(const RenderOptions& o);
+// A frame's request: the view, the look's settings, --near/--far, the first input for errors.
+runtime::FrameRequest frame_request(const RenderOptions& o, const runtime::ViewTransform& view);
 
 // Parses and checks the look options into o.settings (throws std::invalid_argument).
 void resolve_look(RenderOptions& o);
 std::unique_ptr<runtime::Renderer> make_renderer(const RenderOptions& o);
 
-// Peak host bytes per particle handed to a renderer, measured (peak RSS over particles) on LOD
-// cuts of 5e6-7.5e7 particles: column 137 B, dvr 120 B. The decoded nodes are freed after the
-// view transform; what stays is ViewParticles (40-48 B) and the backend's per-particle staging.
-constexpr std::uint64_t kRenderBytesPerParticle = 160;
 std::uint64_t physical_memory();
 // --memory (or half the RAM) as bytes.
 std::uint64_t frame_memory_budget(const RenderOptions& o);

@@ -62,20 +62,9 @@ runtime::RenderSettings adaptive_settings(runtime::RenderMode mode) {
 std::unique_ptr<PreparedFrame> prepare(const formats::ParticleBatch& batch,
                                        const runtime::Camera& camera,
                                        const runtime::RenderSettings& settings) {
-  runtime::ViewTransform view(camera);
-  runtime::ViewParticles particles =
-      runtime::make_view_particles(batch, view, settings.field, "test scene");
-  runtime::DepthRange depth;
-  if (camera.z_near > 0.0 && camera.z_far > camera.z_near) {
-    depth.z_near = camera.z_near;
-    depth.z_far = camera.z_far;
-    depth.empty = particles.size() == 0;
-  } else {
-    depth = runtime::fit_frame_depth(particles, view, settings);
-  }
-  runtime::RenderSettings resolved = runtime::resolve_settings(settings, particles, depth);
-  return std::unique_ptr<PreparedFrame>(
-      new PreparedFrame{view, std::move(particles), depth, std::move(resolved)});
+  const runtime::FrameRequest request{runtime::ViewTransform(camera), settings, camera.z_near,
+                                      camera.z_far, "test scene"};
+  return std::make_unique<PreparedFrame>(runtime::prepare_frame(request, batch));
 }
 
 double rel_l2(const std::vector<double>& a, const std::vector<double>& b) {

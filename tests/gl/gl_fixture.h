@@ -10,6 +10,7 @@
 #include "runtime/core/image.h"
 #include "runtime/core/renderer.h"
 #include "runtime/gl/gl_renderer.h"
+#include "runtime/stream/frame_pipeline.h"
 
 namespace sphstream::test {
 
@@ -29,15 +30,9 @@ runtime::RenderSettings column_settings(double lod_px);
 // and seams in the tests' scenes), iso values 0.02 and 0.2 at opacity 0.6, log scale.
 runtime::RenderSettings adaptive_settings(runtime::RenderMode mode);
 
-// Everything a Frame refers to, kept alive together.
-struct PreparedFrame {
-  runtime::ViewTransform view;
-  runtime::ViewParticles particles;
-  runtime::DepthRange depth;
-  runtime::RenderSettings settings;
-  runtime::Frame frame() const { return {view, particles, depth, settings}; }
-};
-// Depth range: the camera's z_near/z_far when set, else fitted to the particles.
+// The frame as the program prepares it (runtime::prepare_frame), with the camera's z_near/z_far
+// as --near/--far (0: fitted to the particles).
+using runtime::PreparedFrame;
 std::unique_ptr<PreparedFrame> prepare(const formats::ParticleBatch& batch,
                                        const runtime::Camera& camera,
                                        const runtime::RenderSettings& settings);

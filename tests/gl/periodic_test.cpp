@@ -41,25 +41,21 @@ const PeriodicScene& scene() {
   return s;
 }
 
-runtime::Frame frame_of(runtime::ViewTransform& view, runtime::ViewParticles& vp,
-                        runtime::DepthRange& depth, const runtime::RenderSettings& s) {
+// The box's particles and their periodic images, clipped to the box, as the program prepares
+// them (runtime::prepare_frame).
+runtime::PreparedFrame prepare_periodic(const runtime::ViewTransform& view,
+                                        const runtime::RenderSettings& s) {
   const PeriodicScene& p = scene();
   const formats::ParticleBatch* parts[2] = {&p.wrapped, &p.images};
-  vp = runtime::make_view_particles(std::span<const formats::ParticleBatch* const>(parts, 2), view,
-                                    s.field, "periodic", runtime::clip_box(p.box, view));
-  depth = runtime::fit_frame_depth(vp, view, s);
-  return {view, vp, depth, s};
+  return runtime::prepare_frame({view, s, 0.0, 0.0, "periodic"},
+                                std::span<const formats::ParticleBatch* const>(parts, 2), p.box);
 }
 
 runtime::Image render_both(const runtime::RenderSettings& settings, runtime::Image* reference) {
-  runtime::ViewTransform view(make_camera(96, 96, {2.2, 1.7, 2.6}, {0.5, 0.5, 0.5}, 40.0));
-  runtime::ViewParticles vp;
-  runtime::DepthRange depth;
-  runtime::Frame f = frame_of(view, vp, depth, settings);
-  const runtime::RenderSettings resolved = runtime::resolve_settings(settings, vp, depth);
-  const runtime::Frame r{f.view, f.particles, f.depth, resolved};
-  *reference = runtime::ReferenceRenderer().render(r).image;
-  return gl_renderer().render(r).image;
+  const runtime::ViewTransform view(make_camera(96, 96, {2.2, 1.7, 2.6}, {0.5, 0.5, 0.5}, 40.0));
+  const runtime::PreparedFrame f = prepare_periodic(view, settings);
+  *reference = runtime::ReferenceRenderer().render(f.frame()).image;
+  return gl_renderer().render(f.frame()).image;
 }
 
 TEST(GlPeriodic, ColumnMatchesReferenceWithBoxClipping) {
@@ -79,12 +75,10 @@ TEST(GlPeriodic, CpuColumnMatchesReferenceWithBoxClipping) {
   runtime::RenderSettings s;
   s.mode = runtime::RenderMode::Column;
   s.splat_max_radius_px = 0.0;
-  runtime::ViewTransform view(make_camera(96, 96, {2.2, 1.7, 2.6}, {0.5, 0.5, 0.5}, 40.0));
-  runtime::ViewParticles vp;
-  runtime::DepthRange depth;
-  const runtime::Frame f = frame_of(view, vp, depth, s);
-  const runtime::RenderResult cpu = runtime::cpu::CpuRenderer().render(f);
-  const ImageDiff d = compare(cpu.image, runtime::ReferenceRenderer().render(f).image);
+  const runtime::ViewTransform view(make_camera(96, 96, {2.2, 1.7, 2.6}, {0.5, 0.5, 0.5}, 40.0));
+  const runtime::PreparedFrame f = prepare_periodic(view, s);
+  const runtime::RenderResult cpu = runtime::cpu::CpuRenderer().render(f.frame());
+  const ImageDiff d = compare(cpu.image, runtime::ReferenceRenderer().render(f.frame()).image);
   std::printf("periodic column: cpu vs reference rel. L2 %.3g\n", d.rel_l2);
   EXPECT_LT(d.rel_l2, 1e-5);
   EXPECT_GT(cpu.stats.extra["splats_clipped"].get<int>(), 100);

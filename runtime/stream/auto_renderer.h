@@ -13,13 +13,13 @@
 
 #include "runtime/core/renderer.h"
 
-namespace sphstream::app {
+namespace sphstream::runtime {
 
-class AutoRenderer : public runtime::Renderer {
+class AutoRenderer : public Renderer {
  public:
   AutoRenderer();
   ~AutoRenderer() override;
-  runtime::RenderResult render(const runtime::Frame& frame) override;
+  RenderResult render(const Frame& frame) override;
 
   // Whether a GL_RENDERER string names a software rasteriser rather than a GPU.
   static bool is_software(const std::string& device);
@@ -28,7 +28,7 @@ class AutoRenderer : public runtime::Renderer {
   void probe();
   bool probed_ = false;
   std::string gl_device_, gl_error_;  // the EGL device, or why no context could be made
-  std::unique_ptr<runtime::Renderer> gl_, cpu_, reference_;
+  std::unique_ptr<Renderer> gl_, cpu_, reference_;
 };
 
-}  // namespace sphstream::app
+}  // namespace sphstream::runtime

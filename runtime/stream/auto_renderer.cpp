@@ -1,5 +1,5 @@
 // AutoRenderer: the backend per frame (auto_renderer.h).
-#include "apps/sphstream/auto_renderer.h"
+#include "runtime/stream/auto_renderer.h"
 
 #include <algorithm>
 #include <cctype>
@@ -9,7 +9,7 @@
 #include "runtime/gl/gl_renderer.h"
 #include "runtime/reference/reference_renderer.h"
 
-namespace sphstream::app {
+namespace sphstream::runtime {
 
 AutoRenderer::AutoRenderer() = default;
 AutoRenderer::~AutoRenderer() = default;
@@ -25,7 +25,7 @@ bool AutoRenderer::is_software(const std::string& device) {
 void AutoRenderer::probe() {
   probed_ = true;
   try {
-    auto gl = std::make_unique<runtime::gl::GlRenderer>();
+    auto gl = std::make_unique<gl::GlRenderer>();
     gl_device_ = gl->device();
     gl_ = std::move(gl);
   } catch (const std::exception& e) {
@@ -33,33 +33,33 @@ void AutoRenderer::probe() {
   }
 }
 
-runtime::RenderResult AutoRenderer::render(const runtime::Frame& frame) {
+RenderResult AutoRenderer::render(const Frame& frame) {
   if (!probed_) probe();
-  runtime::Renderer* chosen = nullptr;
+  Renderer* chosen = nullptr;
   std::string reason;
   // The cpu backend draws every mode except the volume modes on the full grid.
-  const bool cpu_draws = frame.settings.mode == runtime::RenderMode::Column ||
-                         frame.settings.grid == runtime::GridKind::Adaptive;
+  const bool cpu_draws =
+      frame.settings.mode == RenderMode::Column || frame.settings.grid == GridKind::Adaptive;
   if (gl_ && (!is_software(gl_device_) || !cpu_draws)) {
     chosen = gl_.get();
     reason = is_software(gl_device_)
                  ? "--grid full, which the cpu backend does not draw; GL on '" + gl_device_ + "'"
                  : "EGL offers the GPU '" + gl_device_ + "'";
   } else if (cpu_draws) {
-    if (!cpu_) cpu_ = std::make_unique<runtime::cpu::CpuRenderer>();
+    if (!cpu_) cpu_ = std::make_unique<cpu::CpuRenderer>();
     chosen = cpu_.get();
     reason = gl_ ? "EGL offers only the software rasteriser '" + gl_device_ +
                        "': the native CPU renderer is faster"
                  : "no EGL context (" + gl_error_ + ")";
   } else {
-    if (!reference_) reference_ = std::make_unique<runtime::ReferenceRenderer>();
+    if (!reference_) reference_ = std::make_unique<ReferenceRenderer>();
     chosen = reference_.get();
     reason = "no EGL context (" + gl_error_ +
              ") and --grid full, which the cpu backend does not draw: the exact CPU reference";
   }
-  runtime::RenderResult result = chosen->render(frame);
+  RenderResult result = chosen->render(frame);
   result.stats.backend_reason = reason;
   return result;
 }
 
-}  // namespace sphstream::app
+}  // namespace sphstream::runtime
