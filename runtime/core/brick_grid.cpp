@@ -229,4 +229,19 @@ void describe_brick_grid(const BrickGrid& bg, RenderStats& stats) {
   stats.extra["grid"] = j;
 }
 
+void describe_adaptive_frame(const BrickGrid& bg, double resample_s, double raycast_s,
+                             int slabs_processed, std::uint64_t samples, RenderStats& st) {
+  const PerspectiveGrid& g = bg.grid();
+  st.stage_seconds["resample"] = resample_s;
+  st.stage_seconds["raycast"] = raycast_s;
+  st.grid_columns = g.columns();
+  st.grid_rows = g.rows();
+  st.grid_slices = g.slices();
+  st.slabs_total = bg.slabs();
+  st.slabs_processed = slabs_processed;
+  st.slabs_skipped = bg.slabs() - slabs_processed;
+  describe_brick_grid(bg, st);
+  st.extra["samples_marched"] = samples;
+}
+
 }  // namespace sphstream::runtime

@@ -172,5 +172,9 @@ struct RenderStats;
 // The brick grid's figures in stats.extra["grid"]: bricks per level, empty bricks, lattice
 // vertices resampled against the full grid's.
 void describe_brick_grid(const BrickGrid& bg, RenderStats& stats);
+// A frame ray-cast on the adaptive grid as both CPU renderers report it: the resample and
+// raycast times, the grid and slab counts, describe_brick_grid and the samples marched.
+void describe_adaptive_frame(const BrickGrid& bg, double resample_s, double raycast_s,
+                             int slabs_processed, std::uint64_t samples, RenderStats& st);
 
 }  // namespace sphstream::runtime

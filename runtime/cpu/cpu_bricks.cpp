@@ -98,7 +98,8 @@ SPHSTREAM_INLINE void scatter(const SlabGeometry& sg, const BrickParticles& p, c
   struct Slice {
     double z, v0z, e, inv_e, u0z, gx, inv_gx;
   };
-  std::vector<Slice> slices(L.depth_cells + 1);
+  static thread_local std::vector<Slice> slices;  // one allocation per thread, not per call
+  slices.resize(L.depth_cells + 1);
   for (int c = L.c_first; c <= L.depth_cells; ++c) {
     const double zc = sg.z[c * L.depth_step];
     slices[c] = {zc, v0 * zc, dv * zc, 1.0 / (dv * zc), u0 * zc, du * zc, 1.0 / (du * zc)};

@@ -67,16 +67,7 @@ Image render_volume(const Frame& frame, RenderStats& st) {
     ++processed;
     if (!active) break;
   }
-  st.stage_seconds["resample"] = resample_s;
-  st.stage_seconds["raycast"] = raycast_s;
-  st.grid_columns = grid.columns();
-  st.grid_rows = grid.rows();
-  st.grid_slices = grid.slices();
-  st.slabs_total = bg.slabs();
-  st.slabs_processed = processed;
-  st.slabs_skipped = bg.slabs() - processed;
-  describe_brick_grid(bg, st);
-  st.extra["samples_marched"] = std::uint64_t(samples);
+  describe_adaptive_frame(bg, resample_s, raycast_s, processed, samples, st);
   return image;
 }
 

@@ -123,23 +123,7 @@ TEST(CpuVolume, SingleParticleIsoSurfaceHasTheAnalyticSilhouette) {
   const PerspectiveGrid grid(view, depth.z_near, depth.z_far);
   const double ds = grid.kappa() * kZ0 * 1.05;
   const double band = 2.0 * (ds / 2) * (ds / 2) / 2.0 / kRiso;  // reference_volume_test.cpp
-  int hits = 0;
-  for (int j = 0; j < kSize; ++j)
-    for (int i = 0; i < kSize; ++i) {
-      const glm::dvec3 dir = glm::normalize(view.pixel_ray(i, j));
-      const glm::dvec3 c(0.0, 0.0, kZ0);
-      const double R = glm::length(c - glm::dot(c, dir) * dir);
-      const float alpha = res.image.at(i, j, 3);
-      hits += alpha > 0.0f;
-      if (R < kRiso - band) {
-        EXPECT_EQ(alpha, 1.0f) << i << "," << j << " R = " << R;
-      }
-      if (R > kRiso) {
-        EXPECT_EQ(alpha, 0.0f) << i << "," << j << " R = " << R;
-      }
-    }
-  const double rho = kRiso / std::sqrt(kZ0 * kZ0 - kRiso * kRiso) / (2.0 * kTan / kSize);
-  EXPECT_NEAR(std::sqrt(hits / std::numbers::pi), rho, 0.5);
+  runtime::test::expect_iso_silhouette(res.image, view, kZ0, kRiso, band, kTan);
   EXPECT_NEAR(res.image.at(kSize / 2, kSize / 2, 0),
               s.iso_values[0] / 0.1 * (kAmbient + kDiffuse) + kSpecular, 1e-5);
 }

@@ -26,19 +26,6 @@ void add(formats::ParticleBatch& b, double x, double y, double z, double h, doub
   b.mass.push_back(m);
 }
 
-struct Rendered {
-  const char* name;
-  runtime::Image image;
-};
-
-std::vector<Rendered> render_all(const PreparedFrame& f) {
-  std::vector<Rendered> out;
-  out.push_back({"gl", gl_renderer().render(f.frame()).image});
-  out.push_back({"cpu", runtime::cpu::CpuRenderer().render(f.frame()).image});
-  out.push_back({"reference", runtime::ReferenceRenderer().render(f.frame()).image});
-  return out;
-}
-
 // 1000 particles at one point are one particle of 1000 times the mass: every pixel must equal
 // M f(R/h)/h² of the pixel ray's distance R (widening off; the support is 18 pixels wide). Float
 // accumulation of 1000 equal terms errs by up to ~1000 ulp in the worst order, ~100 ulp

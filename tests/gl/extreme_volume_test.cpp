@@ -13,19 +13,6 @@
 namespace sphstream::test {
 namespace {
 
-struct Rendered {
-  const char* name;
-  runtime::Image image;
-};
-
-std::vector<Rendered> render_all(const PreparedFrame& f) {
-  std::vector<Rendered> out;
-  out.push_back({"gl", gl_renderer().render(f.frame()).image});
-  out.push_back({"cpu", runtime::cpu::CpuRenderer().render(f.frame()).image});
-  out.push_back({"reference", runtime::ReferenceRenderer().render(f.frame()).image});
-  return out;
-}
-
 // A Plummer sphere and its camera moved 10⁹ from the origin: view space is formed in double, so
 // each renderer must draw what it draws at the origin (positions keep 1e9·2^-52 ≈ 2e-7 absolute,
 // 1e-5 of the smallest h here; the brick levels and lists, made in double from view space, come

@@ -8,6 +8,8 @@
 #include <tuple>
 
 #include "generate/plummer.h"
+#include "runtime/cpu/cpu_renderer.h"
+#include "runtime/reference/reference_renderer.h"
 
 namespace sphstream::test {
 
@@ -65,6 +67,14 @@ std::unique_ptr<PreparedFrame> prepare(const formats::ParticleBatch& batch,
   const runtime::FrameRequest request{runtime::ViewTransform(camera), settings, camera.z_near,
                                       camera.z_far, "test scene"};
   return std::make_unique<PreparedFrame>(runtime::prepare_frame(request, batch));
+}
+
+std::vector<Rendered> render_all(const PreparedFrame& f) {
+  std::vector<Rendered> out;
+  out.push_back({"gl", gl_renderer().render(f.frame()).image});
+  out.push_back({"cpu", runtime::cpu::CpuRenderer().render(f.frame()).image});
+  out.push_back({"reference", runtime::ReferenceRenderer().render(f.frame()).image});
+  return out;
 }
 
 double rel_l2(const std::vector<double>& a, const std::vector<double>& b) {

@@ -37,6 +37,13 @@ std::unique_ptr<PreparedFrame> prepare(const formats::ParticleBatch& batch,
                                        const runtime::Camera& camera,
                                        const runtime::RenderSettings& settings);
 
+// The frame drawn by every backend: gl, cpu and reference, in that order.
+struct Rendered {
+  const char* name;
+  runtime::Image image;
+};
+std::vector<Rendered> render_all(const PreparedFrame& f);
+
 struct ImageDiff {
   double rel_l2 = 0;        // ‖a − b‖₂ / ‖b‖₂ over all channels
   double max_abs = 0;       // max |a − b|

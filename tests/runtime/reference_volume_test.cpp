@@ -116,25 +116,7 @@ TEST_F(SingleParticleIso, SilhouetteHasTheAnalyticRadius) {
   const double w1 = std::fabs(kernel_dw_dq(KernelType::CubicSplineM4, kRiso));
   // Field deficit over |w'(R)|, with a safety factor 2: the band of R where a miss is allowed.
   const double band = 2.0 * (ds / 2) * (ds / 2) / 2.0 * (w1 / kRiso) / w1;
-  int hits = 0;
-  for (int j = 0; j < kSize; ++j)
-    for (int i = 0; i < kSize; ++i) {
-      const glm::dvec3 dir = glm::normalize(view.pixel_ray(i, j));
-      const glm::dvec3 c(0.0, 0.0, kZ0);
-      const double R = glm::length(c - glm::dot(c, dir) * dir);
-      const float alpha = res.image.at(i, j, 3);
-      hits += alpha > 0.0f;
-      if (R < kRiso - band) {  // clear of the band: must be hit, opaque
-        EXPECT_EQ(alpha, 1.0f) << i << "," << j << " R = " << R;
-      }
-      if (R > kRiso) {
-        EXPECT_EQ(alpha, 0.0f) << i << "," << j << " R = " << R;
-      }
-    }
-  // The silhouette radius in pixels: the sphere subtends tan φ = r/√(z0² − r²); the pixel count
-  // of a disc of radius ρ is πρ² within a few perimeter-pixels, so ρ within 0.5 px.
-  const double rho = kRiso / std::sqrt(kZ0 * kZ0 - kRiso * kRiso) / (2.0 * kTan / kSize);
-  EXPECT_NEAR(std::sqrt(hits / std::numbers::pi), rho, 0.5);
+  test::expect_iso_silhouette(res.image, view, kZ0, kRiso, band, kTan);
   // Central pixel: facing the light, colour t(v)·(ka + kd) + ks.
   EXPECT_NEAR(res.image.at(kSize / 2, kSize / 2, 0),
               s.iso_values[0] / 0.1 * (kAmbient + kDiffuse) + kSpecular, 1e-6);
@@ -168,8 +150,8 @@ TEST_F(SingleParticleIso, ShadingUsesPerspectivelyCorrectNormals) {
   EXPECT_GT(checked, 40);
 }
 
-// DVR with σ = 0 and ε(s) = s (white TF with α = t over [0, S], emission S) is the trapezoidal rule for
-// ∫ s dl on the geometric grid; the column mode integrates the same (equally widened) kernels
+// DVR with σ = 0 and ε(s) = s (white TF with α = t over [0, S], emission S) is the trapezoidal rule
+// for ∫ s dl on the geometric grid; the column mode integrates the same (equally widened) kernels
 // exactly. Error of the trapezoid per pixel, summed over particles:
 //  - the step grows geometrically, Δs ≈ κ s, which leaves −(1/12)∫Δ² s'' dl = −(κ²/6)∫ s dl
 //    (by parts), a relative κ²/6;

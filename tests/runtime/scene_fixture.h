@@ -2,10 +2,14 @@
 // (camera.h: x right, y up, z depth), with fixed seeds.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <cmath>
+#include <numbers>
 #include <random>
 
 #include "runtime/core/camera.h"
+#include "runtime/core/image.h"
 #include "runtime/core/view_particles.h"
 
 namespace sphstream::runtime::test {
@@ -47,6 +51,33 @@ inline ViewParticles random_ball(int n, double cx, double cy, double cz, double 
   }
   p.value_min = p.value_max = std::nan("");
   return p;
+}
+
+// The analytic silhouette of an iso-surface sphere of radius r_iso about (0, 0, z0), drawn through
+// an axis_camera with tan_half_fov at size² (RGBA image): pixel rays clear of the sampling band
+// (R < r_iso − band) are opaque, none beyond r_iso is hit, and the disc's radius in pixels is
+// the analytic one within 0.5 px: the sphere subtends tan φ = r/√(z0² − r²), and a disc of radius
+// ρ covers πρ² pixels within a few perimeter-pixels.
+inline void expect_iso_silhouette(const Image& image, const ViewTransform& view, double z0,
+                                  double r_iso, double band, double tan_half_fov) {
+  const int size = image.width;
+  int hits = 0;
+  for (int j = 0; j < size; ++j)
+    for (int i = 0; i < size; ++i) {
+      const glm::dvec3 dir = glm::normalize(view.pixel_ray(i, j));
+      const glm::dvec3 c(0.0, 0.0, z0);
+      const double R = glm::length(c - glm::dot(c, dir) * dir);
+      const float alpha = image.at(i, j, 3);
+      hits += alpha > 0.0f;
+      if (R < r_iso - band) {
+        EXPECT_EQ(alpha, 1.0f) << i << "," << j << " R = " << R;
+      }
+      if (R > r_iso) {
+        EXPECT_EQ(alpha, 0.0f) << i << "," << j << " R = " << R;
+      }
+    }
+  const double rho = r_iso / std::sqrt(z0 * z0 - r_iso * r_iso) / (2.0 * tan_half_fov / size);
+  EXPECT_NEAR(std::sqrt(hits / std::numbers::pi), rho, 0.5);
 }
 
 }  // namespace sphstream::runtime::test
