@@ -2,7 +2,8 @@
 // frames, optionally encoded to a video with ffmpeg. From a LOD store, each frame's cut is
 // served by the pager: nodes stay cached from frame to frame, the next frame's cut is loaded
 // while the current one renders, and with --stand-ins a frame never waits (missing nodes are
-// drawn as their resident ancestors, as an interactive viewer would).
+// drawn as their resident ancestors, as an interactive viewer would). With --target-ms each
+// frame's level of detail is chosen for a frame-time target (runtime/stream/frame_budget.h).
 #include <unistd.h>
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <regex>
 #include <string>
 #include <vector>
@@ -22,6 +24,7 @@
 #include "apps/sphstream/render_options.h"
 #include "runtime/core/camera_path.h"
 #include "runtime/core/image.h"
+#include "runtime/stream/frame_budget.h"
 
 namespace sphstream::app {
 namespace {
@@ -30,7 +33,7 @@ struct FlyCommand {
   RenderOptions look;
   std::string output, raw, path, video, cache, resident = "64M";
   bool orbit = false, stand_ins = false, no_prefetch = false;
-  double orbit_radius = 0.0, orbit_elevation = 20.0, fps = 30.0;
+  double orbit_radius = 0.0, orbit_elevation = 20.0, fps = 30.0, target_ms = 0.0;
   std::vector<double> look_at;
   int frames = 60;
 };
@@ -126,6 +129,24 @@ void run_fly(FlyCommand& c) {
   if (!c.output.empty()) make_parent(frame_name(c.output, 0));
   if (!c.raw.empty()) make_parent(frame_name(c.raw, 0));
 
+  // --target-ms: the particle budget per frame from a cost model fitted as frames render.
+  std::optional<runtime::FrameBudget> budget;
+  if (c.target_ms > 0.0) {
+    if (!source.is_store())
+      throw std::invalid_argument(
+          "--target-ms needs a LOD store input: a snapshot has no levels of detail to choose "
+          "from (make one with `sphstream preprocess`)");
+    budget.emplace(c.target_ms / 1000.0, source.max_particles());
+  }
+  std::optional<runtime::Camera> last_camera;
+  // Resting: the camera moved by less than 1e-9 of its distance to what it looks at (a path's
+  // interpolation of equal keyframes is equal only to rounding).
+  auto same_camera = [](const runtime::Camera& a, const runtime::Camera& b) {
+    const double d = 1e-9 * glm::length(a.look_at - a.eye);
+    return glm::length(a.eye - b.eye) <= d && glm::length(a.look_at - b.look_at) <= d &&
+           glm::length(a.up - b.up) <= 1e-9 && std::abs(a.fov_y_deg - b.fov_y_deg) <= 1e-9;
+  };
+
   const auto renderer = make_renderer(o);
   const bool tty = ::isatty(::fileno(stderr));  // a progress line only on a terminal
   nlohmann::json frames = nlohmann::json::array();
@@ -135,12 +156,29 @@ void run_fly(FlyCommand& c) {
   for (int k = 0; k < int(times.size()); ++k) {
     const auto t0 = Clock::now();
     const runtime::ViewTransform view = view_at(times[k]);
+    const bool resting = last_camera && same_camera(*last_camera, view.camera());
+    last_camera = view.camera();
+    std::uint64_t particle_budget = 0;
+    if (budget) source.set_particle_budget(particle_budget = budget->next(resting));
     const runtime::SourceFrame particles =
         source.acquire(view, c.stand_ins ? runtime::Fidelity::Available : runtime::Fidelity::Exact);
     if (!c.no_prefetch && k + 1 < int(times.size())) source.prefetch(view_at(times[k + 1]));
     coarsened += source.is_store() && particles.quality != o.quality;
     const runtime::FrameResult out =
         runtime::render_frame(*renderer, frame_request(o, view), particles);
+    const double pipeline_seconds = seconds_since(t0);  // what the target is for: no writes
+    nlohmann::json budget_stats;
+    if (budget) {
+      budget_stats = {{"target_seconds", budget->target()},
+                      {"particle_budget", particle_budget},
+                      {"predicted_seconds", budget->predict(particles.particles)},
+                      {"measured_seconds", pipeline_seconds},
+                      {"quality", particles.quality},
+                      {"resting", resting}};
+      if (k > 0) budget->observe(particles.particles, pipeline_seconds);  // frame 0: warm-up
+      budget_stats["model"] = {{"fixed_seconds", budget->fixed_seconds()},
+                               {"seconds_per_particle", budget->seconds_per_particle()}};
+    }
     if (!c.output.empty()) runtime::write_png(frame_name(c.output, k), out.render.image);
     if (!c.raw.empty()) runtime::write_npy(frame_name(c.raw, k), out.render.image);
     nlohmann::json fs = frame_stats(out, particles, view);
@@ -148,6 +186,7 @@ void run_fly(FlyCommand& c) {
     fs["frame"] = k;
     fs["time"] = times[k];
     fs["frame_seconds"] = seconds_since(t0);
+    if (budget) fs["budget"] = std::move(budget_stats);
     frame_seconds.push_back(seconds_since(t0));
     read_seconds.push_back(particles.seconds);
     frames.push_back(std::move(fs));
@@ -224,6 +263,11 @@ void add_fly_command(CLI::App& app) {
                 "ancestors (mass-conserving) while they load");
   cmd->add_flag("--no-prefetch", c->no_prefetch,
                 "LOD store input: do not load the next frame's nodes while rendering");
+  cmd->add_option("--target-ms", c->target_ms,
+                  "LOD store input: choose each frame's level of detail for this frame time "
+                  "(milliseconds; a still camera refines up to --quality); per-frame figures in "
+                  "--stats under \"budget\"")
+      ->check(above(0.0));
   cmd->add_option("--video", c->video, "Encode the PNG frames to this video with ffmpeg");
   cmd->add_option("--fps", c->fps, "Video frame rate")->check(above(0.0))->capture_default_str();
   add_look_options(cmd, c->look);

@@ -41,6 +41,7 @@
 #include "apps/sphstream/view_display.h"
 #include "formats/input_error.h"
 #include "runtime/core/image.h"
+#include "runtime/stream/frame_budget.h"
 
 namespace sphstream::app {
 namespace {
@@ -51,7 +52,8 @@ struct ViewCommand {
   RenderOptions look;
   std::vector<double> eye, look_at;
   std::string cache, resident = "64M", grab, script;
-  int frames = 0;  // > 0: quit after this many exact frames (scripts, tests)
+  int frames = 0;           // > 0: quit after this many exact frames (scripts, tests)
+  double target_fps = 0.0;  // > 0: the moving camera's frames are fitted to this rate (stores)
 };
 
 // What the window asks the render thread for.
@@ -108,6 +110,17 @@ class RenderThread {
     try {
       runtime::FrameSource source(command_.look.inputs, so_);
       auto renderer = make_renderer(command_.look);
+      // --target-fps: the previews of a moving camera get the particle budget of a frame-time
+      // model (frame_budget.h); a resting camera's frame is the cut at the quality asked.
+      std::optional<runtime::FrameBudget> budget;
+      if (command_.target_fps > 0.0) {
+        if (!source.is_store())
+          throw std::invalid_argument(
+              "--target-fps needs a LOD store input: a snapshot has no levels of detail to "
+              "choose from (make one with `sphstream preprocess`)");
+        budget.emplace(1.0 / command_.target_fps, source.max_particles());
+      }
+      int previews = 0;
       {
         std::lock_guard lock(mutex_);
         source.support_bounds(lo_, hi_);
@@ -128,10 +141,14 @@ class RenderThread {
         o.settings = r.settings;
         const runtime::ViewTransform view(r.camera);
         source.set_quality(r.quality);
+        const bool budgeted = budget && r.preview;
+        source.set_particle_budget(budgeted ? budget->next(false) : 0);
         const runtime::SourceFrame particles = source.acquire(
             view, r.preview ? runtime::Fidelity::Available : runtime::Fidelity::Exact);
         const runtime::FrameResult out =
             runtime::render_frame(*renderer, frame_request(o, view), particles);
+        // The first preview warms up (shader compilation, first-touch) and is not modelled.
+        if (budgeted && previews++ > 0) budget->observe(particles.particles, seconds_since(t0));
         Shown s;
         s.width = out.render.image.width;
         s.height = out.render.image.height;
@@ -139,11 +156,12 @@ class RenderThread {
         s.preview = r.preview;
         s.id = r.id;
         char caption[256];
-        std::snprintf(caption, sizeof caption, "%s %dx%d%s, %.3g particles%s, %.2f s",
+        std::snprintf(caption, sizeof caption, "%s %dx%d%s, %.3g particles%s, %.2f s%s",
                       runtime::mode_name(r.settings.mode), s.width, s.height,
                       r.preview ? " preview" : "", double(particles.particles),
                       source.is_store() ? (" at quality " + fmt(particles.quality)).c_str() : "",
-                      seconds_since(t0));
+                      seconds_since(t0),
+                      budgeted ? (" (target " + fmt(1e3 * budget->target()) + " ms)").c_str() : "");
         s.caption = caption;
         std::lock_guard lock(mutex_);
         shown_ = std::move(s);
@@ -327,6 +345,10 @@ void add_view_command(CLI::App& app) {
       ->delimiter(',')
       ->expected(3)
       ->check(finite());
+  cmd->add_option("--target-fps", c->target_fps,
+                  "LOD store input: while the camera moves, choose each frame's level of detail "
+                  "for this frame rate (at rest the frame is the cut at --quality)")
+      ->check(above(0.0));
   cmd->add_option("--cache", c->cache,
                   "LOD store input: node cache, like 2G (default a quarter of the RAM)");
   cmd->add_option("--resident", c->resident,

@@ -7,6 +7,7 @@ nlohmann::json lod_json(const runtime::LodFrameStats& lod) {
   nlohmann::json j = {{"quality", lod.quality},
                       {"quality_asked", lod.quality_asked},
                       {"memory_budget_bytes", lod.memory_budget_bytes},
+                      {"particle_budget", lod.particle_budget},
                       {"nodes_selected", lod.nodes_selected},
                       {"particles_selected", lod.particles_selected},
                       {"nodes_skipped", lod.nodes_skipped}};

@@ -96,16 +96,21 @@ void FrameSource::check_tiling() const {
 
 FrameSource::~FrameSource() = default;
 
+std::uint64_t FrameSource::max_particles() const {
+  const std::uint64_t memory = options_.frame_bytes / kRenderBytesPerParticle;
+  return particle_budget_ > 0 ? std::min(memory, particle_budget_) : memory;
+}
+
 void FrameSource::support_bounds(glm::dvec3& lo, glm::dvec3& hi) const {
   lo = support_lo_;
   hi = support_hi_;
 }
 
 std::vector<std::uint32_t> FrameSource::cut(const ViewTransform& view, LodFrameStats& lod) const {
-  const std::uint64_t max_particles = options_.frame_bytes / kRenderBytesPerParticle;
-  lod.quality = fit_lod_quality(store_->nodes(), view, options_.quality, max_particles, box_);
+  lod.quality = fit_lod_quality(store_->nodes(), view, options_.quality, max_particles(), box_);
   lod.quality_asked = options_.quality;
   lod.memory_budget_bytes = options_.frame_bytes;
+  lod.particle_budget = max_particles();
   lod.nodes_total = store_->nodes().size();
   LodCutStats st;
   std::vector<std::uint32_t> nodes = lod_cut(store_->nodes(), view, lod.quality, &st, box_);
@@ -160,8 +165,7 @@ SourceFrame FrameSource::acquire_tiled(const ViewTransform& view, Fidelity fidel
     return f;
   }
   const std::vector<ViewTransform> views = copy_views(view, copies);
-  const std::uint64_t max_particles = options_.frame_bytes / kRenderBytesPerParticle;
-  f.quality = fit_lod_quality(store_->nodes(), views, options_.quality, max_particles);
+  f.quality = fit_lod_quality(store_->nodes(), views, options_.quality, max_particles());
   std::vector<std::vector<std::uint32_t>> cuts;
   std::vector<std::uint32_t> all;
   std::uint64_t selected = 0;
@@ -195,6 +199,7 @@ SourceFrame FrameSource::acquire_tiled(const ViewTransform& view, Fidelity fidel
   lod.quality = f.quality;
   lod.quality_asked = options_.quality;
   lod.memory_budget_bytes = options_.frame_bytes;
+  lod.particle_budget = max_particles();
   lod.nodes_total = store_->nodes().size();
   lod.box_copies = copies.size();
   lod.nodes_selected = all.size();

@@ -46,6 +46,7 @@ enum class Fidelity { Exact, Available };
 struct LodFrameStats {
   double quality = 0.0, quality_asked = 0.0;
   std::uint64_t memory_budget_bytes = 0;
+  std::uint64_t particle_budget = 0;  // the most particles the cut could hold
   std::uint64_t nodes_total = 0, nodes_visited = 0, nodes_selected = 0, nodes_culled = 0;
   std::uint64_t leaves_selected = 0, particles_selected = 0;
   std::uint64_t box_copies = 0;  // tiling: one cut per copy (visited/culled/leaves not summed)
@@ -82,6 +83,12 @@ class FrameSource {
 
   // λ asked for from the next frame on (stores; `view`'s +/- keys).
   void set_quality(double quality) { options_.quality = quality; }
+  // At most this many particles from the next frame on (stores; 0: the memory budget's only):
+  // the cut is coarsened to fit, as for the memory budget (FrameBudget's choice).
+  void set_particle_budget(std::uint64_t particles) { particle_budget_ = particles; }
+  // The most particles a frame may hold: frame_bytes / kRenderBytesPerParticle, or the
+  // particle budget when that is smaller.
+  std::uint64_t max_particles() const;
   SourceFrame acquire(const ViewTransform& view, Fidelity fidelity);
   // Starts loading what `view`'s cut needs (stores; a no-op for snapshots).
   void prefetch(const ViewTransform& view);
@@ -100,6 +107,7 @@ class FrameSource {
   FrameNodes serve(const std::vector<std::uint32_t>& nodes, Fidelity fidelity);
 
   SourceOptions options_;
+  std::uint64_t particle_budget_ = 0;
   formats::SnapshotInfo info_;
   NodeBatch snapshot_;         // snapshot input
   NodeBatch snapshot_images_;  // its periodic images, made once

@@ -1,6 +1,7 @@
 // `sphstream fly`: every frame of a path equals `render` with that frame's camera (the pager
 // serves the exact cut), nodes stay cached between frames (and are read again without a
-// cache), and a bad frame pattern or path file is refused with the option or key named.
+// cache), a frame-time target chooses the level of detail (and a still camera refines to the
+// exact cut), and a bad frame pattern or path file is refused with the option or key named.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -139,6 +140,52 @@ TEST_F(Fly, BadPatternOrPathIsRefused) {
   EXPECT_NE(r.err.find("bad.json"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("keyframes.eye[0]"), std::string::npos) << r.err;
   EXPECT_FALSE(std::ifstream(dir_->file("b0.png")).good());
+}
+
+// --target-ms: a target no frame can miss keeps every frame at the quality asked; one no frame
+// can meet coarsens the moving frames after the warm-up (λ above the asked 1, fewer particles);
+// a still camera refines, frame by frame, to the cut at the quality asked, whatever the target.
+// Every frame's budget, prediction and measurement are in the stats. (What the frame times are
+// is not asserted here, on a shared machine: the model's fit is tested in
+// tests/stream/frame_budget_test.cpp.)
+TEST_F(Fly, FrameTimeTargetChoosesTheLevelOfDetail) {
+  const std::string raw = " --raw '" + dir_->file("t%02d.npy") + "'";
+  const std::string path = "--path '" + dir_->file("path.json") + "' --frames 6" + raw;
+  const nlohmann::json loose = fly(path + " --target-ms 1e6");
+  ASSERT_EQ(loose["frames"].size(), 6u);
+  for (const auto& f : loose["frames"]) {
+    ASSERT_TRUE(f.contains("budget"));
+    EXPECT_EQ(f["budget"]["quality"].get<double>(), 1.0);
+    EXPECT_DOUBLE_EQ(f["budget"]["target_seconds"].get<double>(), 1000.0);
+    EXPECT_GT(f["budget"]["measured_seconds"].get<double>(), 0.0);
+    EXPECT_GT(f["budget"]["predicted_seconds"].get<double>(), 0.0);
+  }
+  const nlohmann::json tight = fly(path + " --target-ms 0.001");
+  for (int k = 2; k < 6; ++k) {
+    const auto& f = tight["frames"][k];
+    EXPECT_GT(f["budget"]["quality"].get<double>(), 1.0) << "frame " << k;
+    EXPECT_LT(f["particles_read"].get<double>(), loose["frames"][k]["particles_read"].get<double>())
+        << "frame " << k;
+    EXPECT_FALSE(f["budget"]["resting"].get<bool>());
+  }
+  const nlohmann::json still =
+      fly("--path '" + dir_->file("still.json") + "' --frames 8 --target-ms 0.001" + raw);
+  const auto& frames = still["frames"];
+  for (int k = 2; k < 8; ++k) {
+    EXPECT_TRUE(frames[k]["budget"]["resting"].get<bool>());
+    EXPECT_GE(frames[k]["particles_read"].get<double>(),
+              frames[k - 1]["particles_read"].get<double>());
+  }
+  EXPECT_EQ(frames[7]["budget"]["quality"].get<double>(), 1.0);
+  EXPECT_EQ(frames[7]["particles_read"], loose["frames"][0]["particles_read"]);
+}
+
+TEST_F(Fly, FrameTimeTargetNeedsAStore) {
+  const auto r = run_sphstream("fly '" + dir_->file("p.hdf5") +
+                               "' --width 32 --height 32 --orbit --frames 2 --target-ms 50 -o '" +
+                               dir_->file("s%d.png") + "'");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--target-ms needs a LOD store"), std::string::npos) << r.err;
 }
 
 }  // namespace

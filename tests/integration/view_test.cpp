@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <sstream>
 
 #include "integration/cli_fixture.h"
 #include "runtime/core/image.h"
@@ -136,6 +137,43 @@ TEST(View, QualityKeysChangeTheLodCut) {
   EXPECT_LE(worst_level(q16, r16), 1);
   EXPECT_LE(worst_level(q1, r1), 1);
   EXPECT_GT(worst_level(q16, r1), 2);  // λ = 16 is not λ = 1: the test can tell them apart
+}
+
+// --target-fps: the moving camera's previews are fitted to the frame rate (here an impossible
+// one, so they are as coarse as the tree allows), and the camera at rest still gets the cut at
+// the quality asked: after an orbit out and back, the frame shown is `render --quality 1`'s.
+TEST(View, FrameRateTargetRestsOnTheExactCut) {
+  if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
+  TempDir dir;
+  const std::string snap = dir.file("p.hdf5"), store = dir.file("p.store");
+  ASSERT_EQ(run_sphstream("generate plummer --n 20000 --truncate 5 -o '" + snap + "'").exit_code,
+            0);
+  ASSERT_EQ(
+      run_sphstream("preprocess '" + snap + "' -o '" + store + "' --leaf-capacity 256").exit_code,
+      0);
+  std::ofstream(dir.file("script"))
+      << "wait\norbit 40 0\norbit 40 0\norbit -80 0\nwait\ngrab " << dir.file("g.npy") << "\n";
+  const std::string look = " --width 96 --height 96 --eye 0,0,6 --look-at 0,0,0 --fov 50 ";
+  const std::string cmd = "xvfb-run -a -s '-screen 0 640x480x24' " SPHSTREAM_BINARY " view '" +
+                          store + "'" + look + "--target-fps 1e6 --script '" + dir.file("script") +
+                          "' > '" + dir.file("log") + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  ASSERT_EQ(run_sphstream("render '" + store + "'" + look + "--raw '" + dir.file("r.npy") + "'")
+                .exit_code,
+            0);
+  const runtime::Image g = runtime::read_npy(dir.file("g.npy"));
+  const std::vector<unsigned char> r = runtime::to_rgb8(runtime::read_npy(dir.file("r.npy")));
+  int worst = 0;
+  for (std::size_t i = 0; i < r.size(); ++i)
+    worst = std::max(worst, std::abs(int(std::lround(g.pixels[i])) - int(r[i])));
+  EXPECT_LE(worst, 1);
+  // A snapshot has no levels of detail to fit: refused, naming the option.
+  const std::string bad = "xvfb-run -a -s '-screen 0 640x480x24' " SPHSTREAM_BINARY " view '" +
+                          snap + "'" + look + "--target-fps 30 > '" + dir.file("bad") + "' 2>&1";
+  EXPECT_NE(std::system(bad.c_str()), 0);
+  std::stringstream err;
+  err << std::ifstream(dir.file("bad")).rdbuf();
+  EXPECT_NE(err.str().find("--target-fps needs a LOD store"), std::string::npos) << err.str();
 }
 
 }  // namespace
