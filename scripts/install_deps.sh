@@ -7,7 +7,7 @@ packages=(
   libhdf5-dev libtbb-dev libglm-dev libzstd-dev libpng-dev
   libcli11-dev nlohmann-json3-dev libfmt-dev
   libepoxy-dev libegl-dev libegl1 libegl-mesa0 libgl1-mesa-dri libgbm1
-  libglfw3-dev xvfb xauth  # `sphstream view`, and its test under a virtual X server
+  libglfw3-dev libstb-dev xvfb xauth  # `sphstream view` (window, HUD text), its tests under Xvfb
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-14 libclang-rt-14-dev  # the ASan/UBSan suite and the libFuzzer targets (scripts/fuzz.sh)
 )

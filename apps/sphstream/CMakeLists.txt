@@ -6,12 +6,15 @@ target_link_libraries(sphstream PRIVATE sphstream_stream sphstream_formats sphst
                                         sphstream_preprocess)
 # The program lands at build/sphstream, where scripts and benchmarks look for it.
 set_target_properties(sphstream PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-# `sphstream view` needs GLFW (libglfw3-dev); without it the command says how to get it.
+# `sphstream view` needs GLFW (libglfw3-dev) and, for its heads-up display, stb_easy_font
+# (libstb-dev); without them the command says how to get them.
 find_package(glfw3 3.3 QUIET)
-if(glfw3_FOUND)
+find_path(SPHSTREAM_STB_INCLUDE stb/stb_easy_font.h)
+if(glfw3_FOUND AND SPHSTREAM_STB_INCLUDE)
   find_package(Threads REQUIRED)
   target_link_libraries(sphstream PRIVATE glfw PkgConfig::EPOXY Threads::Threads)
   target_compile_definitions(sphstream PRIVATE SPHSTREAM_HAVE_GLFW)
 else()
-  message(STATUS "GLFW not found: `sphstream view` is disabled (apt-get install libglfw3-dev)")
+  message(STATUS "GLFW or stb not found: `sphstream view` is disabled "
+                 "(apt-get install libglfw3-dev libstb-dev)")
 endif()

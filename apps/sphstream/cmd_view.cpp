@@ -9,7 +9,7 @@
 //
 // Controls: left drag orbit · right drag / wheel dolly · middle drag (or shift + left) pan ·
 // W/S forward/back · A/D left/right · Q/E down/up · 1-4 column/dvr/iso/mixed · +/- quality λ ·
-// L log scale · R reset camera · P screenshot (view-NNN.png) · Esc quit.
+// L log scale · R reset camera · P screenshot (view-NNN.png) · H heads-up display · Esc quit.
 #include "apps/sphstream/commands.h"
 
 #ifdef SPHSTREAM_HAVE_GLFW
@@ -39,7 +39,9 @@
 #include "apps/sphstream/render_options.h"
 #include "apps/sphstream/view_controls.h"
 #include "apps/sphstream/view_display.h"
+#include "apps/sphstream/view_hud.h"
 #include "formats/input_error.h"
+#include "preprocess/memory_budget.h"
 #include "runtime/core/image.h"
 #include "runtime/stream/frame_budget.h"
 
@@ -54,6 +56,7 @@ struct ViewCommand {
   std::string cache, resident = "64M", grab, script;
   int frames = 0;           // > 0: quit after this many exact frames (scripts, tests)
   double target_fps = 0.0;  // > 0: the moving camera's frames are fitted to this rate (stores)
+  bool hud = false;
 };
 
 // What the window asks the render thread for.
@@ -163,6 +166,8 @@ class RenderThread {
                       seconds_since(t0),
                       budgeted ? (" (target " + fmt(1e3 * budget->target()) + " ms)").c_str() : "");
         s.caption = caption;
+        s.hud = hud_lines(r, s, out, particles, source, seconds_since(t0),
+                          budgeted ? budget->target() : 0.0);
         std::lock_guard lock(mutex_);
         shown_ = std::move(s);
       }
@@ -171,6 +176,41 @@ class RenderThread {
       error_ = std::current_exception();
       wake_.notify_all();
     }
+  }
+  // What the HUD shows of a frame (the window adds the frame rate).
+  static std::vector<std::string> hud_lines(const Request& r, const Shown& s,
+                                            const runtime::FrameResult& out,
+                                            const runtime::SourceFrame& particles,
+                                            const runtime::FrameSource& source, double seconds,
+                                            double target) {
+    char line[160];
+    std::vector<std::string> lines;
+    auto add = [&](auto... args) {
+      std::snprintf(line, sizeof line, args...);
+      lines.emplace_back(line);
+    };
+    add("%s %dx%d%s via %s", runtime::mode_name(r.settings.mode), s.width, s.height,
+        r.preview ? " preview" : "", out.render.stats.backend.c_str());
+    if (target > 0.0)
+      add("frame %.0f ms (target %.0f ms)", 1e3 * seconds, 1e3 * target);
+    else
+      add("frame %.0f ms", 1e3 * seconds);
+    add("particles %.3g drawn, %.3g in view", double(particles.particles),
+        double(out.particles_in_view));
+    if (source.is_store()) {
+      add("LOD quality %.3g (asked %.3g)", particles.quality, r.quality);
+      const auto p = source.pager_stats();
+      const std::uint64_t loading = particles.lod ? particles.lod->missing : 0;
+      add("nodes: %llu resident, %llu cached (%.0f MB), %llu loading",
+          static_cast<unsigned long long>(p->resident_nodes),
+          static_cast<unsigned long long>(p->cache_nodes), p->cache_bytes / 1e6,
+          static_cast<unsigned long long>(loading));
+    } else {
+      add("snapshot: every particle");
+    }
+    add("memory: host %.0f MB, GPU %.0f MB", preprocess::current_rss_bytes() / 1e6,
+        out.render.stats.gpu_bytes / 1e6);
+    return lines;
   }
   static std::string fmt(double v) {
     char b[32];
@@ -210,6 +250,7 @@ void run_view(ViewCommand& c) {
   in.settings = o.settings;
   in.quality = o.quality;
   in.auto_resample = std::isnan(o.resample_max_radius);
+  in.hud = c.hud;
   const glm::dvec3 centre = c.look_at.empty() ? 0.5 * (lo + hi) : to_vec3(c.look_at);
   const double fit = fit_distance(lo, hi, o.fov);
   const glm::dvec3 eye = c.eye.empty() ? centre + glm::dvec3(0, 0, fit) : to_vec3(c.eye);
@@ -230,7 +271,10 @@ void run_view(ViewCommand& c) {
   glfwSetCursorPosCallback(window, on_cursor);
   glfwSetScrollCallback(window, on_scroll);
   {
-    Blitter blit;
+    Blitter blit, hud_blit;
+    std::vector<std::string> hud_text;  // the last frame's HUD lines
+    std::optional<Clock::time_point> shown_at;
+    double fps = 0.0;
     std::uint64_t next_id = 1, exact_posted = 0;
     int exact_frames = 0, screenshots = 0;
     std::string caption;
@@ -289,15 +333,37 @@ void run_view(ViewCommand& c) {
       } else if (resting && exact_posted < next_id - 1) {
         request(false);  // the camera came to rest after previews
       }
-      if (auto s = worker.take()) {
+      std::optional<Shown> s = worker.take();
+      if (s) {
         blit.upload(*s);
         caption = s->caption;
+        hud_text = s->hud;
+        const auto now = Clock::now();  // frames shown per second, smoothed over ~5 frames
+        if (shown_at)
+          fps = fps > 0.0 ? 0.8 * fps + 0.2 / seconds_since(*shown_at)
+                          : 1.0 / seconds_since(*shown_at);
+        shown_at = now;
+      }
+      if (s || in.redraw) {
+        in.redraw = false;
         int fw, fh;
         glfwGetFramebufferSize(window, &fw, &fh);
         blit.draw(fw, fh);
-        if (!s->preview && s->id == exact_posted) {
-          ++exact_frames;
-          shown_exact = s->id;
+        if (in.hud && !hud_text.empty()) {
+          std::vector<std::string> lines = hud_text;
+          char rate[64];
+          if (fps > 0.0)
+            std::snprintf(rate, sizeof rate, "%.1f frames/s shown", fps);
+          else
+            std::snprintf(rate, sizeof rate, "frames/s: - (one frame shown)");
+          lines.insert(lines.begin(), rate);
+          const Shown panel = hud_panel(lines, fw >= 640 ? 2 : 1);
+          hud_blit.upload(panel);
+          hud_blit.draw_corner(fh, panel.width, panel.height);
+        }
+        const bool exact = s ? !s->preview && s->id == exact_posted : shown_exact == exact_posted;
+        if (exact) {
+          if (s) ++exact_frames, shown_exact = s->id;
           last_grab = grab_window(fw, fh);
           if (!c.grab.empty()) runtime::write_npy(c.grab, last_grab);
         }
@@ -305,7 +371,7 @@ void run_view(ViewCommand& c) {
         glfwSetWindowTitle(
             window, ("sphstream view: " + caption + (in.message.empty() ? "" : " | " + in.message))
                         .c_str());
-        if (c.frames > 0 && exact_frames >= c.frames) break;
+        if (s && c.frames > 0 && exact_frames >= c.frames) break;
       }
       if (in.screenshot) {
         in.screenshot = false;
@@ -335,7 +401,7 @@ void add_view_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "view",
       "Interactive window: left drag orbit, right drag/wheel dolly, middle drag pan, WASDQE "
-      "move, 1-4 mode, +/- quality, L log, R reset, P screenshot, Esc quit");
+      "move, 1-4 mode, +/- quality, L log, R reset, P screenshot, H HUD, Esc quit");
   add_input_options(cmd, c->look);
   cmd->add_option("--eye", c->eye, "Initial camera position X,Y,Z (default: fitted to the data)")
       ->delimiter(',')
@@ -345,6 +411,7 @@ void add_view_command(CLI::App& app) {
       ->delimiter(',')
       ->expected(3)
       ->check(finite());
+  cmd->add_flag("--hud", c->hud, "Start with the heads-up display shown (key H toggles it)");
   cmd->add_option("--target-fps", c->target_fps,
                   "LOD store input: while the camera moves, choose each frame's level of detail "
                   "for this frame rate (at rest the frame is the cut at --quality)")
@@ -380,7 +447,8 @@ void add_view_command(CLI::App& app) {
   cmd->allow_extras();
   cmd->callback([] {
     throw std::runtime_error(
-        "view: this sphstream was built without GLFW (apt-get install libglfw3-dev, rebuild)");
+        "view: this sphstream was built without GLFW or stb (apt-get install libglfw3-dev "
+        "libstb-dev, rebuild)");
   });
 }
 

@@ -77,6 +77,10 @@ void press_key(Input& in, int key, GLFWwindow* w) {
     case GLFW_KEY_P:
       in.screenshot = true;
       return;
+    case GLFW_KEY_H:
+      in.hud = !in.hud;
+      in.redraw = true;
+      return;
     case GLFW_KEY_1:
     case GLFW_KEY_2:
     case GLFW_KEY_3:

@@ -58,7 +58,8 @@ struct Input {
   double last_x = 0, last_y = 0;
   Clock::time_point last_motion = Clock::now();
   bool screenshot = false;
-  bool auto_resample = true;  // no --resample-max-radius: the 3D LOD follows the mode
+  bool hud = false, redraw = false;  // H shows/hides the HUD; redraw: the frame shown again
+  bool auto_resample = true;         // no --resample-max-radius: the 3D LOD follows the mode
   std::string message;
 };
 

@@ -21,6 +21,7 @@ struct Shown {
   bool preview = false;
   std::uint64_t id = 0;
   std::string caption;
+  std::vector<std::string> hud;  // the render thread's lines of the HUD (view_hud.h)
 };
 
 // Draws an RGB8 image over the whole window (nearest or linear magnification).
@@ -74,14 +75,23 @@ class Blitter {
     glClearColor(0, 0, 0, 1);
     glClear(GL_COLOR_BUFFER_BIT);
     if (!has_image_) return;
+    draw_texture();
+  }
+  // The image at its own size in the window's top-left corner, over what is drawn (the HUD).
+  void draw_corner(int window_height, int width, int height) {
+    if (!has_image_) return;
+    glViewport(0, window_height - height, width, height);
+    draw_texture();
+  }
+
+ private:
+  void draw_texture() {
     glUseProgram(program_);
     glBindVertexArray(vao_);
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, texture_);
     glDrawArrays(GL_TRIANGLES, 0, 3);
   }
-
- private:
   GLuint program_ = 0, vao_ = 0, texture_ = 0;
   bool has_image_ = false;
 };

@@ -176,5 +176,43 @@ TEST(View, FrameRateTargetRestsOnTheExactCut) {
   EXPECT_NE(err.str().find("--target-fps needs a LOD store"), std::string::npos) << err.str();
 }
 
+// H shows the heads-up display: an opaque panel of text in the top-left corner over the frame,
+// the frame itself everywhere else; H again hides it.
+TEST(View, HudKeyShowsAPanelOverTheFrame) {
+  if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
+  TempDir dir;
+  const std::string snap = dir.file("p.hdf5");
+  ASSERT_EQ(run_sphstream("generate plummer --n 5000 -o '" + snap + "'").exit_code, 0);
+  std::ofstream(dir.file("script"))
+      << "wait\ngrab " << dir.file("a.npy") << "\nkey h\nwait\ngrab " << dir.file("b.npy")
+      << "\nkey h\nwait\ngrab " << dir.file("c.npy") << "\n";
+  const std::string cmd = "xvfb-run -a -s '-screen 0 800x600x24' " SPHSTREAM_BINARY " view '" +
+                          snap + "' --width 320 --height 200 --script '" + dir.file("script") +
+                          "' > '" + dir.file("log") + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const runtime::Image a = runtime::read_npy(dir.file("a.npy"));
+  const runtime::Image b = runtime::read_npy(dir.file("b.npy"));
+  const runtime::Image c = runtime::read_npy(dir.file("c.npy"));
+  ASSERT_EQ(a.pixels.size(), b.pixels.size());
+  EXPECT_EQ(a.pixels, c.pixels);  // hidden again: the frame alone
+  int right = 0, bottom = 0, text = 0, backdrop = 0;
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x) {
+      bool differs = false;
+      for (int k = 0; k < 3; ++k) differs = differs || a.at(x, y, k) != b.at(x, y, k);
+      if (!differs) continue;
+      right = std::max(right, x + 1);
+      bottom = std::max(bottom, y + 1);
+      text += b.at(x, y, 0) == 235.0f;
+      backdrop += b.at(x, y, 0) == 40.0f;
+    }
+  // A snapshot's six lines of 12-pixel text and 4-pixel margins from the top-left corner (scale
+  // 1 in a window narrower than 640); the rest of the frame untouched.
+  EXPECT_EQ(bottom, 6 * 12 + 2 * 4);
+  EXPECT_GT(right, 100);
+  EXPECT_GT(text, 500);
+  EXPECT_GT(backdrop, text);
+}
+
 }  // namespace
 }  // namespace sphstream::test
