@@ -8,6 +8,7 @@
 // frame follows. What is shown is exactly what `render -o` writes (runtime::to_rgb8).
 //
 // Controls: left drag orbit · right drag / wheel dolly · middle drag (or shift + left) pan ·
+// ctrl + left drag the transfer function's range (sideways: move, up/down: narrow/widen) ·
 // W/S forward/back · A/D left/right · Q/E down/up · 1-4 column/dvr/iso/mixed · +/- quality λ ·
 // L log scale · R reset camera · P screenshot (view-NNN.png) · H heads-up display · Esc quit.
 #include "apps/sphstream/commands.h"
@@ -166,6 +167,8 @@ class RenderThread {
                       seconds_since(t0),
                       budgeted ? (" (target " + fmt(1e3 * budget->target()) + " ms)").c_str() : "");
         s.caption = caption;
+        s.range_min = out.resolved.range_min;
+        s.range_max = out.resolved.range_max;
         s.hud = hud_lines(r, s, out, particles, source, seconds_since(t0),
                           budgeted ? budget->target() : 0.0);
         std::lock_guard lock(mutex_);
@@ -317,6 +320,8 @@ void run_view(ViewCommand& c) {
             dolly(in, st.a);
           else if (st.verb == "pan")
             pan(in, st.a, st.b);
+          else if (st.verb == "range")
+            tf_range(in, st.a, st.b);
           else if (st.verb == "key")
             press_key(in, glfw_key(st.arg), window);
           else if (st.verb == "grab")
@@ -338,6 +343,8 @@ void run_view(ViewCommand& c) {
         blit.upload(*s);
         caption = s->caption;
         hud_text = s->hud;
+        in.shown_range_min = s->range_min;
+        in.shown_range_max = s->range_max;
         const auto now = Clock::now();  // frames shown per second, smoothed over ~5 frames
         if (shown_at)
           fps = fps > 0.0 ? 0.8 * fps + 0.2 / seconds_since(*shown_at)
@@ -401,7 +408,8 @@ void add_view_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "view",
       "Interactive window: left drag orbit, right drag/wheel dolly, middle drag pan, WASDQE "
-      "move, 1-4 mode, +/- quality, L log, R reset, P screenshot, H HUD, Esc quit");
+      "move, Ctrl+drag transfer-function range, 1-4 mode, +/- quality, L log, R reset, P "
+      "screenshot, H HUD, Esc quit");
   add_input_options(cmd, c->look);
   cmd->add_option("--eye", c->eye, "Initial camera position X,Y,Z (default: fitted to the data)")
       ->delimiter(',')

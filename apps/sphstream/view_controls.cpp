@@ -10,6 +10,9 @@
 #include "formats/input_error.h"
 
 namespace sphstream::app::view {
+namespace {
+constexpr int kRangeDrag = -2;  // Input::button while Ctrl + left drag moves the tf range
+}  // namespace
 
 void moved(Input& in) {
   in.changed = true;
@@ -24,6 +27,21 @@ void orbit(Input& in, double dx, double dy) {
 
 void dolly(Input& in, double dy) {
   in.camera.distance *= std::exp(2.0 * dy);
+  moved(in);
+}
+
+void tf_range(Input& in, double dx, double dy) {
+  runtime::RenderSettings& s = in.settings;
+  double lo = std::isfinite(s.range_min) ? s.range_min : in.shown_range_min;
+  double hi = std::isfinite(s.range_max) ? s.range_max : in.shown_range_max;
+  if (!(hi > lo)) return;  // no frame shown yet
+  const bool log = s.log_scale && lo > 0.0;
+  if (log) lo = std::log(lo), hi = std::log(hi);
+  const double centre = 0.5 * (lo + hi) + dx * (hi - lo),
+               half = 0.5 * (hi - lo) * std::exp(2.0 * dy);
+  lo = centre - half, hi = centre + half;
+  s.range_min = log ? std::exp(lo) : lo;
+  s.range_max = log ? std::exp(hi) : hi;
   moved(in);
 }
 
@@ -116,9 +134,10 @@ void on_key(GLFWwindow* w, int key, int, int action, int) {
 void on_button(GLFWwindow* w, int button, int action, int mods) {
   auto& in = *static_cast<Input*>(glfwGetWindowUserPointer(w));
   in.dragging = action == GLFW_PRESS;
-  in.button = (button == GLFW_MOUSE_BUTTON_LEFT && (mods & GLFW_MOD_SHIFT))
-                  ? GLFW_MOUSE_BUTTON_MIDDLE
-                  : button;
+  in.button = button;
+  if (button == GLFW_MOUSE_BUTTON_LEFT && (mods & GLFW_MOD_SHIFT))
+    in.button = GLFW_MOUSE_BUTTON_MIDDLE;
+  if (button == GLFW_MOUSE_BUTTON_LEFT && (mods & GLFW_MOD_CONTROL)) in.button = kRangeDrag;
   glfwGetCursorPos(w, &in.last_x, &in.last_y);
 }
 
@@ -130,7 +149,9 @@ void on_cursor(GLFWwindow* w, double x, double y) {
   const double dx = (x - in.last_x) / std::max(width, 1),
                dy = (y - in.last_y) / std::max(height, 1);
   in.last_x = x, in.last_y = y;
-  if (in.button == GLFW_MOUSE_BUTTON_LEFT)
+  if (in.button == kRangeDrag)
+    tf_range(in, dx, dy);
+  else if (in.button == GLFW_MOUSE_BUTTON_LEFT)
     orbit(in, dx, dy);
   else if (in.button == GLFW_MOUSE_BUTTON_RIGHT)
     dolly(in, dy);
@@ -153,7 +174,7 @@ std::vector<ScriptStep> load_script(const std::string& path) {
     ScriptStep s;
     if (!(ls >> s.verb) || s.verb[0] == '#') continue;
     bool ok = true;
-    if (s.verb == "orbit" || s.verb == "pan")
+    if (s.verb == "orbit" || s.verb == "pan" || s.verb == "range")
       ok = bool(ls >> s.a >> s.b);
     else if (s.verb == "dolly")
       ok = bool(ls >> s.a);

@@ -59,7 +59,8 @@ struct Input {
   Clock::time_point last_motion = Clock::now();
   bool screenshot = false;
   bool hud = false, redraw = false;  // H shows/hides the HUD; redraw: the frame shown again
-  bool auto_resample = true;         // no --resample-max-radius: the 3D LOD follows the mode
+  double shown_range_min = 0.0, shown_range_max = 0.0;  // the last frame's resolved tf range
+  bool auto_resample = true;  // no --resample-max-radius: the 3D LOD follows the mode
   std::string message;
 };
 
@@ -69,6 +70,11 @@ void moved(Input& in);
 void orbit(Input& in, double dx, double dy);
 void dolly(Input& in, double dy);
 void pan(Input& in, double dx, double dy);
+// The transfer function's range (Ctrl + left drag, script `range DX DY`): dx moves the window
+// by that fraction of its width (right: up), dy widens it by e^{2 dy} about its centre (down:
+// wider); in the logarithm of the values on a log scale. Starts from the last frame's resolved
+// range when the range is automatic.
+void tf_range(Input& in, double dx, double dy);
 
 // A key press (GLFW key code); Esc asks `w` to close.
 void press_key(Input& in, int key, GLFWwindow* w);
@@ -83,7 +89,8 @@ void on_scroll(GLFWwindow* w, double, double dy);
 
 // --script: one step per line, run in order as if typed or dragged:
 //   orbit DX DY | dolly DY | pan DX DY   (drags, fractions of the window)
-//   key C                                (a key: one of 1234wasdqerl+-)
+//   range DX DY                          (a Ctrl + left drag: the transfer function's range)
+//   key C                                (a key: one of 1234wasdqerlh+-)
 //   wait                                 (until the exact frame of the current camera is shown)
 //   grab FILE.npy                        (what the window shows, as --grab)
 // The window closes after the last step.

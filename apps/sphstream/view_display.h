@@ -21,7 +21,8 @@ struct Shown {
   bool preview = false;
   std::uint64_t id = 0;
   std::string caption;
-  std::vector<std::string> hud;  // the render thread's lines of the HUD (view_hud.h)
+  std::vector<std::string> hud;             // the render thread's lines of the HUD (view_hud.h)
+  double range_min = 0.0, range_max = 0.0;  // the transfer function's range, resolved
 };
 
 // Draws an RGB8 image over the whole window (nearest or linear magnification).

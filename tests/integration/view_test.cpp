@@ -3,6 +3,8 @@
 // was built without GLFW.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -212,6 +214,50 @@ TEST(View, HudKeyShowsAPanelOverTheFrame) {
   EXPECT_GT(right, 100);
   EXPECT_GT(text, 500);
   EXPECT_GT(backdrop, text);
+}
+
+// A Ctrl + left drag (script `range DX DY`) moves the transfer function's range: a quarter of its
+// width up in log space and wider by e^{2·0.1}, from the automatic range the frame was drawn
+// with; the frame at rest is then `render --range LO,HI` of that range.
+TEST(View, RangeDragMovesTheTransferFunction) {
+  if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
+  TempDir dir;
+  const std::string snap = dir.file("p.hdf5");
+  ASSERT_EQ(run_sphstream("generate plummer --n 5000 -o '" + snap + "'").exit_code, 0);
+  // dvr: the .npy holds the classified RGBA (a column .npy is the density, before the colormap).
+  const std::string look =
+      " --width 96 --height 96 --eye 0,0,6 --look-at 0,0,0 --fov 50 --mode dvr --log ";
+  ASSERT_EQ(run_sphstream("render '" + snap + "'" + look + "--raw '" + dir.file("auto.npy") +
+                          "' --stats '" + dir.file("auto.json") + "'")
+                .exit_code,
+            0);
+  const nlohmann::json st = nlohmann::json::parse(std::ifstream(dir.file("auto.json")));
+  const double lo = std::log(st["tf_range"][0].get<double>());
+  const double hi = std::log(st["tf_range"][1].get<double>());
+  const double centre = 0.5 * (lo + hi) + 0.25 * (hi - lo), half = 0.5 * (hi - lo) * std::exp(0.2);
+  char range[128];
+  std::snprintf(range, sizeof range, "%.17g,%.17g", std::exp(centre - half),
+                std::exp(centre + half));
+  ASSERT_EQ(run_sphstream("render '" + snap + "'" + look + "--range " + range + " --raw '" +
+                          dir.file("moved.npy") + "'")
+                .exit_code,
+            0);
+  std::ofstream(dir.file("script"))
+      << "wait\nrange 0.25 0.1\nwait\ngrab " << dir.file("g.npy") << "\n";
+  const std::string cmd = "xvfb-run -a -s '-screen 0 640x480x24' " SPHSTREAM_BINARY " view '" +
+                          snap + "'" + look + "--script '" + dir.file("script") + "' > '" +
+                          dir.file("log") + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const runtime::Image g = runtime::read_npy(dir.file("g.npy"));
+  auto worst_level = [&](const std::string& file) {
+    const std::vector<unsigned char> r = runtime::to_rgb8(runtime::read_npy(file));
+    int worst = 0;
+    for (std::size_t i = 0; i < r.size(); ++i)
+      worst = std::max(worst, std::abs(int(std::lround(g.pixels[i])) - int(r[i])));
+    return worst;
+  };
+  EXPECT_LE(worst_level(dir.file("moved.npy")), 1);
+  EXPECT_GT(worst_level(dir.file("auto.npy")), 10);  // the drag changed the image
 }
 
 }  // namespace
