@@ -19,6 +19,7 @@
 #include "generate/stiff_scene.h"
 #include "preprocess/progress.h"
 #include "runtime/core/kernel.h"
+#include "runtime/core/stage_timer.h"
 
 namespace sphstream::app {
 namespace {
@@ -163,10 +164,6 @@ std::string knn_detail(const GenerateArgs& a) {
   return "k=" + std::to_string(a.neighbours) + ", " + a.kernel;
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 // --smoothing analytic: sample, fill h and density and write block by block (plummer_stream.h).
 void stream_and_report(const gen::PlummerOptions& o, const GenerateArgs& a) {
   const formats::SnapshotWriteOptions w =
@@ -183,7 +180,7 @@ void stream_and_report(const gen::PlummerOptions& o, const GenerateArgs& a) {
   gen::stream_plummer(o, *writer, s);
   writer->close();
   progress.finish();
-  const double total_s = seconds_since(t0);
+  const double total_s = runtime::seconds_since(t0);
   std::printf(
       "generate plummer: %llu particles (analytic h for k=%d, streamed) -> %s%s [%s, %s, %d "
       "file%s]; generated and written in %.2f s (%.3g particles/s)\n",
@@ -236,7 +233,7 @@ void add_generate_command(CLI::App& app) {
     if (analytic) return stream_and_report(o, *pa);
     const auto t0 = std::chrono::steady_clock::now();
     const formats::ParticleBatch b = gen::make_plummer(o);
-    write_and_report("plummer", knn_detail(*pa), b, *pa, seconds_since(t0));
+    write_and_report("plummer", knn_detail(*pa), b, *pa, runtime::seconds_since(t0));
   });
 
   auto sa = std::make_shared<GenerateArgs>();
@@ -268,7 +265,7 @@ void add_generate_command(CLI::App& app) {
     o.kernel = runtime::parse_kernel(sa->kernel);
     const auto t0 = std::chrono::steady_clock::now();
     const gen::StiffScene s = gen::make_stiff(o);
-    write_and_report("stiff", knn_detail(*sa), s.batch, *sa, seconds_since(t0));
+    write_and_report("stiff", knn_detail(*sa), s.batch, *sa, runtime::seconds_since(t0));
   });
 
   auto da = std::make_shared<DamBreakArgs>();
@@ -292,7 +289,7 @@ void add_generate_command(CLI::App& app) {
                   static_cast<long long>(s.lattice[0]), static_cast<long long>(s.lattice[1]),
                   static_cast<long long>(s.lattice[2]), s.dx, s.h, s.mass, s.width, s.height,
                   s.depth, 4.0 * s.width, s.p_offset, da->out.kernel.c_str());
-    write_and_report("dambreak", detail, s.batch, da->out, seconds_since(t0));
+    write_and_report("dambreak", detail, s.batch, da->out, runtime::seconds_since(t0));
   });
 }
 

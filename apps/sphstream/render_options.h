@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "runtime/core/renderer.h"
+#include "runtime/core/stage_timer.h"
 #include "runtime/stream/frame_pipeline.h"
 #include "runtime/stream/frame_source.h"
 
@@ -54,10 +55,8 @@ std::uint64_t physical_memory();
 // --memory (or half the RAM) as bytes.
 std::uint64_t frame_memory_budget(const RenderOptions& o);
 
-using Clock = std::chrono::steady_clock;
-inline double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using runtime::Clock;
+using runtime::seconds_since;
 inline glm::dvec3 to_vec3(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
 // How far from the centre of the box [lo, hi] a camera with vertical field of view `fov_deg`
 // must be for the box's bounding sphere to fill that field of view: the default camera of

@@ -12,15 +12,11 @@
 
 #include "runtime/core/column_splats.h"
 #include "runtime/core/line_integral.h"
+#include "runtime/core/stage_timer.h"
 #include "runtime/cpu/simd.h"
 
 namespace sphstream::runtime::cpu {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // The line-integral tables as the GL renderer samples them: f(b) and g(b, u) in float,
 // interpolated linearly (splat_column.frag's full_integral and the bilinear texture fetch of

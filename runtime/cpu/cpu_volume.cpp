@@ -12,19 +12,12 @@
 #include "runtime/core/brick_grid.h"
 #include "runtime/core/compositing.h"
 #include "runtime/core/grid_samples.h"
+#include "runtime/core/stage_timer.h"
 #include "runtime/core/transfer_function.h"
 #include "runtime/cpu/cpu_bricks.h"
 #include "runtime/cpu/ray_packet.h"
 
 namespace sphstream::runtime::cpu {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-}  // namespace
 
 Image render_volume(const Frame& frame, RenderStats& st) {
   if (frame.settings.grid != GridKind::Adaptive)

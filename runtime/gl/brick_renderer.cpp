@@ -16,17 +16,13 @@
 #include "runtime/core/brick_grid.h"
 #include "runtime/core/kernel.h"
 #include "runtime/core/perspective_grid.h"
+#include "runtime/core/stage_timer.h"
 #include "runtime/core/transfer_function.h"
 #include "runtime/gl/particle_window.h"
 #include "runtime/gl/volume_uniforms.h"
 
 namespace sphstream::runtime::gl {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 constexpr int kLevels = BrickGrid::kMaxLevel + 1;
 // Supports wider than this many cells of their level take the work-group-per-(particle, slice)

@@ -9,17 +9,10 @@
 
 #include "runtime/core/column_splats.h"
 #include "runtime/core/line_integral.h"
+#include "runtime/core/stage_timer.h"
 #include "runtime/gl/particle_window.h"
 
 namespace sphstream::runtime::gl {
-namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-}  // namespace
 
 Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   const Camera& cam = frame.view.camera();

@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "runtime/core/stage_timer.h"
 #include "runtime/core/transfer_function.h"
 #include "runtime/gl/particle_window.h"
 #include "runtime/gl/volume_uniforms.h"
@@ -20,11 +21,6 @@
 namespace sphstream::runtime::gl {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 // Particles whose support meets [z_near, z_last], sorted by the front of their support.
 struct SlabParticles {

@@ -9,14 +9,10 @@
 
 #include "formats/input_error.h"
 #include "runtime/core/lod_cut.h"
+#include "runtime/core/stage_timer.h"
 
 namespace sphstream::runtime {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
 
 bool is_density(const std::string& field) { return field == "density" || field == "Density"; }
 
