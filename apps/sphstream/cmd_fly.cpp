@@ -131,13 +131,7 @@ void run_fly(FlyCommand& c) {
 
   // --target-ms: the particle budget per frame from a cost model fitted as frames render.
   std::optional<runtime::FrameBudget> budget;
-  if (c.target_ms > 0.0) {
-    if (!source.is_store())
-      throw std::invalid_argument(
-          "--target-ms needs a LOD store input: a snapshot has no levels of detail to choose "
-          "from (make one with `sphstream preprocess`)");
-    budget.emplace(c.target_ms / 1000.0, source.max_particles());
-  }
+  if (c.target_ms > 0.0) budget = frame_budget(source, c.target_ms / 1000.0, "--target-ms");
   std::optional<runtime::Camera> last_camera;
   // Resting: the camera moved by less than 1e-9 of its distance to what it looks at (a path's
   // interpolation of equal keyframes is equal only to rounding).

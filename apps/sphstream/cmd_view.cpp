@@ -117,13 +117,8 @@ class RenderThread {
       // --target-fps: the previews of a moving camera get the particle budget of a frame-time
       // model (frame_budget.h); a resting camera's frame is the cut at the quality asked.
       std::optional<runtime::FrameBudget> budget;
-      if (command_.target_fps > 0.0) {
-        if (!source.is_store())
-          throw std::invalid_argument(
-              "--target-fps needs a LOD store input: a snapshot has no levels of detail to "
-              "choose from (make one with `sphstream preprocess`)");
-        budget.emplace(1.0 / command_.target_fps, source.max_particles());
-      }
+      if (command_.target_fps > 0.0)
+        budget = frame_budget(source, 1.0 / command_.target_fps, "--target-fps");
       int previews = 0;
       {
         std::lock_guard lock(mutex_);

@@ -197,6 +197,15 @@ runtime::SourceOptions source_options(const RenderOptions& o) {
   return so;
 }
 
+runtime::FrameBudget frame_budget(const runtime::FrameSource& source, double target_seconds,
+                                  const std::string& option) {
+  if (!source.is_store())
+    throw std::invalid_argument(option +
+                                " needs a LOD store input: a snapshot has no levels of detail to "
+                                "choose from (make one with `sphstream preprocess`)");
+  return runtime::FrameBudget(target_seconds, source.max_particles());
+}
+
 runtime::FrameRequest frame_request(const RenderOptions& o, const runtime::ViewTransform& view) {
   return {view, o.settings, o.z_near, o.z_far, o.inputs.front()};
 }

@@ -15,6 +15,7 @@
 
 #include "runtime/core/renderer.h"
 #include "runtime/core/stage_timer.h"
+#include "runtime/stream/frame_budget.h"
 #include "runtime/stream/frame_pipeline.h"
 #include "runtime/stream/frame_source.h"
 
@@ -46,6 +47,11 @@ void add_look_options(CLI::App* c, RenderOptions& o);
 runtime::SourceOptions source_options(const RenderOptions& o);
 // A frame's request: the view, the look's settings, --near/--far, the first input for errors.
 runtime::FrameRequest frame_request(const RenderOptions& o, const runtime::ViewTransform& view);
+
+// The frame budget (runtime/stream/frame_budget.h) of `option` (--target-ms, --target-fps) for a
+// frame time of target_seconds; refused for a snapshot, which has no levels of detail.
+runtime::FrameBudget frame_budget(const runtime::FrameSource& source, double target_seconds,
+                                  const std::string& option);
 
 // Parses and checks the look options into o.settings (throws std::invalid_argument).
 void resolve_look(RenderOptions& o);
