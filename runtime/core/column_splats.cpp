@@ -98,46 +98,64 @@ ColumnSplats prepare_column_splats(const Frame& frame) {
   const double min_h_cells = frame.settings.min_h_cells;
   const int max_level = max_level_for(cam);
   const std::size_t n = p.size();
-  // Stable counting sort by bucket 2·level + clipped, in parallel: each chunk of particles
-  // places its footprints and counts its buckets, a prefix over (bucket, chunk) gives every
-  // chunk its places, and each chunk fills them in its own order — a serial pass's order. The
+  // Stable counting sort by key, in parallel: each chunk of particles places its footprints and
+  // counts its keys, a prefix over (key, chunk) gives every chunk its places, and each chunk fills
+  // them in its own order — a serial pass's order. The key is the bucket (2·level + clipped) and,
+  // within it, the kSplatOrderTile² tile of the level holding the box's first corner: a tile's
+  // splats are then neighbours in memory (the CPU splatter reads them tile by tile; in the input's
+  // order, a random one for a generated sphere, a quarter of its time went to cache misses). The
   // per-particle array is compact and left uninitialised: at 10⁶ particles zeroing and faulting
   // in a wider one cost more than the footprints' arithmetic.
   struct Placed {
-    float box[4];         // level pixels
-    std::int16_t bucket;  // −1: not visible
+    float box[4];      // level pixels
+    std::int32_t key;  // −1: not visible
   };
   const std::unique_ptr<Placed[]> placed(new Placed[n]);
   const int buckets = 2 * (max_level + 1);
-  constexpr std::size_t kChunk = 16384;
-  const std::size_t chunks = (n + kChunk - 1) / kChunk;
-  std::vector<std::size_t> place(chunks * buckets, 0);  // [chunk][bucket]
+  std::vector<int> tiles_x(max_level + 1);
+  std::vector<std::size_t> key_begin(buckets + 1, 0);  // bucket b's keys: [key_begin[b], ...[b+1])
+  for (int b = 0; b < buckets; ++b) {
+    const int l = b / 2;
+    tiles_x[l] = (level_extent(cam.width, l) + kSplatOrderTile - 1) / kSplatOrderTile;
+    const int tiles_y = (level_extent(cam.height, l) + kSplatOrderTile - 1) / kSplatOrderTile;
+    key_begin[b + 1] = key_begin[b] + std::size_t(tiles_x[l]) * tiles_y;
+  }
+  const std::size_t keys = key_begin[buckets];
+  // Enough chunks for the threads to share, few enough that the [chunk][key] table stays small.
+  const std::size_t chunk_size = std::max<std::size_t>(16384, (n + 255) / 256);
+  const std::size_t chunks = (n + chunk_size - 1) / chunk_size;
+  std::vector<std::size_t> place(chunks * keys, 0);  // [chunk][key]
   std::vector<std::uint64_t> pairs(chunks, 0);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-    for (std::size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+    for (std::size_t i = c * chunk_size; i < std::min(n, (c + 1) * chunk_size); ++i) {
       const double h = widened_h(p.h[i], p.z[i], kappa, min_h_cells);
       const Footprint fp = footprint(p.x[i], p.y[i], p.z[i], 2.0 * h, frame, max_level);
       Placed& pl = placed[i];
-      pl.bucket = -1;
+      pl.key = -1;
       if (!fp.visible) continue;
-      pl.bucket = std::int16_t(2 * fp.level + (fp.clipped ? 1 : 0));
+      const int bucket = 2 * fp.level + (fp.clipped ? 1 : 0);
       const double inv = 1.0 / double(1 << fp.level);
       const double b[4] = {fp.x0 * inv, fp.y0 * inv, fp.x1 * inv, fp.y1 * inv};
       for (int e = 0; e < 4; ++e) pl.box[e] = float(b[e]);
+      const int tx = int(b[0]) / kSplatOrderTile, ty = int(b[1]) / kSplatOrderTile;
+      const std::size_t key = key_begin[bucket] + std::size_t(ty) * tiles_x[fp.level] + tx;
+      pl.key = std::int32_t(std::min(key, key_begin[bucket + 1] - 1));
       pairs[c] += centres_in(b[0], b[2]) * centres_in(b[1], b[3]);
-      ++place[c * buckets + pl.bucket];
+      ++place[c * keys + pl.key];
     }
   });
   std::vector<std::size_t> count(buckets + 1, 0);
+  std::size_t at = 0;
   for (int b = 0; b < buckets; ++b) {
-    std::size_t at = count[b];
-    for (std::size_t c = 0; c < chunks; ++c) {
-      const std::size_t k = place[c * buckets + b];
-      place[c * buckets + b] = at;
-      at += k;
-    }
-    count[b + 1] = at;
+    count[b] = at;
+    for (std::size_t key = key_begin[b]; key < key_begin[b + 1]; ++key)
+      for (std::size_t c = 0; c < chunks; ++c) {
+        const std::size_t k = place[c * keys + key];
+        place[c * keys + key] = at;
+        at += k;
+      }
   }
+  count[buckets] = at;
   int levels = 1;
   for (int b = 0; b < buckets; ++b)
     if (count[b + 1] > count[b]) levels = b / 2 + 1;
@@ -148,11 +166,11 @@ ColumnSplats prepare_column_splats(const Frame& frame) {
   s.box.resize(4 * m);
   s.q.resize(m);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-    std::size_t* next = &place[c * buckets];
-    for (std::size_t i = c * kChunk; i < std::min(n, (c + 1) * kChunk); ++i) {
+    std::size_t* next = &place[c * keys];
+    for (std::size_t i = c * chunk_size; i < std::min(n, (c + 1) * chunk_size); ++i) {
       const Placed& pl = placed[i];
-      if (pl.bucket < 0) continue;
-      const std::size_t k = next[pl.bucket]++;
+      if (pl.key < 0) continue;
+      const std::size_t k = next[pl.key]++;
       const double h = widened_h(p.h[i], p.z[i], kappa, min_h_cells);
       const float pos[4] = {float(p.x[i]), float(p.y[i]), float(p.z[i]), float(h)};
       for (int e = 0; e < 4; ++e) {

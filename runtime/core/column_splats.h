@@ -18,13 +18,19 @@
 #include <vector>
 
 #include "runtime/core/renderer.h"
+#include "runtime/core/uninitialized.h"
 
 namespace sphstream::runtime {
 
+// Within a bucket, splats are ordered by the tile of this many level pixels square that holds
+// their box's first corner (the CPU splatter's tile, cpu_column.h), row-major.
+inline constexpr int kSplatOrderTile = 64;
+
 struct ColumnSplats {
-  std::vector<float> pos_h;  // 4 per splat: view x, y, z, h_eff
-  std::vector<float> box;    // 4 per splat: x0, y0, x1, y1 in level pixels (y = image row)
-  std::vector<float> q;      // 1 per splat
+  // Filled in parallel, each once: not zeroed first (uninitialized.h).
+  UninitializedVector<float> pos_h;  // 4 per splat: view x, y, z, h_eff
+  UninitializedVector<float> box;    // 4 per splat: x0, y0, x1, y1 in level pixels (y = image row)
+  UninitializedVector<float> q;      // 1 per splat
   // Splats are grouped by bucket b = 2·level + clipped, where `clipped` marks supports that reach
   // outside [near, far] or outside the periodic box (they take the partial integrals; the others
   // the cheaper full ones). Bucket b holds [bucket_begin[b], bucket_begin[b+1]).

@@ -121,6 +121,12 @@ LineIntegralTable::LineIntegralTable(KernelType kernel) : kernel_(kernel) {
   });
   for (int i = 1; i <= kGhost; ++i) full_[kGhost - i] = full_[kGhost + i];
 
+  // Float samples for the GPU.
+  full_f_.resize(kFullSize);
+  for (int i = 0; i < kFullSize; ++i) full_f_[i] = float(full(2.0 * i / (kFullSize - 1)));
+}
+
+void LineIntegralTable::build_partial() const {
   // G(b, a), rows in b, columns in a, cumulative in a along each row.
   const int nb = int(std::lround(2.0 / kPartialStepB)), np = int(std::lround(2.0 / kPartialStepU));
   partial_rows_ = nb + 1 + 2 * kGhost;
@@ -133,7 +139,7 @@ LineIntegralTable::LineIntegralTable(KernelType kernel) : kernel_(kernel) {
     const double b = r * kPartialStepB;
     double sum = 0.0;
     for (int c = 1; c <= np; ++c) {
-      sum += integrate_t(kernel, b, (c - 1) * kPartialStepU, c * kPartialStepU);
+      sum += integrate_t(kernel_, b, (c - 1) * kPartialStepU, c * kPartialStepU);
       at(r, c) = sum;
     }
     for (int c = 1; c <= kGhost; ++c) {
@@ -145,13 +151,11 @@ LineIntegralTable::LineIntegralTable(KernelType kernel) : kernel_(kernel) {
     for (int c = -kGhost; c <= np + kGhost; ++c) at(-r, c) = at(r, c);
 
   // Float samples for the GPU.
-  full_f_.resize(kFullSize);
-  for (int i = 0; i < kFullSize; ++i) full_f_[i] = float(full(2.0 * i / (kFullSize - 1)));
   partial_f_.resize(std::size_t(kPartialRows) * kPartialCols);
   for (int r = 0; r < kPartialRows; ++r)
     for (int c = 0; c < kPartialCols; ++c)
-      partial_f_[std::size_t(r) * kPartialCols + c] =
-          float(partial(2.0 * r / (kPartialRows - 1), -2.0 + 4.0 * c / (kPartialCols - 1)));
+      partial_f_[std::size_t(r) * kPartialCols + c] = float(
+          partial_at_built(2.0 * r / (kPartialRows - 1), -2.0 + 4.0 * c / (kPartialCols - 1)));
 }
 
 const LineIntegralTable& LineIntegralTable::get(KernelType kernel) {
@@ -173,7 +177,17 @@ double LineIntegralTable::full(double b) const {
   return l[0] * p[0] + l[1] * p[1] + l[2] * p[2] + l[3] * p[3];
 }
 
+const std::vector<float>& LineIntegralTable::partial_samples() const {
+  std::call_once(partial_built_, [this] { build_partial(); });
+  return partial_f_;
+}
+
 double LineIntegralTable::partial(double b, double u) const {
+  std::call_once(partial_built_, [this] { build_partial(); });
+  return partial_at_built(b, u);
+}
+
+double LineIntegralTable::partial_at_built(double b, double u) const {
   b = std::fabs(b);
   if (!(b < 2.0) || !(u > -2.0)) return 0.0;
   if (u >= 2.0) return full(b);

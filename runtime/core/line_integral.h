@@ -7,9 +7,12 @@
 //     F(R, h; s) = g(R/h, s/h) / h²,                         g(b, u) = ∫_{−∞}^{u} w(√(b²+t²)) dt.
 // The tables are built once per kernel by adaptive Gauss–Legendre quadrature in double. `full`
 // and `partial` evaluate them with cubic interpolation (error < 1e-9 of f(0)); the float samples
-// are what the GL renderer uploads and interpolates linearly.
+// are what the GL renderer uploads and interpolates linearly. The partial table (half a million
+// integrals, 45 ms of CPU) is built on its first use: most frames clip no support, and a
+// command renders one frame.
 #pragma once
 
+#include <mutex>
 #include <vector>
 
 #include "runtime/core/kernel.h"
@@ -29,15 +32,20 @@ class LineIntegralTable {
   static constexpr int kFullSize = 4096;
   static constexpr int kPartialRows = 256, kPartialCols = 256;
   const std::vector<float>& full_samples() const { return full_f_; }
-  const std::vector<float>& partial_samples() const { return partial_f_; }
+  const std::vector<float>& partial_samples() const;
 
  private:
   explicit LineIntegralTable(KernelType kernel);
+  void build_partial() const;
+  double partial_at_built(double b, double u) const;
   KernelType kernel_;
-  std::vector<double> full_;     // fine table in double for full()
-  std::vector<double> partial_;  // fine table in double for partial()
-  int partial_rows_ = 0, partial_cols_ = 0;
-  std::vector<float> full_f_, partial_f_;
+  std::vector<double> full_;  // fine table in double for full()
+  std::vector<float> full_f_;
+  // Built once, on first use (build_partial), by whichever thread asks first.
+  mutable std::once_flag partial_built_;
+  mutable std::vector<double> partial_;  // fine table in double for partial()
+  mutable int partial_rows_ = 0, partial_cols_ = 0;
+  mutable std::vector<float> partial_f_;
 };
 
 }  // namespace sphstream::runtime

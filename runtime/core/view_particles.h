@@ -16,6 +16,7 @@
 #include "formats/particle_batch.h"
 #include "runtime/core/camera.h"
 #include "runtime/core/periodic.h"
+#include "runtime/core/uninitialized.h"
 
 namespace sphstream::runtime {
 
@@ -28,10 +29,11 @@ struct FieldSpec {
 };
 
 struct ViewParticles {
-  std::vector<double> x, y, z;  // view space (camera.h), same length unit as the input
-  std::vector<double> h;        // smoothing length as read (before any widening)
-  std::vector<double> q;        // numerator weight
-  std::vector<double> w;        // volume m/ρ; empty without normalize or weights + density
+  // Filled in parallel, each once: not zeroed first (uninitialized.h).
+  UninitializedVector<double> x, y, z;  // view space (camera.h), same length unit as the input
+  UninitializedVector<double> h;        // smoothing length as read (before any widening)
+  UninitializedVector<double> q;        // numerator weight
+  UninitializedVector<double> w;        // volume m/ρ; empty without normalize or weights + density
   // Range of the field's particle values A_j over the kept particles (for the density field
   // ρ_j when the input has it, else NaN): the default transfer-function range.
   double value_min = 0.0, value_max = 0.0;

@@ -19,6 +19,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "runtime/core/brick_grid.h"
@@ -27,13 +28,15 @@
 
 namespace sphstream::runtime::cpu {
 
-// The frame's particles as the resampling reads them.
+// The frame's particles as the resampling reads them; x, y and z are the ViewParticles' own,
+// which must outlive this.
 struct BrickParticles {
   BrickParticles(const ViewParticles& p, const std::vector<double>& h_eff,
                  const PerspectiveGrid& grid, KernelType kernel, bool denominator);
-  std::vector<double> x, y, z, support;  // view space; support radius 2 h_eff
-  std::vector<double> k_lo, k_hi;        // continuous slice indices of z ∓ support
-  std::vector<float> inv_h, qw, ww;      // 1/h_eff; q/h_eff³ and w/h_eff³ times the kernel's norm
+  std::span<const double> x, y, z;   // view space
+  std::vector<double> support;       // support radius 2 h_eff
+  std::vector<double> k_lo, k_hi;    // continuous slice indices of z ∓ support
+  std::vector<float> inv_h, qw, ww;  // 1/h_eff; q/h_eff³ and w/h_eff³ times the kernel's norm
   KernelType kernel;
   bool denominator;  // den (w) is summed: normalising or coverage
 };

@@ -25,21 +25,37 @@ struct Tables {
   std::vector<float> full_padded;  // f(b_i), then f(2) = 0 once more: full_at(2) reads no further
   const float* full;
   float full_scale;  // 0.5 (n − 1)
+  // f against b² (s_i = 4 i/(n − 1), then f(2) = 0 once more), for the unclipped splats: their
+  // rays need b² only, so no square root per pixel. Sampled from the double tables, interpolated
+  // linearly as `full` is: error <= Δs²/8·max|d²f/ds²|, of the order of `full`'s 1e-7 of f(0).
+  std::vector<float> full_sq_padded;
+  const float* full_sq;
+  float full_sq_scale;  // 0.25 (n − 1)
   const float* partial;
   int cols;
   float u_scale, b_scale;  // 0.25 (cols − 1), 0.5 (rows − 1)
 
-  explicit Tables(const LineIntegralTable& t)
+  // The partial table only where a support is clipped (line_integral.h builds it on first use).
+  Tables(const LineIntegralTable& t, bool clipped)
       : full_padded(pad(t.full_samples())),
         full(full_padded.data()),
         full_scale(0.5f * float(LineIntegralTable::kFullSize - 1)),
-        partial(t.partial_samples().data()),
+        full_sq_padded(squared(t)),
+        full_sq(full_sq_padded.data()),
+        full_sq_scale(0.25f * float(LineIntegralTable::kFullSize - 1)),
+        partial(clipped ? t.partial_samples().data() : nullptr),
         cols(LineIntegralTable::kPartialCols),
         u_scale(0.25f * float(LineIntegralTable::kPartialCols - 1)),
         b_scale(0.5f * float(LineIntegralTable::kPartialRows - 1)) {}
 
   static std::vector<float> pad(std::vector<float> f) {
     f.push_back(0.0f);
+    return f;
+  }
+  static std::vector<float> squared(const LineIntegralTable& t) {
+    const int n = LineIntegralTable::kFullSize;
+    std::vector<float> f(n + 1, 0.0f);
+    for (int i = 0; i < n; ++i) f[i] = float(t.full(std::sqrt(4.0 * i / (n - 1))));
     return f;
   }
   // f(b) for 0 <= b <= 2.
@@ -130,20 +146,25 @@ SPHSTREAM_INLINE void row_distances(const float* __restrict u_row, int chunks, f
       b[m] = ray_distance(u_row[m], v, vv1, pyz, px, py, pz, inv_h2);
 }
 
-// The same, adding weight · f(b) to row[m] for supports wholly inside [near, far]: no branch
-// (b >= 2, and NaN, read f(2) = 0 from the padded table), so that it vectorises, with gathers
-// from the table where AVX2 has them.
-SPHSTREAM_INLINE void add_row(const float* __restrict u_row, int chunks, float v, float px,
-                              float py, float pz, float inv_h2, float weight,
-                              const float* __restrict full, float scale, float* __restrict row) {
-  const float vv1 = v * v + 1.0f, pyz = py * v + pz;
+// Adds weight · f(b) to row[m], m < chunks·kLanes, for a support wholly inside [near, far]. The
+// ray x = σ d, d = (u, v, 1), passes the particle p at b² = |p × d|² / (|d|² h²): the cross
+// product's components are linear in u and v (one of them constant along the row) and 1/|d|² is
+// the tile's (inv_d2), so a pixel costs a few multiply-adds and no division or square root. The
+// products lose what σ = p·d/|d|², o = p − σ d lose (float rounding of |p| against b h). No branch
+// (b² >= 4, and NaN, read f(2) = 0 from the padded table), so that it vectorises.
+SPHSTREAM_INLINE void add_row(const float* __restrict u_row, const float* __restrict inv_d2,
+                              int chunks, float v, float px, float py, float pz, float inv_h2,
+                              float weight, const float* __restrict full_sq, float scale,
+                              float* __restrict row) {
+  const float c1 = py - pz * v, c1c1 = c1 * c1, pxv = px * v;
   for (int c = 0; c < chunks; ++c)
     for (int m = c * kLanes; m < (c + 1) * kLanes; ++m) {
-      const float b = ray_distance(u_row[m], v, vv1, pyz, px, py, pz, inv_h2);
-      const float x = (b < 2.0f ? b : 2.0f) * scale;
+      const float u = u_row[m], c2 = pz * u - px, c3 = pxv - py * u;
+      const float b2 = (c1c1 + c2 * c2 + c3 * c3) * inv_d2[m] * inv_h2;
+      const float x = (b2 < 4.0f ? b2 : 4.0f) * scale;
       const int i = int(x);
-      const float f0 = full[i];
-      row[m] += weight * (f0 + (x - float(i)) * (full[i + 1] - f0));
+      const float f0 = full_sq[i];
+      row[m] += weight * (f0 + (x - float(i)) * (full_sq[i + 1] - f0));
     }
 }
 
@@ -155,6 +176,14 @@ void splat_tile(const ColumnSplats& s, const Level& lv, int t, std::size_t clipp
   const int ti0 = tx * kColumnTile, tj0 = ty * kColumnTile;
   const int ti1 = std::min(ti0 + kColumnTile, lv.w) - 1,
             tj1 = std::min(tj0 + kColumnTile, lv.h) - 1;
+  // 1/|d|² of the tile's rays, laid out as acc (the padding columns from the padded lv.u).
+  std::array<float, kColumnTile * kAccStride> inv_d2;
+  const int columns = std::min(kAccStride, lv.w + kLanes - ti0);
+  for (int j = tj0; j <= tj1; ++j) {
+    const float vv1 = lv.v[j] * lv.v[j] + 1.0f;
+    float* out = &inv_d2[std::size_t(j - tj0) * kAccStride];
+    for (int i = 0; i < columns; ++i) out[i] = 1.0f / (lv.u[ti0 + i] * lv.u[ti0 + i] + vv1);
+  }
   for (std::uint64_t it = lv.tile_begin[t]; it != lv.tile_begin[t + 1]; ++it) {
     const std::uint32_t k = lv.tile_items[it];
     const float* ph = &s.pos_h[4 * std::size_t(k)];
@@ -169,9 +198,11 @@ void splat_tile(const ColumnSplats& s, const Level& lv, int t, std::size_t clipp
     const int chunks = (ib - ia + kLanes) / kLanes;
     const float* u_row = lv.u.data() + ia;
     if (k < clipped_from) {
-      for (int j = ja; j <= jb; ++j)
-        add_row(u_row, chunks, lv.v[j], px, py, pz, inv_h2, weight, tables.full, tables.full_scale,
-                acc + std::size_t(j - tj0) * kAccStride + (ia - ti0));
+      for (int j = ja; j <= jb; ++j) {
+        const std::size_t at = std::size_t(j - tj0) * kAccStride + (ia - ti0);
+        add_row(u_row, inv_d2.data() + at, chunks, lv.v[j], px, py, pz, inv_h2, weight,
+                tables.full_sq, tables.full_sq_scale, acc + at);
+      }
       continue;
     }
     // A support reaching outside [near, far] or the periodic box: the partial integrals over
@@ -295,7 +326,10 @@ Image render_column(const Frame& frame, RenderStats& stats) {
   stats.stage_seconds["bin"] = seconds_since(t0);
 
   t0 = Clock::now();
-  const Tables tables(LineIntegralTable::get(frame.settings.kernel));
+  std::uint64_t clipped = 0;
+  for (int l = 0; l < levels; ++l)
+    clipped += splats.bucket_begin[2 * l + 2] - splats.bucket_begin[2 * l + 1];
+  const Tables tables(LineIntegralTable::get(frame.settings.kernel), clipped > 0);
   Segment segment{float(frame.depth.z_near), float(frame.depth.z_far), nullptr, {}, {}};
   const ClipBox& box = frame.particles.clip;
   if (box.enabled) {
