@@ -13,6 +13,7 @@
 #include "runtime/core/column_splats.h"
 #include "runtime/core/line_integral.h"
 #include "runtime/core/stage_timer.h"
+#include "runtime/cpu/column_kernel.h"
 #include "runtime/cpu/simd.h"
 
 namespace sphstream::runtime::cpu {
@@ -25,12 +26,7 @@ struct Tables {
   std::vector<float> full_padded;  // f(b_i), then f(2) = 0 once more: full_at(2) reads no further
   const float* full;
   float full_scale;  // 0.5 (n − 1)
-  // f against b² (s_i = 4 i/(n − 1), then f(2) = 0 once more), for the unclipped splats: their
-  // rays need b² only, so no square root per pixel. Sampled from the double tables, interpolated
-  // linearly as `full` is: error <= Δs²/8·max|d²f/ds²|, of the order of `full`'s 1e-7 of f(0).
-  std::vector<float> full_sq_padded;
-  const float* full_sq;
-  float full_sq_scale;  // 0.25 (n − 1)
+  OctaveFit fit;     // f against b², for the unclipped splats (column_kernel.h)
   const float* partial;
   int cols;
   float u_scale, b_scale;  // 0.25 (cols − 1), 0.5 (rows − 1)
@@ -40,9 +36,7 @@ struct Tables {
       : full_padded(pad(t.full_samples())),
         full(full_padded.data()),
         full_scale(0.5f * float(LineIntegralTable::kFullSize - 1)),
-        full_sq_padded(squared(t)),
-        full_sq(full_sq_padded.data()),
-        full_sq_scale(0.25f * float(LineIntegralTable::kFullSize - 1)),
+        fit(t),
         partial(clipped ? t.partial_samples().data() : nullptr),
         cols(LineIntegralTable::kPartialCols),
         u_scale(0.25f * float(LineIntegralTable::kPartialCols - 1)),
@@ -50,12 +44,6 @@ struct Tables {
 
   static std::vector<float> pad(std::vector<float> f) {
     f.push_back(0.0f);
-    return f;
-  }
-  static std::vector<float> squared(const LineIntegralTable& t) {
-    const int n = LineIntegralTable::kFullSize;
-    std::vector<float> f(n + 1, 0.0f);
-    for (int i = 0; i < n; ++i) f[i] = float(t.full(std::sqrt(4.0 * i / (n - 1))));
     return f;
   }
   // f(b) for 0 <= b <= 2.
@@ -150,22 +138,18 @@ SPHSTREAM_INLINE void row_distances(const float* __restrict u_row, int chunks, f
 // ray x = σ d, d = (u, v, 1), passes the particle p at b² = |p × d|² / (|d|² h²): the cross
 // product's components are linear in u and v (one of them constant along the row) and 1/|d|² is
 // the tile's (inv_d2), so a pixel costs a few multiply-adds and no division or square root. The
-// products lose what σ = p·d/|d|², o = p − σ d lose (float rounding of |p| against b h). No branch
-// (b² >= 4, and NaN, read f(2) = 0 from the padded table), so that it vectorises.
+// products lose what σ = p·d/|d|², o = p − σ d lose (float rounding of |p| against b h). f comes
+// from the octave polynomials (column_kernel.h), 0 for b² >= 4 and NaN; 8 lanes at a time.
 SPHSTREAM_INLINE void add_row(const float* __restrict u_row, const float* __restrict inv_d2,
                               int chunks, float v, float px, float py, float pz, float inv_h2,
-                              float weight, const float* __restrict full_sq, float scale,
-                              float* __restrict row) {
+                              float weight, const OctaveFit& fit, float* __restrict row) {
   const float c1 = py - pz * v, c1c1 = c1 * c1, pxv = px * v;
-  for (int c = 0; c < chunks; ++c)
-    for (int m = c * kLanes; m < (c + 1) * kLanes; ++m) {
-      const float u = u_row[m], c2 = pz * u - px, c3 = pxv - py * u;
-      const float b2 = (c1c1 + c2 * c2 + c3 * c3) * inv_d2[m] * inv_h2;
-      const float x = (b2 < 4.0f ? b2 : 4.0f) * scale;
-      const int i = int(x);
-      const float f0 = full_sq[i];
-      row[m] += weight * (f0 + (x - float(i)) * (full_sq[i + 1] - f0));
-    }
+  for (int c = 0; c < chunks; ++c) {
+    const int m = c * kLanes;
+    const v8f u = load8(u_row + m), c2 = pz * u - px, c3 = pxv - py * u;
+    const v8f b2 = (c1c1 + c2 * c2 + c3 * c3) * (load8(inv_d2 + m) * inv_h2);
+    store8(row + m, load8(row + m) + weight * fit.eval(b2));
+  }
 }
 
 // Adds the splats listed in tile t of `lv` into acc (kColumnTile rows of kAccStride floats).
@@ -200,8 +184,8 @@ void splat_tile(const ColumnSplats& s, const Level& lv, int t, std::size_t clipp
     if (k < clipped_from) {
       for (int j = ja; j <= jb; ++j) {
         const std::size_t at = std::size_t(j - tj0) * kAccStride + (ia - ti0);
-        add_row(u_row, inv_d2.data() + at, chunks, lv.v[j], px, py, pz, inv_h2, weight,
-                tables.full_sq, tables.full_sq_scale, acc + at);
+        add_row(u_row, inv_d2.data() + at, chunks, lv.v[j], px, py, pz, inv_h2, weight, tables.fit,
+                acc + at);
       }
       continue;
     }

@@ -17,10 +17,10 @@
 namespace sphstream::test {
 namespace {
 
-// LOD off: the same line integral per pixel as the reference, in float, with the GL renderer's
-// float tables interpolated linearly (4096 entries in b: error <= step²/8·max|f''| ≈ 1e-7 of
-// f(0)) and the perpendicular distance from float positions (~1e-7·z absolute). Measured
-// 7e-7 rel. L2 on a 10⁵-particle sphere at 512²; the bound is the GL renderer's.
+// LOD off: the same line integral per pixel as the reference, in float, from polynomials in b²
+// (column_kernel.h: within 6.4e-7 of f(0)) and the perpendicular distance from float positions
+// (~1e-7·z absolute). Measured 7e-7 rel. L2 on a 10⁵-particle sphere at 512² with the float
+// table before them; the bound is the GL renderer's.
 TEST(CpuColumn, ExactSplattingMatchesReference) {
   for (const auto kernel : {runtime::KernelType::CubicSplineM4, runtime::KernelType::WendlandC2}) {
     runtime::RenderSettings s = column_settings(0.0);

@@ -1,7 +1,9 @@
 // The cpu renderer (runtime/cpu) against the GL renderer at equal settings. Column: both evaluate
-// the same float line-integral tables at the same pixel-centre rays with the same 2D level of
-// detail (column_splats.h), so they differ by float rounding only (the order of additions, the GL
-// sampler's interpolation weights): measured 1.3e-7 to 1.9e-7 rel. L2 on 10⁵ particles at 512².
+// the line integral at the same pixel-centre rays with the same 2D level of detail
+// (column_splats.h), GL from its float table, the cpu from polynomials in b² fitted to the same
+// integrals (column_kernel.h: within 6.4e-7 of f(0)), so they differ by that and float rounding
+// (the order of additions, the GL sampler's interpolation weights): measured 1.3e-7 to 2.4e-7
+// rel. L2 on 2·10⁴ particles at 128².
 #include <gtest/gtest.h>
 
 #include <cstdio>
