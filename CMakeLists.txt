@@ -46,8 +46,11 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 find_path(CLI11_INCLUDE_DIR CLI/CLI.hpp REQUIRED)
 
-# Every library includes from the repository root: #include "formats/particle_batch.h".
+# Every library includes from the repository root: #include "formats/particle_batch.h". Installed,
+# each library's headers have an include root of their own (cmake/sphstream_package.cmake).
+include(GNUInstallDirs)
 set(SPHSTREAM_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
+set(SPHSTREAM_INCLUDE $<BUILD_INTERFACE:${SPHSTREAM_ROOT}>)
 
 # A library of every .cpp in the calling folder. (While a folder is still empty - during
 # bring-up - it is an INTERFACE library so that configuring never fails.)
@@ -56,11 +59,11 @@ function(sphstream_library name)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
   if(sources)
     add_library(${name} STATIC ${sources})
-    target_include_directories(${name} PUBLIC ${SPHSTREAM_ROOT})
+    target_include_directories(${name} PUBLIC ${SPHSTREAM_INCLUDE})
     target_link_libraries(${name} PUBLIC ${ARG_PUBLIC} PRIVATE ${ARG_PRIVATE})
   else()
     add_library(${name} INTERFACE)
-    target_include_directories(${name} INTERFACE ${SPHSTREAM_ROOT})
+    target_include_directories(${name} INTERFACE ${SPHSTREAM_INCLUDE})
     target_link_libraries(${name} INTERFACE ${ARG_PUBLIC})
   endif()
 endfunction()
@@ -70,6 +73,7 @@ add_subdirectory(preprocess)
 add_subdirectory(runtime)
 add_subdirectory(generate)
 add_subdirectory(apps/sphstream)
+include(cmake/sphstream_package.cmake)
 
 if(SPHSTREAM_BUILD_TESTS)
   enable_testing()

@@ -55,3 +55,18 @@ sphstream_test_suite(integration_tests integration sphstream_formats sphstream_g
 if(TARGET integration_tests)
   add_dependencies(integration_tests sphstream)
 endif()
+
+# The layering the targets describe holds in the sources, and a program builds against the
+# installed package alone and renders as the program does (cmake/sphstream_package.cmake). Not in
+# the sanitizer build: the package does not carry its -fsanitize link options.
+add_test(NAME Package.LayeringHolds
+         COMMAND ${CMAKE_COMMAND} -DROOT=${SPHSTREAM_ROOT} -DLAYERING=${CMAKE_BINARY_DIR}/layering.txt
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/package/layering_check.cmake)
+if(NOT SPHSTREAM_SANITIZE)
+  add_test(NAME Package.ExampleBuildsAgainstTheInstalledPackage
+           COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DROOT=${SPHSTREAM_ROOT}
+                   -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package_test
+                   -DSNAPSHOT=${SPHSTREAM_SHARED_DATA}/phantom-sedov-t0.1.gadget
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/package/install_and_build.cmake)
+  set_tests_properties(Package.ExampleBuildsAgainstTheInstalledPackage PROPERTIES TIMEOUT 600)
+endif()

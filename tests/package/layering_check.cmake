@@ -1,0 +1,46 @@
+# Fails when a module includes a header of a module it does not link (directly or through
+# others), so the one-way dependencies the targets describe (cmake/sphstream_package.cmake writes
+# them to LAYERING) hold in the sources too: formats includes no runtime header, the renderers
+# none of each other's, nothing below the program includes apps/.
+# Usage: cmake -DROOT=<source tree> -DLAYERING=<build>/layering.txt -P layering_check.cmake
+cmake_minimum_required(VERSION 3.25)
+file(STRINGS ${LAYERING} lines)
+set(modules "")
+foreach(line IN LISTS lines)
+  string(REGEX MATCH "^([^:]+):(.*)$" _ "${line}")
+  list(APPEND modules ${CMAKE_MATCH_1})
+  string(REPLACE "," ";" allowed_${CMAKE_MATCH_1} "${CMAKE_MATCH_2}")
+endforeach()
+list(APPEND modules apps)  # the program's own headers: no library may include them
+
+set(violations 0)
+foreach(module IN LISTS lines)
+  string(REGEX REPLACE ":.*" "" module "${module}")
+  file(GLOB_RECURSE files ${ROOT}/${module}/*.h ${ROOT}/${module}/*.cpp)
+  foreach(file IN LISTS files)
+    file(STRINGS ${file} includes REGEX "^#include \"[^\"]+\"")
+    foreach(inc IN LISTS includes)
+      string(REGEX REPLACE "^#include \"([^\"]+)\".*" "\\1" header "${inc}")
+      # The module a header belongs to: the longest module folder that prefixes it.
+      set(owner "")
+      foreach(m IN LISTS modules)
+        string(LENGTH "${m}" n)
+        string(LENGTH "${owner}" n_owner)
+        string(FIND "${header}" "${m}/" at)
+        if(at EQUAL 0 AND n GREATER n_owner)
+          set(owner ${m})
+        endif()
+      endforeach()
+      if(owner AND NOT owner IN_LIST allowed_${module})
+        file(RELATIVE_PATH rel ${ROOT} ${file})
+        message(SEND_ERROR "${rel}: includes ${header} of ${owner}, which ${module} does not link")
+        math(EXPR violations "${violations} + 1")
+      endif()
+    endforeach()
+  endforeach()
+endforeach()
+if(violations GREATER 0)
+  message(FATAL_ERROR "${violations} include(s) against the layering")
+endif()
+list(LENGTH lines n)
+message(STATUS "layering holds in ${n} modules")
