@@ -16,6 +16,9 @@ option(SPHSTREAM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SPHSTREAM_BUILD_BENCH "Build the Google Benchmark suite" ON)
 
 add_compile_options(-Wall -Wextra)
+# The Python module (python/) links the static libraries into a shared object.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+option(SPHSTREAM_BUILD_PYTHON "Build the Python module (python/; needs pybind11-dev)" ON)
 
 # The sanitizer build of CI (scripts/test.sh, build-asan/): every library, test and program with
 # AddressSanitizer and UndefinedBehaviorSanitizer, any undefined behaviour fatal. With clang,
@@ -74,6 +77,10 @@ add_subdirectory(runtime)
 add_subdirectory(generate)
 add_subdirectory(apps/sphstream)
 include(cmake/sphstream_package.cmake)
+# Not under the sanitizers: an instrumented module cannot load into an uninstrumented Python.
+if(SPHSTREAM_BUILD_PYTHON AND NOT SPHSTREAM_SANITIZE)
+  add_subdirectory(python)
+endif()
 
 if(SPHSTREAM_BUILD_TESTS)
   enable_testing()

@@ -10,6 +10,9 @@ packages=(
   libglfw3-dev libstb-dev xvfb xauth  # `sphstream view` (window, HUD text), its tests under Xvfb
   libgtest-dev libgmock-dev libbenchmark-dev
   clang-14 libclang-rt-14-dev  # the ASan/UBSan suite and the libFuzzer targets (scripts/fuzz.sh)
+  # The Python module (python/, `import sphstream`), its pytest suite, `pip install .`
+  python3 python3-dev pybind11-dev python3-numpy python3-h5py python3-pytest python3-setuptools
+  python3-pip python3-venv
 )
 if [[ "${1:-}" == "--bench" ]]; then packages+=(splash python3-yt hyperfine); fi
 missing=()

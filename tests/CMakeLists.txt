@@ -70,3 +70,17 @@ if(NOT SPHSTREAM_SANITIZE)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/package/install_and_build.cmake)
   set_tests_properties(Package.ExampleBuildsAgainstTheInstalledPackage PROPERTIES TIMEOUT 600)
 endif()
+
+# The Python module's pytest suite (tests/python), against the program it is compared with.
+if(TARGET _sphstream)
+  add_test(NAME Python.Module
+           COMMAND ${SPHSTREAM_PYTHON} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(Python.Module PROPERTIES TIMEOUT 600 ENVIRONMENT
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;SPHSTREAM_BINARY=$<TARGET_FILE:sphstream>;SPHSTREAM_DATA=${SPHSTREAM_SHARED_DATA}")
+  # The same suite against the package `pip install --no-build-isolation .` installs.
+  add_test(NAME Python.PipInstall
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python/pip_install.sh ${SPHSTREAM_ROOT}
+                   ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/pip_install
+                   $<TARGET_FILE:sphstream> ${SPHSTREAM_SHARED_DATA})
+  set_tests_properties(Python.PipInstall PROPERTIES TIMEOUT 600)
+endif()

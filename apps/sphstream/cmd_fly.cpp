@@ -20,8 +20,8 @@
 #include "apps/sphstream/commands.h"
 #include "apps/sphstream/frame_stats.h"
 #include "apps/sphstream/option_checks.h"
-#include "apps/sphstream/output_guard.h"
 #include "apps/sphstream/render_options.h"
+#include "formats/output_guard.h"
 #include "runtime/core/camera_path.h"
 #include "runtime/core/image.h"
 #include "runtime/stream/frame_budget.h"
@@ -97,13 +97,13 @@ void run_fly(FlyCommand& c) {
   {
     std::vector<std::string> inputs = o.inputs;
     if (!c.path.empty()) inputs.push_back(c.path);
-    OutputGuard guard(inputs, o.force);
+    formats::OutputGuard guard(inputs, o.force);
     for (int k = 0; k < c.frames; ++k) {
-      if (!c.output.empty()) guard.claim("-o", frame_name(c.output, k), OutputKind::Png);
-      if (!c.raw.empty()) guard.claim("--raw", frame_name(c.raw, k), OutputKind::Npy);
+      if (!c.output.empty()) guard.claim("-o", frame_name(c.output, k), formats::OutputKind::Png);
+      if (!c.raw.empty()) guard.claim("--raw", frame_name(c.raw, k), formats::OutputKind::Npy);
     }
-    if (!c.video.empty()) guard.claim("--video", c.video, OutputKind::Video);
-    if (!o.stats.empty()) guard.claim("--stats", o.stats, OutputKind::Json);
+    if (!c.video.empty()) guard.claim("--video", c.video, formats::OutputKind::Video);
+    if (!o.stats.empty()) guard.claim("--stats", o.stats, formats::OutputKind::Json);
   }
 
   const auto t_start = Clock::now();

@@ -13,9 +13,9 @@
 #include "apps/sphstream/commands.h"
 #include "apps/sphstream/frame_stats.h"
 #include "apps/sphstream/option_checks.h"
-#include "apps/sphstream/output_guard.h"
 #include "apps/sphstream/render_options.h"
 #include "formats/atomic_file.h"
+#include "formats/output_guard.h"
 #include "runtime/core/image.h"
 
 namespace sphstream::app {
@@ -42,10 +42,10 @@ void fit_camera(const glm::dvec3& lo, const glm::dvec3& hi, runtime::Camera& cam
 void run_render(RenderCommand& c) {
   RenderOptions& o = c.look;
   resolve_look(o);
-  OutputGuard guard(o.inputs, o.force);
-  if (!c.output.empty()) guard.claim("-o", c.output, OutputKind::Png);
-  if (!c.raw.empty()) guard.claim("--raw", c.raw, OutputKind::Npy);
-  if (!o.stats.empty()) guard.claim("--stats", o.stats, OutputKind::Json);
+  formats::OutputGuard guard(o.inputs, o.force);
+  if (!c.output.empty()) guard.claim("-o", c.output, formats::OutputKind::Png);
+  if (!c.raw.empty()) guard.claim("--raw", c.raw, formats::OutputKind::Npy);
+  if (!o.stats.empty()) guard.claim("--stats", o.stats, formats::OutputKind::Json);
   const auto t_start = Clock::now();
   runtime::FrameSource source(o.inputs,
                               source_options(o));  // one frame: no cache, only the root resident

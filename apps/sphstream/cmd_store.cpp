@@ -17,8 +17,8 @@
 #include <CLI/CLI.hpp>
 
 #include "apps/sphstream/option_checks.h"
-#include "apps/sphstream/output_guard.h"
 #include "apps/sphstream/store_commands.h"
+#include "formats/output_guard.h"
 #include "formats/snapshot_reader.h"
 #include "formats/store_reader.h"
 #include "preprocess/builder.h"
@@ -106,7 +106,7 @@ void run_preprocess(const PreprocessArgs& a) {
   if (a.threads > 0)
     threads.emplace(tbb::global_control::max_allowed_parallelism, std::size_t(a.threads));
   const std::vector<std::string> inputs = expand_inputs(a.inputs);
-  OutputGuard(inputs, a.force).claim("-o", a.output, OutputKind::Store);
+  formats::OutputGuard(inputs, a.force).claim("-o", a.output, formats::OutputKind::Store);
   formats::ReadOptions read;
   read.particle_type = a.type;
   read.fields = a.fields;

@@ -47,6 +47,10 @@ CLI::Validator open_between(double lo, double hi) {
                       fmt::format("in ({}, {})", lo, hi));
 }
 
+CLI::Validator look_number(const runtime::LookNumber& n) {
+  return number_check([&n](double v) { return n.accepts(v); }, n.wants());
+}
+
 std::uint64_t size_option(const std::string& option, const std::string& text, bool zero_ok) {
   if (zero_ok && text == "0") return 0;
   std::uint64_t bytes = 0;

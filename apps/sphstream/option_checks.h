@@ -8,13 +8,16 @@
 
 #include <CLI/CLI.hpp>
 
+#include "runtime/stream/look.h"
+
 namespace sphstream::app {
 
-CLI::Validator finite();                            // any finite number
-CLI::Validator at_least(double lo);                 // finite, >= lo
-CLI::Validator above(double lo);                    // finite, > lo
-CLI::Validator between(double lo, double hi);       // finite, in [lo, hi]
-CLI::Validator open_between(double lo, double hi);  // finite, in (lo, hi)
+CLI::Validator finite();                                   // any finite number
+CLI::Validator at_least(double lo);                        // finite, >= lo
+CLI::Validator above(double lo);                           // finite, > lo
+CLI::Validator between(double lo, double hi);              // finite, in [lo, hi]
+CLI::Validator open_between(double lo, double hi);         // finite, in (lo, hi)
+CLI::Validator look_number(const runtime::LookNumber& n);  // what n accepts (look.h)
 
 // A size option (like 512M, 2G, or bytes) as bytes; "0" is 0 where `zero_ok`. Refuses, naming
 // `option`, what parse_size refuses and sizes above the machine's RAM (physical_memory()).

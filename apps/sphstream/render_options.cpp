@@ -9,10 +9,7 @@
 #include "apps/sphstream/option_checks.h"
 #include "formats/atomic_file.h"
 #include "formats/input_error.h"
-#include "runtime/cpu/cpu_renderer.h"
-#include "runtime/gl/gl_renderer.h"
-#include "runtime/reference/reference_renderer.h"
-#include "runtime/stream/auto_renderer.h"
+#include "runtime/stream/look.h"
 
 namespace sphstream::app {
 
@@ -90,56 +87,26 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
                 "(default: the particles' values in view)")
       ->delimiter(',')
       ->check(finite());
-  c->add_option("--emission", o.settings.emission,
-                "Emission per unit length at opacity 1 (default: equal to the absorption)")
-      ->check(at_least(0.0));
-  c->add_option("--absorption", o.settings.absorption,
-                "Absorption per unit length at opacity 1 (default: the densest ray in view reaches "
-                "optical depth 4, estimated from the particles; 4/(far-near) without density)")
-      ->check(at_least(0.0));
+  for (const runtime::LookNumber& n : runtime::look_numbers()) {
+    auto* opt = n.real ? c->add_option(std::string("--") + n.name, o.settings.*n.real, n.help)
+                       : c->add_option(std::string("--") + n.name, o.settings.*n.integer, n.help);
+    opt->check(look_number(n));
+    if (n.show_default) opt->capture_default_str();
+  }
   c->add_option("--iso", o.iso, "Iso-values V1,V2,... (iso, mixed)")
       ->delimiter(',')
       ->check(finite());
-  c->add_option("--iso-opacity", o.settings.iso_opacity, "Opacity of each iso-surface")
-      ->check(between(0.0, 1.0))
-      ->capture_default_str();
-  c->add_option("--min-h-cells", o.settings.min_h_cells,
-                "Widen smoothing lengths to at least this many cells (mass-conserving; 0 = off)")
-      ->check(at_least(0.0))
-      ->capture_default_str();
-  c->add_option("--slab", o.settings.slab_slices, "Perspective-grid slices per slab")
-      ->check(CLI::Range(2, 2048))
-      ->capture_default_str();
-  c->add_option("--splat-max-radius", o.settings.splat_max_radius_px,
-                "Column mode: particles wider than this many pixels are splatted into a coarser "
-                "image level and upsampled (0 = off)")
-      ->check(at_least(0.0))
-      ->capture_default_str();
   c->add_option("--grid", o.grid,
                 "dvr/iso/mixed: adaptive (each brick of the perspective grid at the coarsest "
                 "level resolving its particles, empty bricks skipped) or full (every vertex); "
                 "auto = adaptive for gl and cpu, full for the reference")
       ->check(CLI::IsMember({"auto", "adaptive", "full"}))
       ->capture_default_str();
-  c->add_option("--grid-cell", o.settings.grid_cell_factor,
-                "Adaptive grid: lattice cells at most this many times the smallest smoothing "
-                "length reaching them")
-      ->check(above(0.0))
-      ->capture_default_str();
-  c->add_option("--grid-depth-finer", o.settings.grid_depth_finer,
-                "Adaptive grid: each brick's lattice is 2^N times finer in depth (along the rays) "
-                "than across, down to every slice")
-      ->check(CLI::Range(0, 4))
-      ->capture_default_str();
   c->add_option("--resample-max-radius", o.resample_max_radius,
                 "dvr/iso/mixed: particles wider than this many grid cells are resampled into a "
                 "coarser level of the perspective grid and interpolated (0 = off, exact; default "
                 "8 for dvr, 16 for iso and mixed)")
       ->check(at_least(0.0));
-  c->add_option("--min-transmittance", o.settings.min_transmittance,
-                "Early ray termination threshold")
-      ->check(between(0.0, 1.0))
-      ->capture_default_str();
   c->add_option("--backend", o.backend,
                 "auto (gl on a GPU, else cpu; --grid full: gl, else reference) | gl | cpu (the "
                 "native CPU renderer; volume modes on --grid adaptive) | reference (the exact "
@@ -149,37 +116,13 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
 }
 
 void resolve_look(RenderOptions& o) {
-  auto& s = o.settings;
-  s.mode = runtime::parse_mode(o.mode);
-  s.kernel = runtime::parse_kernel(o.kernel);
-  // The column mode needs no volumes m/rho (coverage, default absorption) unless normalising.
-  s.field = {o.field, o.normalize, s.mode != runtime::RenderMode::Column};
-  s.tf = o.tf;
-  s.log_scale = o.log_scale;
-  s.iso_values = o.iso;
-  if (!o.range.empty()) {
-    if (o.range.size() != 2) throw std::invalid_argument("--range takes LO,HI");
-    s.range_min = o.range[0];
-    s.range_max = o.range[1];
-  }
-  if ((s.mode == runtime::RenderMode::Iso || s.mode == runtime::RenderMode::Mixed) &&
-      s.iso_values.empty())
-    throw std::invalid_argument("--mode " + o.mode + " needs --iso V1[,V2...]");
-  s.resample_max_radius_cells =
-      !std::isnan(o.resample_max_radius) ? o.resample_max_radius
-      : s.mode == runtime::RenderMode::Iso || s.mode == runtime::RenderMode::Mixed
-          ? runtime::kIsoResampleMaxRadius
-          : runtime::RenderSettings{}.resample_max_radius_cells;
-  s.grid = o.grid == "auto"
-               ? (o.backend == "reference" ? runtime::GridKind::Full : runtime::GridKind::Adaptive)
-               : runtime::parse_grid(o.grid);
-  if (o.backend != "auto" && o.backend != "gl" && o.backend != "cpu" && o.backend != "reference")
-    throw std::invalid_argument("--backend must be auto, gl, cpu or reference");
-  if (o.backend == "cpu" && s.mode != runtime::RenderMode::Column &&
-      s.grid != runtime::GridKind::Adaptive)
-    throw std::invalid_argument("--backend cpu draws --mode " + o.mode +
-                                " on --grid adaptive only; --grid full needs --backend gl or "
-                                "reference");
+  runtime::LookNames n;
+  n.mode = o.mode, n.kernel = o.kernel, n.backend = o.backend, n.field = o.field, n.tf = o.tf;
+  n.grid = o.grid;
+  n.iso = o.iso, n.range = o.range;
+  n.normalize = o.normalize, n.log_scale = o.log_scale;
+  n.resample_max_radius = o.resample_max_radius;
+  runtime::resolve_look(n, o.settings);
   if (o.z_near > 0.0 && o.z_far > 0.0 && !(o.z_far > o.z_near))
     throw std::invalid_argument("--near must be smaller than --far");
 }
@@ -211,10 +154,7 @@ runtime::FrameRequest frame_request(const RenderOptions& o, const runtime::ViewT
 }
 
 std::unique_ptr<runtime::Renderer> make_renderer(const RenderOptions& o) {
-  if (o.backend == "gl") return std::make_unique<runtime::gl::GlRenderer>();
-  if (o.backend == "cpu") return std::make_unique<runtime::cpu::CpuRenderer>();
-  if (o.backend == "auto") return std::make_unique<runtime::AutoRenderer>();
-  return std::make_unique<runtime::ReferenceRenderer>();
+  return runtime::make_renderer(o.backend);
 }
 
 double fit_distance(const glm::dvec3& lo, const glm::dvec3& hi, double fov_deg) {

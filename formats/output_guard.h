@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-namespace sphstream::app {
+namespace sphstream::formats {
 
 enum class OutputKind { Png, Npy, Json, Store, Snapshot, Video };
 
@@ -30,4 +30,4 @@ class OutputGuard {
   bool force_;
 };
 
-}  // namespace sphstream::app
+}  // namespace sphstream::formats

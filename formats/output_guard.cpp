@@ -1,4 +1,4 @@
-#include "apps/sphstream/output_guard.h"
+#include "formats/output_guard.h"
 
 #include <sys/stat.h>
 
@@ -11,7 +11,7 @@
 #include "formats/raw_format.h"
 #include "formats/store_layout.h"
 
-namespace sphstream::app {
+namespace sphstream::formats {
 namespace {
 
 // Whether the first bytes of an existing file say it is of `kind`. Snapshots are any format a
@@ -101,4 +101,4 @@ void OutputGuard::claim(const std::string& option, const std::string& path, Outp
   outputs_.push_back(norm);
 }
 
-}  // namespace sphstream::app
+}  // namespace sphstream::formats

@@ -1,0 +1,356 @@
+// sphstream._sphstream: the frame pipeline (runtime/stream) for Python. The Python layer
+// (sphstream/__init__.py) converts smoothing-length conventions, cameras and transfer functions
+// and calls these with plain values; everything a render does happens here, with the GIL
+// released, through the same functions as `sphstream render`, so an image equals the command
+// line's `--raw` for the same settings. Errors keep the command line's one-line messages:
+// InputError (file, field, first bad index) and std::invalid_argument (the option) become
+// ValueError.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "apps/sphstream/frame_stats.h"
+#include "formats/input_error.h"
+#include "formats/output_guard.h"
+#include "formats/snapshot_reader.h"
+#include "formats/validate.h"
+#include "preprocess/builder.h"
+#include "runtime/core/image.h"
+#include "runtime/stream/frame_pipeline.h"
+#include "runtime/stream/frame_source.h"
+#include "runtime/stream/look.h"
+
+namespace py = pybind11;
+using namespace sphstream;
+
+namespace {
+
+// The look and camera of one render, as the Python layer hands them over.
+struct Look {
+  runtime::LookNames names;
+  std::map<std::string, double> numbers;  // look_numbers() by name ("min-h-cells")
+};
+
+runtime::RenderSettings settings_of(const Look& look) {
+  runtime::RenderSettings s;
+  for (const auto& [name, value] : look.numbers) {
+    const runtime::LookNumber* number = nullptr;
+    for (const runtime::LookNumber& n : runtime::look_numbers())
+      if (name == n.name) number = &n;
+    if (!number) throw std::invalid_argument("no setting called " + name);
+    runtime::set_look_number(s, *number, value);
+  }
+  runtime::resolve_look(look.names, s);
+  return s;
+}
+
+runtime::Camera camera_of(const py::dict& c) {
+  runtime::Camera cam;
+  auto vec = [](const py::handle& h) {
+    const auto v = h.cast<std::vector<double>>();
+    if (v.size() != 3) throw std::invalid_argument("camera vectors have 3 components");
+    return glm::dvec3(v[0], v[1], v[2]);
+  };
+  cam.eye = vec(c["eye"]);
+  cam.look_at = vec(c["look_at"]);
+  cam.up = vec(c["up"]);
+  cam.fov_y_deg = c["fov"].cast<double>();
+  cam.width = c["width"].cast<int>();
+  cam.height = c["height"].cast<int>();
+  return cam;
+}
+
+// Renderers are kept per thread and backend: a GL context belongs to the thread that made it
+// current, and AutoRenderer probes EGL once.
+runtime::Renderer& renderer_for(const std::string& backend) {
+  thread_local std::map<std::string, std::unique_ptr<runtime::Renderer>> renderers;
+  auto& r = renderers[backend];
+  if (!r) r = runtime::make_renderer(backend);
+  return *r;
+}
+
+py::array image_array(runtime::Image&& image) {
+  std::vector<py::ssize_t> shape{image.height, image.width};
+  if (image.channels > 1) shape.push_back(image.channels);
+  auto* pixels = new std::vector<float>(std::move(image.pixels));
+  py::capsule owner(pixels, [](void* p) { delete static_cast<std::vector<float>*>(p); });
+  return py::array_t<float>(shape, pixels->data(), owner);
+}
+
+py::object json_to_python(const nlohmann::json& j) {
+  return py::module_::import("json").attr("loads")(j.dump());
+}
+
+// One frame from `source`, rendered as `sphstream render` renders it; returns (image, stats).
+py::tuple render_source(
+    const std::function<runtime::SourceFrame(const runtime::ViewTransform&)>& acquire,
+    const std::string& name, const py::dict& camera, const Look& look, double z_near,
+    double z_far) {
+  const runtime::RenderSettings settings = settings_of(look);
+  const runtime::ViewTransform view(camera_of(camera));
+  runtime::FrameResult result;
+  runtime::SourceFrame frame;
+  {
+    py::gil_scoped_release release;
+    frame = acquire(view);
+    const runtime::FrameRequest request{view, settings, z_near, z_far, name};
+    result = runtime::render_frame(renderer_for(look.names.backend), request, frame);
+  }
+  const nlohmann::json stats = app::frame_stats(result, frame, view);
+  return py::make_tuple(image_array(std::move(result.render.image)), json_to_python(stats));
+}
+
+// A column of `n` doubles from a 1-D array of any float type (converted once, as the readers
+// convert a float32 file).
+std::vector<double> column(const py::array_t<double, py::array::forcecast>& a, std::size_t n,
+                           const char* name) {
+  if (a.ndim() != 1 || std::size_t(a.shape(0)) != n)
+    throw std::invalid_argument(std::string(name) + ": expected shape (" + std::to_string(n) +
+                                ",), the positions' length");
+  const auto v = a.unchecked<1>();
+  std::vector<double> out(n);
+  for (std::size_t i = 0; i < n; ++i) out[i] = v(i);
+  return out;
+}
+
+py::tuple render_arrays(const py::array_t<double, py::array::forcecast>& positions,
+                        const py::array_t<double, py::array::forcecast>& h,
+                        const py::array_t<double, py::array::forcecast>& masses,
+                        const py::object& values, const py::object& densities,
+                        const py::dict& camera, Look look, double z_near, double z_far) {
+  if (positions.ndim() != 2 || positions.shape(1) != 3)
+    throw std::invalid_argument("positions: expected shape (N, 3)");
+  const std::size_t n = positions.shape(0);
+  auto batch = std::make_shared<formats::ParticleBatch>();
+  const auto p = positions.unchecked<2>();
+  batch->x.resize(n), batch->y.resize(n), batch->z.resize(n);
+  for (std::size_t i = 0; i < n; ++i)
+    batch->x[i] = p(i, 0), batch->y[i] = p(i, 1), batch->z[i] = p(i, 2);
+  batch->h = column(h, n, "smoothing_lengths");
+  batch->mass = column(masses, n, "masses");
+  if (!densities.is_none())
+    batch->density =
+        column(densities.cast<py::array_t<double, py::array::forcecast>>(), n, "densities");
+  formats::ColumnLabels labels;
+  labels.position = "positions";
+  labels.h = "smoothing_lengths";
+  labels.mass = "masses";
+  labels.density = "densities";
+  if (!values.is_none()) {
+    batch->fields["values"] =
+        column(values.cast<py::array_t<double, py::array::forcecast>>(), n, "values");
+    labels.fields["values"] = "values";
+    look.names.field = "values";
+  }
+  const std::string name = "arrays";
+  formats::validate_particles(*batch, 0, n, name, 0, labels);
+  return render_source(
+      [&](const runtime::ViewTransform&) {
+        runtime::SourceFrame f;
+        f.batches.push_back(batch);
+        f.particles = n;
+        return f;
+      },
+      name, camera, look, z_near, z_far);
+}
+
+// A snapshot or store, opened once and rendered from any camera.
+class Source {
+ public:
+  Source(const std::vector<std::string>& inputs, const runtime::SourceOptions& options)
+      : name_(inputs.front()) {
+    py::gil_scoped_release release;
+    source_ = std::make_unique<runtime::FrameSource>(inputs, options);
+  }
+  py::dict info() const {
+    const formats::SnapshotInfo& i = source_->info();
+    py::dict d;
+    d["files"] = i.files;
+    d["format"] = i.format;
+    d["smoothing_length_convention"] = i.hsml_convention;
+    d["count"] = i.count;
+    d["box_size"] = i.box_size;
+    d["time"] = i.time;
+    d["redshift"] = i.redshift;
+    d["fields"] = i.available_fields;
+    d["is_store"] = source_->is_store();
+    glm::dvec3 lo, hi;
+    source_->support_bounds(lo, hi);
+    d["bounds"] =
+        py::make_tuple(py::make_tuple(lo.x, lo.y, lo.z), py::make_tuple(hi.x, hi.y, hi.z));
+    return d;
+  }
+  py::tuple render(const py::dict& camera, const Look& look, double z_near, double z_far) {
+    // One render at a time per source: its node cache and pager are not shared between frames
+    // of different threads (open the source once per thread for that).
+    std::lock_guard lock(mutex_);
+    return render_source(
+        [&](const runtime::ViewTransform& view) {
+          return source_->acquire(view, runtime::Fidelity::Exact);
+        },
+        name_, camera, look, z_near, z_far);
+  }
+
+ private:
+  std::string name_;
+  std::unique_ptr<runtime::FrameSource> source_;
+  std::mutex mutex_;
+};
+
+// preprocess's progress lines to a Python callable (one call per line, with the GIL).
+struct ProgressSink {
+  py::object callback;
+  std::string line;
+};
+ssize_t write_progress(void* cookie, const char* data, size_t size) {
+  auto* sink = static_cast<ProgressSink*>(cookie);
+  for (size_t i = 0; i < size; ++i) {
+    if (data[i] == '\n' || data[i] == '\r') {
+      if (!sink->line.empty()) {
+        py::gil_scoped_acquire gil;
+        sink->callback(sink->line);
+      }
+      sink->line.clear();
+    } else {
+      sink->line.push_back(data[i]);
+    }
+  }
+  return ssize_t(size);
+}
+
+py::dict preprocess_inputs(const std::vector<std::string>& inputs, const std::string& output,
+                           std::uint64_t memory, const std::string& kernel, int leaf_capacity,
+                           bool lossless, bool force, const py::object& progress) {
+  formats::OutputGuard(inputs, force).claim("output", output, formats::OutputKind::Store);
+  preprocess::PreprocessConfig cfg;
+  cfg.memory = memory;
+  cfg.kernel = kernel;
+  cfg.lossless = lossless;
+  if (leaf_capacity > 0) cfg.tree.leaf_capacity = leaf_capacity;
+  cfg.provenance.inputs = inputs;
+  cfg.provenance.command = "sphstream.preprocess (Python)";
+  ProgressSink sink{progress, {}};
+  std::FILE* stream = nullptr;
+  if (!progress.is_none()) {
+    stream = fopencookie(&sink, "w", {nullptr, write_progress, nullptr, nullptr});
+    setvbuf(stream, nullptr, _IONBF, 0);
+    cfg.progress = stream;
+  }
+  preprocess::PreprocessStats s;
+  try {
+    py::gil_scoped_release release;
+    auto reader = formats::open_snapshot(inputs, formats::ReadOptions{});
+    s = preprocess::build_store(*reader, output, cfg);
+  } catch (...) {
+    if (stream) std::fclose(stream);
+    throw;
+  }
+  if (stream) std::fclose(stream);
+  py::dict d;
+  d["particles"] = s.particles;
+  d["nodes"] = s.nodes;
+  d["depth"] = s.depth;
+  d["store_bytes"] = s.store_bytes;
+  d["seconds"] = s.seconds;
+  d["peak_rss"] = s.peak_rss;
+  return d;
+}
+
+// An image array (H, W) or (H, W, C) as the program writes its PNG (image.h: log-viridis for
+// one channel over [lo, hi] or four decades below the maximum; RGBA over black).
+void write_png(const std::string& path,
+               const py::array_t<float, py::array::c_style | py::array::forcecast>& a, double lo,
+               double hi) {
+  if (a.ndim() != 2 && a.ndim() != 3)
+    throw std::invalid_argument("image: expected (H, W) or (H, W, C)");
+  runtime::Image image(int(a.shape(1)), int(a.shape(0)), a.ndim() == 3 ? int(a.shape(2)) : 1);
+  std::copy_n(a.data(), image.pixels.size(), image.pixels.begin());
+  runtime::write_png(path, image, lo, hi);
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_sphstream, m) {
+  m.doc() = "sphstream's frame pipeline (use the sphstream package, not this module)";
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const formats::InputError& e) {
+      PyErr_SetString(PyExc_ValueError, e.what());
+    }
+  });
+
+  py::class_<Look>(m, "Look")
+      .def(py::init<>())
+      .def_property(
+          "mode", [](const Look& l) { return l.names.mode; },
+          [](Look& l, const std::string& v) { l.names.mode = v; })
+      .def_property(
+          "kernel", [](const Look& l) { return l.names.kernel; },
+          [](Look& l, const std::string& v) { l.names.kernel = v; })
+      .def_property(
+          "backend", [](const Look& l) { return l.names.backend; },
+          [](Look& l, const std::string& v) { l.names.backend = v; })
+      .def_property(
+          "field", [](const Look& l) { return l.names.field; },
+          [](Look& l, const std::string& v) { l.names.field = v; })
+      .def_property(
+          "tf", [](const Look& l) { return l.names.tf; },
+          [](Look& l, const std::string& v) { l.names.tf = v; })
+      .def_property(
+          "grid", [](const Look& l) { return l.names.grid; },
+          [](Look& l, const std::string& v) { l.names.grid = v; })
+      .def_property(
+          "iso", [](const Look& l) { return l.names.iso; },
+          [](Look& l, const std::vector<double>& v) { l.names.iso = v; })
+      .def_property(
+          "range", [](const Look& l) { return l.names.range; },
+          [](Look& l, const std::vector<double>& v) { l.names.range = v; })
+      .def_property(
+          "normalize", [](const Look& l) { return l.names.normalize; },
+          [](Look& l, bool v) { l.names.normalize = v; })
+      .def_property(
+          "log", [](const Look& l) { return l.names.log_scale; },
+          [](Look& l, bool v) { l.names.log_scale = v; })
+      .def_property(
+          "resample_max_radius", [](const Look& l) { return l.names.resample_max_radius; },
+          [](Look& l, double v) { l.names.resample_max_radius = v; })
+      .def_readwrite("numbers", &Look::numbers);
+
+  m.def("setting_names", [] {
+    std::vector<std::string> names;
+    for (const runtime::LookNumber& n : runtime::look_numbers()) names.push_back(n.name);
+    return names;
+  });
+  m.def("render_arrays", &render_arrays, py::arg("positions"), py::arg("smoothing_lengths"),
+        py::arg("masses"), py::arg("values"), py::arg("densities"), py::arg("camera"),
+        py::arg("look"), py::arg("near"), py::arg("far"));
+
+  py::class_<runtime::SourceOptions>(m, "SourceOptions")
+      .def(py::init<>())
+      .def_readwrite("particle_type", &runtime::SourceOptions::particle_type)
+      .def_readwrite("field", &runtime::SourceOptions::field)
+      .def_readwrite("quality", &runtime::SourceOptions::quality)
+      .def_readwrite("frame_bytes", &runtime::SourceOptions::frame_bytes)
+      .def_readwrite("cache_bytes", &runtime::SourceOptions::cache_bytes)
+      .def_readwrite("periodic", &runtime::SourceOptions::periodic);
+  py::class_<Source>(m, "Source")
+      .def(py::init<const std::vector<std::string>&, const runtime::SourceOptions&>())
+      .def_property_readonly("info", &Source::info)
+      .def("render", &Source::render);
+
+  m.def("write_png", &write_png, py::arg("path"), py::arg("image"), py::arg("lo") = 0.0,
+        py::arg("hi") = 0.0);
+  m.def("preprocess", &preprocess_inputs, py::arg("inputs"), py::arg("output"), py::arg("memory"),
+        py::arg("kernel"), py::arg("leaf_capacity"), py::arg("lossless"), py::arg("force"),
+        py::arg("progress"));
+}

@@ -1,0 +1,192 @@
+"""The Python module against the command line and against itself: a NumPy render equals the
+program's --raw image for the same settings (same pipeline: bit for bit, up to the order of
+float additions between threads), bad input raises ValueError naming the array and the first bad
+index, a store renders from Python as from the program, and two threads render at once.
+Run by ctest (Python.Module) with PYTHONPATH=build/python and SPHSTREAM_BINARY set."""
+import os
+import subprocess
+import sys
+import threading
+
+import h5py
+import numpy as np
+import pytest
+
+import sphstream
+
+BINARY = os.environ.get("SPHSTREAM_BINARY", "build/sphstream")
+DATA = os.environ.get("SPHSTREAM_DATA", "tests/data")
+
+
+def run(*args):
+    subprocess.run([BINARY, *map(str, args)], check=True, capture_output=True)
+
+
+def rel_l2(a, b):
+    return float(np.sqrt(np.sum((a.astype(float) - b) ** 2) / np.sum(np.asarray(b, float) ** 2)))
+
+
+@pytest.fixture(scope="module")
+def plummer(tmp_path_factory):
+    path = tmp_path_factory.mktemp("plummer") / "plummer.hdf5"
+    run("generate", "plummer", "--n", 20000, "--seed", 3, "-o", path)
+    with h5py.File(path) as f:
+        g = f["PartType0"]
+        return path, {k: g[k][()] for k in ("Coordinates", "SmoothingLength", "Masses", "Density",
+                                             "InternalEnergy")}
+
+
+CAMERA = dict(eye=(0.3, 0.4, 6.0), look_at=(0, 0, 0), fov=40)
+CLI_CAMERA = ["--eye", "0.3,0.4,6", "--look-at", "0,0,0", "--fov", 40]
+
+
+@pytest.mark.parametrize("backend", ["cpu", "reference"])
+def test_column_of_arrays_equals_the_command_line(plummer, tmp_path, backend):
+    path, p = plummer
+    image, stats = sphstream.render(p["Coordinates"], p["SmoothingLength"], p["Masses"],
+                                    hsml="gadget", camera=sphstream.Camera(**CAMERA), width=96,
+                                    height=64, backend=backend, splat_max_radius=8, stats=True)
+    run("render", path, *CLI_CAMERA, "--width", 96, "--height", 64, "--backend", backend,
+        "--splat-max-radius", 8, "--raw", tmp_path / "cli.npy", "-o", tmp_path / "cli.png")
+    cli = np.load(tmp_path / "cli.npy")
+    sphstream.save_png(tmp_path / "py.png", image)
+    assert (tmp_path / "py.png").read_bytes() == (tmp_path / "cli.png").read_bytes()
+    assert image.shape == cli.shape == (64, 96) and image.dtype == np.float32
+    assert cli.sum() > 0
+    assert rel_l2(image, cli) < 1e-6
+    assert stats["backend"] == backend
+    assert stats["particles_in_view"] > 19000
+
+
+def test_dvr_of_a_field_equals_the_command_line(plummer, tmp_path):
+    path, p = plummer
+    image = sphstream.render(p["Coordinates"], p["SmoothingLength"], p["Masses"],
+                             p["InternalEnergy"], densities=p["Density"], mode="dvr",
+                             hsml="gadget", camera=sphstream.Camera(**CAMERA), width=64,
+                             height=48, backend="cpu", log=True,
+                             tf=sphstream.TransferFunction("magma", alpha=[(0, 0), (1, 0.8)]))
+    run("render", path, *CLI_CAMERA, "--width", 64, "--height", 48, "--backend", "cpu",
+        "--mode", "dvr", "--field", "InternalEnergy", "--log", "--tf",
+        '{"colormap": "magma", "alpha": [[0.0, 0.0], [1.0, 0.8]]}', "--raw", tmp_path / "c.npy")
+    cli = np.load(tmp_path / "c.npy")
+    assert image.shape == (48, 64, 4) and cli[..., 3].max() > 0.05
+    assert rel_l2(image, cli) < 1e-6
+
+
+def test_smoothing_length_conventions_convert_to_h(plummer):
+    _, p = plummer
+    args = dict(camera=sphstream.Camera(**CAMERA), width=32, height=32, backend="cpu")
+    H = p["SmoothingLength"]
+    a = sphstream.render(p["Coordinates"], H, p["Masses"], hsml="gadget", **args)
+    b = sphstream.render(p["Coordinates"], H / 2, p["Masses"], hsml="h", **args)
+    c = sphstream.render(p["Coordinates"], H / sphstream.conventions.SWIFT_CUBIC_GAMMA,
+                         p["Masses"], hsml="swift", **args)
+    assert np.array_equal(a, b)
+    assert rel_l2(c, a) < 1e-6
+    with pytest.raises(ValueError, match="unknown convention"):
+        sphstream.render(p["Coordinates"], H, p["Masses"], hsml="sph", **args)
+
+
+def test_float32_and_float64_arrays_give_one_image(plummer):
+    _, p = plummer
+    args = dict(hsml="gadget", camera=sphstream.Camera(**CAMERA), width=32, height=32,
+                backend="cpu")
+    pos32 = p["Coordinates"].astype(np.float32)  # float32 data, handed over as is and upcast
+    a = sphstream.render(pos32, p["SmoothingLength"], p["Masses"], **args)
+    b = sphstream.render(pos32.astype(np.float64), p["SmoothingLength"], p["Masses"], **args)
+    assert a.sum() > 0 and np.array_equal(a, b)
+
+
+def test_bad_input_raises_naming_the_array_and_index(plummer):
+    _, p = plummer
+    h = p["SmoothingLength"].copy()
+    h[7] = np.nan
+    with pytest.raises(ValueError, match=r"arrays: smoothing_lengths\[7\]"):
+        sphstream.render(p["Coordinates"], h, p["Masses"], width=16, height=16, backend="cpu")
+    pos = p["Coordinates"].copy()
+    pos[11, 2] = np.inf
+    with pytest.raises(ValueError, match=r"positions\[11\]"):
+        sphstream.render(pos, p["SmoothingLength"], p["Masses"], width=16, height=16)
+    with pytest.raises(ValueError, match=r"masses: expected shape"):
+        sphstream.render(p["Coordinates"], p["SmoothingLength"], p["Masses"][:5])
+    with pytest.raises(ValueError, match="--min-h-cells"):
+        sphstream.render(p["Coordinates"], p["SmoothingLength"], p["Masses"], min_h_cells=np.nan)
+    with pytest.raises(ValueError, match="needs --iso"):
+        sphstream.render(p["Coordinates"], p["SmoothingLength"], p["Masses"], mode="iso")
+    with pytest.raises(TypeError, match="splat_radius"):
+        sphstream.render(p["Coordinates"], p["SmoothingLength"], p["Masses"], splat_radius=4)
+
+
+def test_a_store_renders_from_python_as_from_the_program(plummer, tmp_path):
+    path, _ = plummer
+    store = tmp_path / "p.sphstore"
+    lines = []
+    figures = sphstream.preprocess(path, store, memory=256 << 20, progress=lines.append)
+    assert figures["particles"] == 20000 and figures["nodes"] > 1
+    assert lines, "no progress line reached the callback"
+    source = sphstream.open(store)
+    assert source.info["is_store"] and source.info["count"] == 20000
+    image = source.render(sphstream.Camera(**CAMERA), width=80, height=60, backend="cpu")
+    run("render", store, *CLI_CAMERA, "--width", 80, "--height", 60, "--backend", "cpu",
+        "--raw", tmp_path / "s.npy")
+    cli = np.load(tmp_path / "s.npy")
+    assert cli.sum() > 0 and rel_l2(image, cli) < 1e-6
+    with pytest.raises(ValueError, match="input"):
+        sphstream.preprocess(store, store)  # never over one of its own inputs
+
+
+def test_a_snapshot_opens_with_its_convention_and_box():
+    source = sphstream.open(os.path.join(DATA, "gadget2-lcdm-gas-z0.hdf5"))
+    info = source.info
+    assert info["count"] == 32768 and info["box_size"] == 50000.0
+    assert "h = H/2" in info["smoothing_length_convention"]
+    image = source.render(sphstream.Camera(eye=(25000, 25000, 120000), look_at=(25000,) * 3,
+                                           fov=30), width=64, height=64, backend="cpu")
+    # The box's whole gas mass projects into the image: Σ Σ_pixel · pixel area ≈ N m (within the
+    # pixel-area variation across a 30° field, a few per cent).
+    assert image.min() >= 0 and image.sum() > 0
+
+
+def test_two_threads_render_at_once(plummer):
+    _, p = plummer
+    cams = [sphstream.Camera.orbit(distance=6, azimuth=a, fov=40) for a in (0, 60)]
+    args = (p["Coordinates"], p["SmoothingLength"], p["Masses"])
+    kw = dict(hsml="gadget", width=64, height=64, backend="cpu")
+    alone = [sphstream.render(*args, camera=c, **kw) for c in cams]
+    out = [None, None]
+
+    def work(k):
+        out[k] = sphstream.render(*args, camera=cams[k], **kw)
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for k in range(2):
+        assert rel_l2(out[k], alone[k]) < 1e-6
+    assert rel_l2(alone[0], alone[1]) > 1e-3  # two different views
+
+
+def test_camera_helpers():
+    c = sphstream.Camera.orbit(center=(1, 2, 3), distance=5, azimuth=90, elevation=0)
+    assert np.allclose(c.eye, (6, 2, 3)) and np.allclose(c.look_at, (1, 2, 3))
+    d = sphstream.Camera(eye=(0, 0, 5)).rotated(90)
+    assert np.allclose(d.eye, (5, 0, 0), atol=1e-12)
+
+
+def test_the_gadget_box_example_runs(tmp_path):
+    example = os.path.join(os.path.dirname(__file__), "..", "..", "examples", "python",
+                           "gadget_box.py")
+    snap = os.path.join(DATA, "gadget2-lcdm-gas-z0.hdf5")
+    out = subprocess.run([sys.executable, example, snap, tmp_path / "box.npy"], check=True,
+                         capture_output=True, text=True).stdout
+    assert "32768 particles" in out
+    image = np.load(tmp_path / "box.npy")
+    with h5py.File(snap) as f:
+        m = f["Header"].attrs["MassTable"][0] * 32768
+    # All the gas is in view: the image integrates to its mass (pixel areas at the box's depth,
+    # a 30° field seen from 3.2 box sides: the pixels' footprints vary by a few per cent).
+    z = 3.2 * 50000 - 25000  # distance to the box's centre plane
+    pixel = (2 * z * np.tan(np.radians(15)) / 256) ** 2
+    assert abs(image.sum() * pixel / m - 1) < 0.1
