@@ -2,7 +2,8 @@
 # The demo: installs what is missing, builds, generates a Plummer sphere and renders it in every
 # mode with the GL renderer (Mesa llvmpipe when there is no GPU), a water column's free surface
 # and signed pressure, converts the sphere into a LOD store
-# and flies once around it from the store, then prints where the images and frames are.
+# and flies once around it from the store, renders the shared GADGET box from Python, then prints
+# where the images and frames are.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
@@ -35,7 +36,15 @@ wcam=(--eye 3.5,2.5,6.5 --look-at 0.5,1,0.26 --fov 30 --width 640 --height 360)
 ./build/sphstream fly "$out/plummer.sphstore" --orbit --frames 16 --orbit-radius 12 \
   --look-at 0,0,0 --fov 50 --width 256 --height 256 --quality 1 -o "$out/orbit/f%02d.png" \
   --stats "$out/orbit.json"
+# From Python: the shared GADGET box's gas, read with h5py, rendered from the arrays.
+PYTHONPATH=build/python /usr/bin/python3 - "$out/box.png" <<'PY'
+import sys, h5py, sphstream
+g = h5py.File("tests/data/gadget2-lcdm-gas-z0.hdf5")["PartType0"]
+image = sphstream.render(g["Coordinates"][()], g["SmoothingLength"][()], 4.235, hsml="gadget", camera=sphstream.Camera(eye=(25000, 25000, 160000), look_at=(25000,) * 3, fov=30))
+sphstream.save_png(sys.argv[1], image)
+PY
 echo
 echo "demo images (with .json statistics beside them):"
 for f in column dvr iso mixed water_iso water_pressure; do echo "  $(pwd)/$out/$f.png"; done
 echo "  $(pwd)/$out/orbit/f00.png … f15.png (a fly-around from the LOD store)"
+echo "  $(pwd)/$out/box.png (the GADGET box from Python: PYTHONPATH=build/python python3, import sphstream)"
