@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
@@ -14,7 +15,36 @@
 namespace sphstream::runtime {
 namespace {
 
-void check_image(const Image& image, const std::string& source) {
+// The first particle of a snapshot frame holding a value past what float arithmetic can square
+// (|v| > √FLT_MAX ≈ 1.8e19): the renderers work in float camera-relative units, so such a value
+// is the likely cause of a non-finite image. Empty for stores (their node batches have no input
+// index) and when no value is that large.
+std::string overflow_culprit(const SourceFrame& source, const ViewTransform& view) {
+  if (source.lod || source.batches.empty()) return "";
+  const formats::ParticleBatch& b = *source.batches.front();  // the snapshot, in input order
+  const double limit = std::sqrt(double(std::numeric_limits<float>::max()));
+  const glm::dvec3 eye = view.camera().eye;
+  auto named = [&](const char* field, std::size_t i, double value) {
+    return fmt::format(
+        "{}[{}] = {:.3g} is past what the renderer's float arithmetic squares "
+        "({:.2g}); ",
+        field, i, value, limit);
+  };
+  // Smoothing lengths and masses first: a huge h also moves a fitted camera far away, so that
+  // every position is then huge from the eye.
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    if (std::fabs(b.h[i]) > limit) return named("SmoothingLength (h)", i, b.h[i]);
+    if (std::fabs(b.mass[i]) > limit) return named("Masses", i, b.mass[i]);
+  }
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const double rel[3] = {b.x[i] - eye.x, b.y[i] - eye.y, b.z[i] - eye.z};
+    for (const double r : rel)
+      if (std::fabs(r) > limit) return named("Coordinates (from the eye)", i, r);
+  }
+  return "";
+}
+
+void check_image(const Image& image, const std::string& source, const std::string& culprit) {
   const std::size_t bad = first_non_finite(image);
   if (bad == image.pixels.size()) return;
   const std::size_t total = std::size_t(std::count_if(image.pixels.begin(), image.pixels.end(),
@@ -22,10 +52,11 @@ void check_image(const Image& image, const std::string& source) {
   const std::size_t pixel = bad / std::size_t(image.channels);
   throw formats::InputError(
       source, "", -1,
-      fmt::format("the rendered image would hold {} NaN/infinite values (the first at column {}, "
-                  "row {}): a value of the input overflows the renderer's arithmetic; nothing "
-                  "written",
-                  total, pixel % std::size_t(image.width), pixel / std::size_t(image.width)));
+      fmt::format("{}the rendered image would hold {} NaN/infinite values (the first at column "
+                  "{}, row {}): a value of the input overflows the renderer's arithmetic; "
+                  "nothing written",
+                  culprit, total, pixel % std::size_t(image.width),
+                  pixel / std::size_t(image.width)));
 }
 
 // The depth range and resolved settings of particles already in view space.
@@ -77,7 +108,8 @@ FrameResult render_frame(Renderer& renderer, const FrameRequest& request,
   f.particles_in_view = p.particles.size();
   f.view_seconds = p.seconds;
   f.render = renderer.render(p.frame());
-  check_image(f.render.image, request.source_name);
+  if (first_non_finite(f.render.image) != f.render.image.pixels.size())
+    check_image(f.render.image, request.source_name, overflow_culprit(source, request.view));
   return f;
 }
 

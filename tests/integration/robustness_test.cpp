@@ -205,7 +205,8 @@ bool all_finite(const std::string& npy) {
 }
 
 // A finite but huge smoothing length (1e39: past float32) made the GL image 35 % NaN with exit
-// 0. Now every image written is finite, or the render is refused naming the input.
+// 0. Now every image written is finite, or the render is refused naming the input, the field and
+// the particle.
 TEST(NoNonFiniteImage, HugeSmoothingLength) {
   TempDir dir;
   const std::string snap = dir.file("huge_h.hdf5");
@@ -226,6 +227,9 @@ TEST(NoNonFiniteImage, HugeSmoothingLength) {
       EXPECT_TRUE(all_finite(npy)) << backend;
     } else {
       EXPECT_NE(r.err.find(snap), std::string::npos) << backend << ": " << r.err;
+      // h = H/2 = 5e38 of particle 7, past float: named as the value that overflowed.
+      EXPECT_NE(r.err.find("SmoothingLength (h)[7] = 5e+38"), std::string::npos)
+          << backend << ": " << r.err;
       EXPECT_FALSE(fs::exists(npy)) << backend;
     }
   }
