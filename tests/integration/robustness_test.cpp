@@ -192,6 +192,47 @@ TEST(HeaderValues, BoxSizeInfOrNanIsRefused) {
   }
 }
 
+// Overwrites the 6-entry unsigned header attribute `name` with counts {gas, 0, 0, 0, 0, 0}.
+void set_gas_count(const std::string& file, const char* name, unsigned gas) {
+  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  ASSERT_GE(H5Adelete_by_name(f, "Header", name, H5P_DEFAULT), 0);
+  const hsize_t six = 6;
+  const hid_t space = H5Screate_simple(1, &six, nullptr);
+  const hid_t a = H5Acreate_by_name(f, "Header", name, H5T_NATIVE_UINT, space, H5P_DEFAULT,
+                                    H5P_DEFAULT, H5P_DEFAULT);
+  ASSERT_GE(a, 0);
+  const unsigned counts[6] = {gas, 0, 0, 0, 0, 0};
+  ASSERT_GE(H5Awrite(a, H5T_NATIVE_UINT, counts), 0);
+  H5Aclose(a);
+  H5Sclose(space);
+  ASSERT_GE(H5Fclose(f), 0);
+}
+
+// A small HDF5 file whose header declares 2^30 gas particles (its datasets hold 64) gave
+// `error: std::bad_alloc` without the file's name; a coordinate of −1.6e308 gave `camera: up is
+// parallel to the viewing direction` without it. Both are refused in one line naming the file.
+TEST(ErrorsNameTheFile, DeclaredCountPastTheDatasetsAndAHugeCoordinate) {
+  TempDir dir;
+  const std::string counted = small_snapshot(dir, "counted.hdf5");
+  set_gas_count(counted, "NumPart_ThisFile", 1u << 30);
+  set_gas_count(counted, "NumPart_Total", 1u << 30);
+  auto d = small_scene(64);
+  d["Coordinates"][3 * 5] = -1.6e308;
+  const std::string huge = dir.file("huge_x.hdf5");
+  write_gadget_hdf5(huge, 64, d);
+  for (const std::string& snap : {counted, huge}) {
+    const std::string png = dir.file("o.png");
+    const CommandResult r =
+        run_sphstream("render " + quoted(snap) + " -o " + quoted(png) + " --width 16 --height 16");
+    EXPECT_EQ(r.exit_code, 1) << snap;
+    EXPECT_EQ(r.err.find(snap), r.err.find("sphstream: error: ") + 18) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(r.err.find("bad_alloc"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(png));
+  }
+}
+
 // Every float of the .npy image (header skipped) is finite.
 bool all_finite(const std::string& npy) {
   const std::string b = bytes_of(npy);
