@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <exception>
 #include <functional>
 #include <map>
 #include <memory>
@@ -191,8 +192,13 @@ class Source {
   }
   py::tuple render(const py::dict& camera, const Look& look, double z_near, double z_far) {
     // One render at a time per source: its node cache and pager are not shared between frames
-    // of different threads (open the source once per thread for that).
-    std::lock_guard lock(mutex_);
+    // of different threads (open the source once per thread for that). The lock is waited for
+    // without the GIL: the thread holding it needs the GIL to return.
+    std::unique_lock lock(mutex_, std::defer_lock);
+    {
+      py::gil_scoped_release release;
+      lock.lock();
+    }
     return render_source(
         [&](const runtime::ViewTransform& view) {
           return source_->acquire(view, runtime::Fidelity::Exact);
@@ -210,14 +216,20 @@ class Source {
 struct ProgressSink {
   py::object callback;
   std::string line;
+  std::exception_ptr error;  // the callback's first exception, raised once the build is done
 };
 ssize_t write_progress(void* cookie, const char* data, size_t size) {
   auto* sink = static_cast<ProgressSink*>(cookie);
   for (size_t i = 0; i < size; ++i) {
     if (data[i] == '\n' || data[i] == '\r') {
-      if (!sink->line.empty()) {
+      if (!sink->line.empty() && !sink->error) {
+        // Called from the build's threads, inside stdio: nothing may be thrown through it.
         py::gil_scoped_acquire gil;
-        sink->callback(sink->line);
+        try {
+          sink->callback(sink->line);
+        } catch (...) {
+          sink->error = std::current_exception();
+        }
       }
       sink->line.clear();
     } else {
@@ -255,6 +267,7 @@ py::dict preprocess_inputs(const std::vector<std::string>& inputs, const std::st
     throw;
   }
   if (stream) std::fclose(stream);
+  if (sink.error) std::rethrow_exception(sink.error);
   py::dict d;
   d["particles"] = s.particles;
   d["nodes"] = s.nodes;

@@ -198,7 +198,9 @@ def preprocess(inputs, output, *, memory: int = 2 << 30, kernel: str = "m4",
                leaf_capacity: int = 0, lossless: bool = False, force: bool = False,
                progress: Optional[Callable[[str], None]] = None) -> dict:
     """``sphstream preprocess``: snapshots to a LOD store under a memory budget (bytes).
-    ``progress`` is called with each progress line. Returns the build's figures."""
+    ``progress`` is called with each progress line (from the build's threads, with the GIL); an
+    exception it raises is raised once the build is done, and does not stop it. Returns the
+    build's figures."""
     inputs = [os.fspath(inputs)] if isinstance(inputs, (str, os.PathLike)) else \
         [os.fspath(p) for p in inputs]
     return _sphstream.preprocess(inputs, os.fspath(output), int(memory), kernel,

@@ -190,3 +190,33 @@ def test_the_gadget_box_example_runs(tmp_path):
     z = 3.2 * 50000 - 25000  # distance to the box's centre plane
     pixel = (2 * z * np.tan(np.radians(15)) / 256) ** 2
     assert abs(image.sum() * pixel / m - 1) < 0.1
+
+
+def test_two_threads_share_one_source(plummer):
+    path, _ = plummer
+    source = sphstream.open(path)
+    cams = [sphstream.Camera.orbit(distance=6, azimuth=a, fov=40) for a in (0, 90)]
+    alone = [source.render(c, width=48, height=48, backend="cpu") for c in cams]
+    out = [None, None]
+
+    def work(k):
+        out[k] = source.render(cams[k], width=48, height=48, backend="cpu")
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=120)
+        assert not t.is_alive(), "a render on a shared source did not return"
+    for k in range(2):
+        assert rel_l2(out[k], alone[k]) < 1e-6
+
+
+def test_a_failing_progress_callback_is_raised_after_the_build(plummer, tmp_path):
+    path, _ = plummer
+
+    def progress(line):
+        raise KeyError("stop")
+
+    with pytest.raises(KeyError, match="stop"):
+        sphstream.preprocess(path, tmp_path / "p.sphstore", memory=256 << 20, progress=progress)
