@@ -15,6 +15,7 @@
 #include <optional>
 
 #include "formats/hdf5_util.h"
+#include "formats/huge_pages.h"
 #include "formats/input_error.h"
 #include "formats/validate.h"
 
@@ -357,13 +358,19 @@ void Hdf5Reader::read_rows(std::size_t part, const std::string& dataset, const S
 void Hdf5Reader::read_span(const PartSpan& s, ParticleBatch& b) {
   const CrashGuard guard(parts_[s.part].path);
   const std::size_t o = s.out_offset, n = s.count;
-  scratch_.resize(3 * n);
-  read_rows(s.part, "Coordinates", {2, 3}, s.first, n, scratch_.data());
-  for (std::size_t i = 0; i < n; ++i) {
-    b.x[o + i] = scratch_[3 * i];
-    b.y[o + i] = scratch_[3 * i + 1];
-    b.z[o + i] = scratch_[3 * i + 2];
-  }
+  // An (n,3) dataset is read whole (one hyperslab: a compressed file's chunks are inflated once)
+  // into a scratch array on huge pages, then split into columns.
+  const auto read_vector = [&](const std::string& dataset, const Shape& shape,
+                               const std::array<double*, 3>& dst) {
+    resize_on_huge_pages(scratch_, 3 * n);
+    read_rows(s.part, dataset, shape, s.first, n, scratch_.data());
+    for (int c = 0; c < 3; ++c) {
+      if (dst[c] == nullptr) continue;
+      double* out = dst[c] + o;
+      for (std::size_t i = 0; i < n; ++i) out[i] = scratch_[3 * i + c];
+    }
+  };
+  read_vector("Coordinates", {2, 3}, {b.x.data(), b.y.data(), b.z.data()});
   read_rows(s.part, layout_.hsml, {1, 1}, s.first, n, b.h.data() + o);
   for (std::size_t i = 0; i < n; ++i) b.h[o + i] *= layout_.h_factor;
   if (layout_.mass.empty()) {
@@ -378,12 +385,10 @@ void Hdf5Reader::read_span(const PartSpan& s, ParticleBatch& b) {
       read_rows(s.part, fr.dataset, fr.shape, s.first, n, b.fields[fr.targets[0]].data() + o);
       continue;
     }
-    read_rows(s.part, fr.dataset, fr.shape, s.first, n, scratch_.data());
-    for (int c = 0; c < 3; ++c) {
-      if (fr.targets[c].empty()) continue;
-      double* dst = b.fields[fr.targets[c]].data() + o;
-      for (std::size_t i = 0; i < n; ++i) dst[i] = scratch_[3 * i + c];
-    }
+    std::array<double*, 3> dst{};
+    for (int c = 0; c < 3; ++c)
+      if (!fr.targets[c].empty()) dst[c] = b.fields[fr.targets[c]].data();
+    read_vector(fr.dataset, fr.shape, dst);
   }
 }
 
@@ -393,7 +398,7 @@ ParticleBatch Hdf5Reader::read(std::uint64_t first, std::uint64_t n) {
   for (const FieldRead& fr : fields_)
     for (const std::string& t : fr.targets)
       if (!t.empty()) b.fields[t];
-  if (!layout_.density.empty()) b.density.resize(n);
+  if (!layout_.density.empty()) resize_on_huge_pages(b.density, n);
   b.resize(n);
   for (const PartSpan& s : spans) {
     read_span(s, b);

@@ -4,17 +4,15 @@
 
 #include <stdexcept>
 
+#include "formats/huge_pages.h"
+
 namespace sphstream::formats {
 
 void ParticleBatch::resize(std::size_t n) {
-  x.resize(n);
-  y.resize(n);
-  z.resize(n);
-  h.resize(n);
-  mass.resize(n);
+  for (std::vector<double>* c : {&x, &y, &z, &h, &mass}) resize_on_huge_pages(*c, n);
   // An empty density column means "the input has none"; keep that meaning.
-  if (!density.empty()) density.resize(n);
-  for (auto& [name, column] : fields) column.resize(n);
+  if (!density.empty()) resize_on_huge_pages(density, n);
+  for (auto& [name, column] : fields) resize_on_huge_pages(column, n);
 }
 
 void ParticleBatch::append(const ParticleBatch& other) {

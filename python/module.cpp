@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "apps/sphstream/frame_stats.h"
+#include "formats/huge_pages.h"
 #include "formats/input_error.h"
 #include "formats/output_guard.h"
 #include "formats/snapshot_reader.h"
@@ -118,7 +119,8 @@ std::vector<double> column(const py::array_t<double, py::array::forcecast>& a, s
     throw std::invalid_argument(std::string(name) + ": expected shape (" + std::to_string(n) +
                                 ",), the positions' length");
   const auto v = a.unchecked<1>();
-  std::vector<double> out(n);
+  std::vector<double> out;
+  formats::resize_on_huge_pages(out, n);
   for (std::size_t i = 0; i < n; ++i) out[i] = v(i);
   return out;
 }
@@ -133,7 +135,8 @@ py::tuple render_arrays(const py::array_t<double, py::array::forcecast>& positio
   const std::size_t n = positions.shape(0);
   auto batch = std::make_shared<formats::ParticleBatch>();
   const auto p = positions.unchecked<2>();
-  batch->x.resize(n), batch->y.resize(n), batch->z.resize(n);
+  for (std::vector<double>* c : {&batch->x, &batch->y, &batch->z})
+    formats::resize_on_huge_pages(*c, n);
   for (std::size_t i = 0; i < n; ++i)
     batch->x[i] = p(i, 0), batch->y[i] = p(i, 1), batch->z[i] = p(i, 2);
   batch->h = column(h, n, "smoothing_lengths");

@@ -18,9 +18,11 @@ source scripts/sanitizer_env.sh
 # instrumented); they ran clean under ASan + UBSan when the suite was measured whole (16 min).
 # The cpu backend's comparisons with the same reference are left out likewise (1.5–3.5 min each);
 # its own code still runs under the sanitizers in CpuVolume's other tests, CpuBackend.* and
-# ExtremeVolume.SmoothingLengthsAndDepthsOverManyDecades.
+# ExtremeVolume.SmoothingLengthsAndDepthsOverManyDecades. VolumeModes' signed-field coverage
+# comparison (91 s here, the longest) went the same way: the reference's coverage runs
+# instrumented in Coverage.* (tests/runtime); GL adds only a buffer and a shader define on the host.
 slow='^(CameraInside\.EvenlySpacedZone|VolumeModes\.(Dvr|IsoAndMixed)Match(es)?Reference|'
-slow+='VolumeModes\.EarlyTermination|AdaptiveGrid\.|Lod\.(Dvr|IsoAndMixed|ResampledField)|'
+slow+='VolumeModes\.(EarlyTermination|CoverageOfASignedField)|AdaptiveGrid\.|Lod\.(Dvr|IsoAndMixed|ResampledField)|'
 slow+='GlPeriodic\.DvrMatches|CpuVolume\.(Dvr|IsoAndMixed)Match(es)?AdaptiveReference|'
 slow+='ExtremeVolume\.CoordinatesOffsetByABillion)'
 ctest --test-dir build-asan --output-on-failure -j2 --timeout 900 -E "$slow"

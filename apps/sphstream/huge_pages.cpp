@@ -7,14 +7,16 @@
 // Asking for huge pages (madvise MADV_HUGEPAGE, honoured where the system's THP mode is
 // "madvise" or "always") takes one fault per 2 MiB instead of per 4 KiB. This replaces the
 // program's global operator new (not the libraries'): memory still comes from malloc and goes
-// back to free, and only blocks of kHugeBytes or more are advised, before their first touch.
+// back to free, and only blocks of formats::kHugePageAdviceBytes or more are advised, before
+// their first touch. The libraries advise their own large arrays (formats/huge_pages.h), so that
+// programs without this operator new (the Python module) get huge pages for those too.
 // Sanitizer builds keep their own operator new.
 #include <sys/mman.h>
-#include <unistd.h>
 
-#include <cstdint>
 #include <cstdlib>
 #include <new>
+
+#include "formats/huge_pages.h"
 
 #if defined(__has_feature)
 #if __has_feature(address_sanitizer) || __has_feature(memory_sanitizer)
@@ -28,19 +30,10 @@
 #if !defined(SPHSTREAM_SANITIZED) && defined(__linux__) && defined(MADV_HUGEPAGE)
 namespace {
 
-constexpr std::size_t kHugeBytes = std::size_t(4) << 20;
-
 void* allocate(std::size_t n) {
   void* p = std::malloc(n ? n : 1);
   if (!p) throw std::bad_alloc();
-  if (n >= kHugeBytes) {
-    // The whole pages inside the block (malloc's header shares the first one with its
-    // neighbour); advice is only a hint, so its failure is no error.
-    static const std::uintptr_t page = std::uintptr_t(::sysconf(_SC_PAGESIZE));
-    const std::uintptr_t a = (std::uintptr_t(p) + page - 1) & ~(page - 1);
-    const std::uintptr_t b = (std::uintptr_t(p) + n) & ~(page - 1);
-    if (b > a) ::madvise(reinterpret_cast<void*>(a), b - a, MADV_HUGEPAGE);
-  }
+  sphstream::formats::advise_huge_pages(p, n);  // blocks of kHugePageAdviceBytes or more
   return p;
 }
 

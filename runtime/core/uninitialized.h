@@ -1,7 +1,8 @@
 // A std::vector whose resize() leaves new elements of trivial types unwritten. Large per-frame
 // arrays (a splat per particle, the view particles) are then faulted in by the parallel passes
-// that fill them instead of a serial memset first: on the machines measured, a fresh page costs
-// more to fault in than the arithmetic that writes it (bench/results/column_cpu.md).
+// that fill them instead of a serial memset first, and large ones are allocated on transparent
+// huge pages (formats/huge_pages.h): on the machines measured, a fresh page costs more to fault in
+// than the arithmetic that writes it (bench/results/column_cpu.md).
 #pragma once
 
 #include <memory>
@@ -9,6 +10,8 @@
 #include <type_traits>
 #include <utility>
 #include <vector>
+
+#include "formats/huge_pages.h"
 
 namespace sphstream::runtime {
 
@@ -21,6 +24,11 @@ struct DefaultInitAllocator : std::allocator<T> {
   DefaultInitAllocator() = default;
   template <class U>
   DefaultInitAllocator(const DefaultInitAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) {
+    T* p = std::allocator<T>::allocate(n);
+    formats::advise_huge_pages(p, n * sizeof(T));
+    return p;
+  }
   // Value-initialisation (resize(n), vector(n)) becomes default-initialisation.
   template <class U>
   void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
