@@ -2,10 +2,14 @@
 // (M = 1, a = 1, centred at the origin, sampled to r_t = 50a) against the analytic column density.
 //   plummer_error --npy IMG.npy --fov DEG --distance D     sphstream's perspective camera on +z
 //   plummer_error --pfm IMG.pfm --half-width X             SPLASH's orthographic x-y projection
+// --npy may be given several times (images of one size, e.g. bench/run.sh's settings of a scene):
+// the analytic image, 400 density samples per perspective ray, is then computed once, and each
+// file gets a line "rel_l2_vs_analytic E FILE".
 // Perspective rays start at the camera, so their analytic value is the full line's minus the part
 // behind the camera (Simpson quadrature); orthographic ones see M a²/(π(a²+R²)²).
 // Both are scaled by 1/f_t for the truncation. Used by bench/column_vs_splash.sh, so that
 // sphstream and SPLASH are held against the same exact answer.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -13,6 +17,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "generate/plummer.h"
@@ -26,7 +31,8 @@ using sphstream::gen::plummer_density;
 // Column density along a ray that starts at `origin` and runs to infinity in direction `dir`
 // (unit): the full line's analytic M a²/(π(a²+b²)²), b the impact parameter, minus the part
 // behind the origin, ∫_{-∞}^{0} ρ ds, by composite Simpson over [−60, 0] (the density there is
-// ≤ ρ(|origin|) and smooth on scale a; its share of the total is ~1e-4, so 400 intervals are ample).
+// ≤ ρ(|origin|) and smooth on scale a; its share of the total is ~1e-4, so 400 intervals are
+// ample).
 double ray_column(const glm::dvec3& origin, const glm::dvec3& dir) {
   const double s0 = -glm::dot(origin, dir);  // closest approach to the centre
   const double b2 = glm::dot(origin + s0 * dir, origin + s0 * dir);
@@ -62,52 +68,81 @@ sphstream::runtime::Image read_pfm(const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string npy, pfm;
+  std::vector<std::string> npys;
+  std::string pfm;
   double fov = 40.0, distance = 6.0, half_width = 0.0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
-    if (a == "--npy") npy = argv[i + 1];
-    else if (a == "--pfm") pfm = argv[i + 1];
-    else if (a == "--fov") fov = std::stod(argv[i + 1]);
-    else if (a == "--distance") distance = std::stod(argv[i + 1]);
-    else if (a == "--half-width") half_width = std::stod(argv[i + 1]);
+    if (a == "--npy")
+      npys.push_back(argv[i + 1]);
+    else if (a == "--pfm")
+      pfm = argv[i + 1];
+    else if (a == "--fov")
+      fov = std::stod(argv[i + 1]);
+    else if (a == "--distance")
+      distance = std::stod(argv[i + 1]);
+    else if (a == "--half-width")
+      half_width = std::stod(argv[i + 1]);
   }
-  if (npy.empty() == pfm.empty()) {
-    std::fprintf(stderr, "usage: plummer_error --npy F [--fov D --distance D] | --pfm F --half-width X\n");
+  if (npys.empty() == pfm.empty()) {
+    std::fprintf(stderr,
+                 "usage: plummer_error --npy F [--npy F2 ...] [--fov D --distance D] | --pfm F "
+                 "--half-width X\n");
     return 2;
   }
   const double ft = sphstream::gen::plummer_truncated_fraction(50.0);
-  const sphstream::runtime::Image img = npy.empty() ? read_pfm(pfm) : sphstream::runtime::read_npy(npy);
-  double d2 = 0.0, r2 = 0.0;
-  std::vector<double> exact(img.pixels.size());
-  if (!npy.empty()) {
+  std::vector<sphstream::runtime::Image> images;
+  if (pfm.empty())
+    for (const std::string& f : npys) images.push_back(sphstream::runtime::read_npy(f));
+  else
+    images.push_back(read_pfm(pfm));
+  const int width = images[0].width, height = images[0].height;
+  for (std::size_t k = 1; k < images.size(); ++k)
+    if (images[k].width != width || images[k].height != height || images[k].channels != 1)
+      throw std::runtime_error(npys[k] + ": not the first image's size");
+  std::vector<double> exact(std::size_t(width) * height);
+  if (pfm.empty()) {
     sphstream::runtime::Camera cam;
     cam.eye = {0, 0, distance};
     cam.look_at = {0, 0, 0};
     cam.fov_y_deg = fov;
-    cam.width = img.width;
-    cam.height = img.height;
+    cam.width = width;
+    cam.height = height;
     const sphstream::runtime::ViewTransform view(cam);
-    for (int j = 0; j < img.height; ++j)
-      for (int i = 0; i < img.width; ++i) {
-        const glm::dvec3 d = view.pixel_ray(i, j);
-        const glm::dvec3 world = glm::normalize(d.x * view.right() + d.y * view.up() + d.z * view.forward());
-        exact[std::size_t(j) * img.width + i] = ray_column(cam.eye, world) / ft;
-      }
+    // Rows split over the cores: the quadrature is ~10 s of one core at 1024².
+    const int threads = int(std::max(1u, std::thread::hardware_concurrency()));
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t)
+      pool.emplace_back([&, t] {
+        for (int j = t; j < height; j += threads)
+          for (int i = 0; i < width; ++i) {
+            const glm::dvec3 d = view.pixel_ray(i, j);
+            const glm::dvec3 world =
+                glm::normalize(d.x * view.right() + d.y * view.up() + d.z * view.forward());
+            exact[std::size_t(j) * width + i] = ray_column(cam.eye, world) / ft;
+          }
+      });
+    for (std::thread& t : pool) t.join();
   } else {
-    for (int j = 0; j < img.height; ++j)
-      for (int i = 0; i < img.width; ++i) {
-        const double x = -half_width + (i + 0.5) * 2.0 * half_width / img.width;
-        const double y = half_width - (j + 0.5) * 2.0 * half_width / img.height;
+    for (int j = 0; j < height; ++j)
+      for (int i = 0; i < width; ++i) {
+        const double x = -half_width + (i + 0.5) * 2.0 * half_width / width;
+        const double y = half_width - (j + 0.5) * 2.0 * half_width / height;
         const double R2 = x * x + y * y;
-        exact[std::size_t(j) * img.width + i] = 1.0 / (M_PI * (1.0 + R2) * (1.0 + R2)) / ft;
+        exact[std::size_t(j) * width + i] = 1.0 / (M_PI * (1.0 + R2) * (1.0 + R2)) / ft;
       }
   }
-  for (std::size_t p = 0; p < exact.size(); ++p) {
-    const double d = img.pixels[p] - exact[p];
-    d2 += d * d;
-    r2 += exact[p] * exact[p];
+  for (std::size_t k = 0; k < images.size(); ++k) {
+    double d2 = 0.0, r2 = 0.0;
+    for (std::size_t p = 0; p < exact.size(); ++p) {
+      const double d = images[k].pixels[p] - exact[p];
+      d2 += d * d;
+      r2 += exact[p] * exact[p];
+    }
+    if (images.size() == 1)
+      std::printf("rel_l2_vs_analytic %.6g\n", std::sqrt(d2 / r2));
+    else
+      std::printf("rel_l2_vs_analytic %.6g %s\n", std::sqrt(d2 / r2), npys[k].c_str());
   }
-  std::printf("rel_l2_vs_analytic %.6g\n", std::sqrt(d2 / r2));
   return 0;
 }

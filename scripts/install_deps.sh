@@ -13,6 +13,7 @@ packages=(
   # The Python module (python/, `import sphstream`), its pytest suite, `pip install .`
   python3 python3-dev pybind11-dev python3-numpy python3-h5py python3-pytest python3-setuptools
   python3-pip python3-venv
+  python3-matplotlib python3-jsonschema  # bench/run.sh's plots, its schema test
 )
 if [[ "${1:-}" == "--bench" ]]; then packages+=(splash python3-yt hyperfine); fi
 missing=()

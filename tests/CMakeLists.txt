@@ -84,3 +84,12 @@ if(TARGET _sphstream)
                    $<TARGET_FILE:sphstream> ${SPHSTREAM_SHARED_DATA})
   set_tests_properties(Python.PipInstall PROPERTIES TIMEOUT 600)
 endif()
+
+# The benchmark suite (bench/run.sh) on a small --quick run, checked against its schema.
+if(NOT SPHSTREAM_SANITIZE AND SPHSTREAM_PYTHON)
+  add_test(NAME Bench.QuickRunMatchesTheSchema
+           COMMAND ${SPHSTREAM_PYTHON} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/bench)
+  set_tests_properties(Bench.QuickRunMatchesTheSchema PROPERTIES TIMEOUT 600 ENVIRONMENT
+    "SPHSTREAM_BUILD=${CMAKE_BINARY_DIR}")
+endif()

@@ -191,10 +191,7 @@ ColumnSplats prepare_column_splats(const Frame& frame, RenderStats& stats) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   stats.particle_pixel_pairs = splats.pairs;
   stats.extra["splat_levels"] = splats.levels();
-  std::uint64_t clipped = 0;
-  for (int l = 0; l < splats.levels(); ++l)
-    clipped += splats.bucket_begin[2 * l + 2] - splats.bucket_begin[2 * l + 1];
-  stats.extra["splats_clipped"] = clipped;
+  stats.extra["splats_clipped"] = splats.clipped();
   return splats;
 }
 

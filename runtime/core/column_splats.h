@@ -38,6 +38,12 @@ struct ColumnSplats {
   std::uint64_t pairs = 0;  // (particle, pixel) pairs the boxes cover
   std::size_t size() const { return q.size(); }
   int levels() const { return int(bucket_begin.size() - 1) / 2; }
+  // Splats in the clipped buckets, over all levels.
+  std::size_t clipped() const {
+    std::size_t n = 0;
+    for (int l = 0; l < levels(); ++l) n += bucket_begin[2 * l + 2] - bucket_begin[2 * l + 1];
+    return n;
+  }
 };
 ColumnSplats prepare_column_splats(const Frame& frame);
 // The same, recording what every column renderer reports: stage_seconds["prepare"],

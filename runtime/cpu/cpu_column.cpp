@@ -310,10 +310,7 @@ Image render_column(const Frame& frame, RenderStats& stats) {
   stats.stage_seconds["bin"] = seconds_since(t0);
 
   t0 = Clock::now();
-  std::uint64_t clipped = 0;
-  for (int l = 0; l < levels; ++l)
-    clipped += splats.bucket_begin[2 * l + 2] - splats.bucket_begin[2 * l + 1];
-  const Tables tables(LineIntegralTable::get(frame.settings.kernel), clipped > 0);
+  const Tables tables(LineIntegralTable::get(frame.settings.kernel), splats.clipped() > 0);
   Segment segment{float(frame.depth.z_near), float(frame.depth.z_far), nullptr, {}, {}};
   const ClipBox& box = frame.particles.clip;
   if (box.enabled) {
