@@ -86,13 +86,17 @@ def plots(out, r):
     still = sorted((f for f in r["frames"] if "frame_ms" not in f), key=lambda f: f["particles"])
     if still:
         fig, ax = plt.subplots(figsize=(6.4, 4.4))
-        ax.plot([f["particles"] for f in still], [f["median_ms"] for f in still], "o-",
-                label="median frame")
-        ax.plot([f["particles"] for f in still], [f["p95_ms"] for f in still], "x--", label="p95")
+        for backend in sorted({f["backend"] for f in still}):
+            pts = [f for f in still if f["backend"] == backend]
+            ax.plot([f["particles"] for f in pts], [f["median_ms"] for f in pts], "o-",
+                    label=f"{backend}, median frame")
+            ax.plot([f["particles"] for f in pts], [f["p95_ms"] for f in pts], "x--",
+                    label=f"{backend}, p95")
         ax.set_xscale("log")
+        ax.set_yscale("log")
         ax.set_xlabel("particles in the store")
         ax.set_ylabel("frame time, ms")
-        ax.set_title(f"one view, {still[0]['resolution'][0]}², {still[0]['backend']}")
+        ax.set_title(f"one view (λ = 1), {still[0]['resolution'][0]}²")
         ax.legend()
         save(fig, "frame_time_vs_n.png")
     flights = [f for f in r["frames"] if "frame_ms" in f]

@@ -272,20 +272,24 @@ class Bench:
         still.write_text(json.dumps({"keyframes": [
             {"time": 0, "eye": [0, 2, 12], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov": 50},
             {"time": 1, "eye": [0, 2, 12]}]}))
-        for n, store in stores:
-            stats = self.work / f"frame-{n}.json"
-            tag = f"frame-{n}"
-            try:
-                _, rss = self.run([self.bin, "fly", store, "--path", still, "--frames", 4,
-                                   "--width", w, "--height", w, "--backend", "cpu", "--stats",
-                                   stats, "-o", self.work / f"{tag}-%02d.png"], tag)
-            except RuntimeError as e:
-                self.skipped(f"frames of the {n}-particle store", e)
-                continue
-            self.add_frames(stats, "column", "cpu", n, w, "one view, 4 frames", rss)
+        # GL on llvmpipe would take minutes per frame of the large stores: with --gpu only.
+        backends = ["cpu", "gl"] if (self.args.gpu and not self.args.no_gl) else ["cpu"]
+        for backend in backends:
+            for n, store in stores:
+                tag = f"frame-{backend}-{n}"
+                stats = self.work / f"{tag}.json"
+                try:
+                    _, rss = self.run([self.bin, "fly", store, "--path", still, "--frames", 4,
+                                       "--width", w, "--height", w, "--backend", backend,
+                                       "--stats", stats, "-o", self.work / f"{tag}-%02d.png"],
+                                      tag)
+                except RuntimeError as e:
+                    self.skipped(f"{backend} frames of the {n}-particle store", e)
+                    continue
+                self.add_frames(stats, "column", backend, n, w, "one view, 4 frames", rss)
         n, store = stores[-1]
         frames = 12 if self.args.quick else 48
-        for backend in (["cpu", "gl"] if (self.args.gpu and not self.args.no_gl) else ["cpu"]):
+        for backend in backends:
             stats = self.work / f"fly-{backend}-{n}.json"
             tag = f"fly-{backend}-{n}"
             try:
