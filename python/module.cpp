@@ -9,7 +9,10 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <fmt/format.h>
+
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <functional>
@@ -129,7 +132,8 @@ py::tuple render_arrays(const py::array_t<double, py::array::forcecast>& positio
                         const py::array_t<double, py::array::forcecast>& h,
                         const py::array_t<double, py::array::forcecast>& masses,
                         const py::object& values, const py::object& densities,
-                        const py::dict& camera, Look look, double z_near, double z_far) {
+                        const py::dict& camera, Look look, double z_near, double z_far,
+                        double box_size) {
   if (positions.ndim() != 2 || positions.shape(1) != 3)
     throw std::invalid_argument("positions: expected shape (N, 3)");
   const std::size_t n = positions.shape(0);
@@ -157,10 +161,38 @@ py::tuple render_arrays(const py::array_t<double, py::array::forcecast>& positio
   }
   const std::string name = "arrays";
   formats::validate_particles(*batch, 0, n, name, 0, labels);
+  // A periodic box, located as a snapshot's BoxSize is (runtime/core/periodic.h), with the
+  // images of the particles whose supports cross a face.
+  runtime::PeriodicBox box;
+  std::shared_ptr<const formats::ParticleBatch> images;
+  if (!(box_size >= 0.0) || !std::isfinite(box_size))
+    throw std::invalid_argument("box_size: " + std::to_string(box_size) + " is not >= 0");
+  if (box_size > 0.0 && n > 0) {
+    glm::dvec3 lo(batch->x[0], batch->y[0], batch->z[0]), hi = lo;
+    for (std::size_t i = 0; i < n; ++i) {
+      const glm::dvec3 q(batch->x[i], batch->y[i], batch->z[i]);
+      lo = glm::min(lo, q);
+      hi = glm::max(hi, q);
+    }
+    box = runtime::locate_periodic_box(box_size, lo, hi);
+    if (!box.enabled())
+      throw std::invalid_argument(fmt::format(
+          "box_size: the positions span [{}, {}] x [{}, {}] x [{}, {}], inside neither [0, {})^3 "
+          "nor [-{}, {})^3",
+          lo.x, hi.x, lo.y, hi.y, lo.z, hi.z, box_size, box_size / 2, box_size / 2));
+    const formats::ParticleBatch* one = batch.get();
+    images =
+        std::make_shared<const formats::ParticleBatch>(runtime::periodic_images({&one, 1}, box));
+  }
   return render_source(
       [&](const runtime::ViewTransform&) {
         runtime::SourceFrame f;
         f.batches.push_back(batch);
+        f.box = box;
+        if (images) {
+          f.batches.push_back(images);
+          f.periodic_images = images->size();
+        }
         f.particles = n;
         return f;
       },
@@ -349,7 +381,7 @@ PYBIND11_MODULE(_sphstream, m) {
   });
   m.def("render_arrays", &render_arrays, py::arg("positions"), py::arg("smoothing_lengths"),
         py::arg("masses"), py::arg("values"), py::arg("densities"), py::arg("camera"),
-        py::arg("look"), py::arg("near"), py::arg("far"));
+        py::arg("look"), py::arg("near"), py::arg("far"), py::arg("box_size") = 0.0);
 
   py::class_<runtime::SourceOptions>(m, "SourceOptions")
       .def(py::init<>())

@@ -124,11 +124,14 @@ def _look(mode, kernel, backend, tf, options) -> "_sphstream.Look":
 def render(positions, smoothing_lengths, masses, values=None, *, densities=None,
            mode: str = "column", camera: Optional[Camera] = None, width: int = 512,
            height: int = 512, hsml: str = "h", kernel: str = "m4", backend: str = "auto",
-           tf=None, near: float = 0.0, far: float = 0.0, stats: bool = False, **settings):
+           tf=None, near: float = 0.0, far: float = 0.0, box_size: float = 0.0,
+           stats: bool = False, **settings):
     """Renders particles given as arrays: ``positions`` (N, 3), ``smoothing_lengths`` (N,) in the
     convention ``hsml`` names (see ``HSML_CONVENTIONS``), ``masses`` (N,), optionally ``values``
     (N,) of a field to render instead of the density (with ``densities``, for the volumes m/ρ);
-    ``masses`` may be one number for all.
+    ``masses`` may be one number for all. ``box_size`` > 0: the particles fill a periodic box of
+    that side, [0, L)³ (GADGET) or [−L/2, L/2)³ (Phantom), as a snapshot's BoxSize makes it on the
+    command line: kernels crossing a face reach in from the opposite one, nothing outside is drawn.
     Keywords are the command line's look options (``iso=[...]``, ``range=(lo, hi)``, ``log=True``,
     ``splat_max_radius=8``, ...). Returns the image, or ``(image, stats)`` with ``stats=True``
     (the ``--stats`` figures of the frame). Bad input raises ValueError naming the array and the
@@ -142,7 +145,7 @@ def render(positions, smoothing_lengths, masses, values=None, *, densities=None,
     look = _look(mode, kernel, backend, tf, settings)
     image, st = _sphstream.render_arrays(positions, h, masses, values,
                                          densities, camera._dict(width, height), look,
-                                         float(near), float(far))
+                                         float(near), float(far), float(box_size))
     return (image, st) if stats else image
 
 

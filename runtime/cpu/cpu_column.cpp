@@ -8,6 +8,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <vector>
 
 #include "runtime/core/column_splats.h"
@@ -19,33 +22,46 @@
 namespace sphstream::runtime::cpu {
 namespace {
 
+// What the float tables take from a kernel's line integrals, made once per kernel (as
+// LineIntegralTable::get makes the tables): f(b_i) with f(2) = 0 once more, so that full_at(2)
+// reads no further, and the octave polynomials. Keyed by the table's address: get's tables
+// live as long as the program.
+struct KernelFloats {
+  std::vector<float> full_padded;
+  OctaveFit fit;
+  explicit KernelFloats(const LineIntegralTable& t) : full_padded(t.full_samples()), fit(t) {
+    full_padded.push_back(0.0f);
+  }
+  static const KernelFloats& get(const LineIntegralTable& t) {
+    static std::mutex mutex;
+    static std::map<const LineIntegralTable*, std::unique_ptr<const KernelFloats>> made;
+    const std::lock_guard lock(mutex);
+    auto& k = made[&t];
+    if (!k) k = std::make_unique<const KernelFloats>(t);
+    return *k;
+  }
+};
+
 // The line-integral tables as the GL renderer samples them: f(b) and g(b, u) in float,
 // interpolated linearly (splat_column.frag's full_integral and the bilinear texture fetch of
 // partial_integral).
 struct Tables {
-  std::vector<float> full_padded;  // f(b_i), then f(2) = 0 once more: full_at(2) reads no further
   const float* full;
   float full_scale;  // 0.5 (n − 1)
-  OctaveFit fit;     // f against b², for the unclipped splats (column_kernel.h)
+  OctaveFit fit;     // f against b², for the unclipped splats (column_kernel.h); a copy, in reach
   const float* partial;
   int cols;
   float u_scale, b_scale;  // 0.25 (cols − 1), 0.5 (rows − 1)
 
   // The partial table only where a support is clipped (line_integral.h builds it on first use).
   Tables(const LineIntegralTable& t, bool clipped)
-      : full_padded(pad(t.full_samples())),
-        full(full_padded.data()),
+      : full(KernelFloats::get(t).full_padded.data()),
         full_scale(0.5f * float(LineIntegralTable::kFullSize - 1)),
-        fit(t),
+        fit(KernelFloats::get(t).fit),
         partial(clipped ? t.partial_samples().data() : nullptr),
         cols(LineIntegralTable::kPartialCols),
         u_scale(0.25f * float(LineIntegralTable::kPartialCols - 1)),
         b_scale(0.5f * float(LineIntegralTable::kPartialRows - 1)) {}
-
-  static std::vector<float> pad(std::vector<float> f) {
-    f.push_back(0.0f);
-    return f;
-  }
   // f(b) for 0 <= b <= 2.
   float full_at(float b) const {
     const float x = b * full_scale;

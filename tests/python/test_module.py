@@ -1,7 +1,8 @@
 """The Python module against the command line and against itself: a NumPy render equals the
 program's --raw image for the same settings (same pipeline: bit for bit, up to the order of
 float additions between threads), bad input raises ValueError naming the array and the first bad
-index, a store renders from Python as from the program, and two threads render at once.
+index, a store renders from Python as from the program, arrays in a periodic box render as the
+snapshot holding them, and two threads render at once.
 Run by ctest (Python.Module) with PYTHONPATH=build/python and SPHSTREAM_BINARY set."""
 import os
 import subprocess
@@ -145,6 +146,29 @@ def test_a_snapshot_opens_with_its_convention_and_box():
     # The box's whole gas mass projects into the image: Σ Σ_pixel · pixel area ≈ N m (within the
     # pixel-area variation across a 30° field, a few per cent).
     assert image.min() >= 0 and image.sum() > 0
+
+
+def test_arrays_in_a_periodic_box_render_as_the_snapshot_does(tmp_path):
+    """The GADGET box from h5py arrays with box_size=BoxSize: the image equals the program's of
+    the file (which wraps by its BoxSize) bit for bit; without the box it does not (kernels
+    crossing a face are no longer wrapped); a box that does not hold the positions is refused."""
+    snap = os.path.join(DATA, "gadget2-lcdm-gas-z0.hdf5")
+    with h5py.File(snap) as f:
+        g = f["PartType0"]
+        pos, hsml = g["Coordinates"][()], g["SmoothingLength"][()]
+        mass, box = f["Header"].attrs["MassTable"][0], f["Header"].attrs["BoxSize"]
+    cam = sphstream.Camera(eye=(25000, 25000, 120000), look_at=(25000,) * 3, fov=30)
+    kw = dict(hsml="gadget", camera=cam, width=96, height=96, backend="cpu")
+    image = sphstream.render(pos, hsml, mass, box_size=box, **kw)
+    run("render", snap, "--eye", "25000,25000,120000", "--look-at", "25000,25000,25000", "--fov",
+        30, "--width", 96, "--height", 96, "--backend", "cpu", "--raw", tmp_path / "box.npy")
+    assert np.array_equal(image, np.load(tmp_path / "box.npy"))
+    open_box = sphstream.render(pos, hsml, mass, **kw)
+    assert rel_l2(open_box, image) > 1e-3  # the wrap is not vacuous here
+    with pytest.raises(ValueError, match="box_size: the positions span"):
+        sphstream.render(pos, hsml, mass, box_size=box / 4, **kw)
+    with pytest.raises(ValueError, match="box_size"):
+        sphstream.render(pos, hsml, mass, box_size=float("nan"), **kw)
 
 
 def test_two_threads_render_at_once(plummer):
