@@ -8,7 +8,7 @@
 
 namespace sphstream::formats {
 
-void advise_huge_pages(const void* data, std::size_t bytes) noexcept {
+void advise_huge_pages(void* data, std::size_t bytes) noexcept {
 #ifdef MADV_HUGEPAGE
   if (data == nullptr || bytes < kHugePageAdviceBytes) return;
   static const std::uintptr_t page = static_cast<std::uintptr_t>(sysconf(_SC_PAGESIZE));

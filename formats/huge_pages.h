@@ -14,7 +14,7 @@ inline constexpr std::size_t kHugePageAdviceBytes = std::size_t(4) << 20;
 
 // Advises the whole pages inside [data, data + bytes) when bytes >= kHugePageAdviceBytes.
 // Best effort: failures are ignored (the memory stays on small pages).
-void advise_huge_pages(const void* data, std::size_t bytes) noexcept;
+void advise_huge_pages(void* data, std::size_t bytes) noexcept;
 
 // v.resize(n), with the storage allocated and advised before the new elements are written.
 template <class Vector>

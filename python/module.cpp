@@ -285,7 +285,7 @@ py::dict preprocess_inputs(const std::vector<std::string>& inputs, const std::st
   if (leaf_capacity > 0) cfg.tree.leaf_capacity = leaf_capacity;
   cfg.provenance.inputs = inputs;
   cfg.provenance.command = "sphstream.preprocess (Python)";
-  ProgressSink sink{progress, {}};
+  ProgressSink sink{progress, {}, nullptr};
   std::FILE* stream = nullptr;
   if (!progress.is_none()) {
     stream = fopencookie(&sink, "w", {nullptr, write_progress, nullptr, nullptr});

@@ -49,6 +49,7 @@ void run_render(RenderCommand& c) {
   const auto t_start = Clock::now();
   runtime::FrameSource source(o.inputs,
                               source_options(o));  // one frame: no cache, only the root resident
+  const double open_seconds = seconds_since(t_start);  // a snapshot is read here, a store's root
 
   runtime::Camera cam;
   cam.width = o.width;
@@ -86,6 +87,7 @@ void run_render(RenderCommand& c) {
   if (!c.raw.empty()) runtime::write_npy(staged(c.raw), frame.render.image);
   nlohmann::json stats = frame_stats(frame, particles, view);
   stats["stage_seconds"]["write"] = seconds_since(t_write);
+  stats["stage_seconds"]["open"] = open_seconds;
   const auto& info = source.info();
   stats["input"] = {
       {"files", info.files}, {"format", info.format}, {"hsml_convention", info.hsml_convention}};
