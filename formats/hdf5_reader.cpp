@@ -1,11 +1,13 @@
 // HDF5 snapshot reader (GADGET / SWIFT / EAGLE layout), see hdf5_reader.h. One open() checks the
 // headers of all parts and the datasets of every part holding particles of the selected type;
-// read(first, n) then reads each part's rows by hyperslab, converted to double by HDF5, and
-// validates them.
+// read(first, n) then reads each part's rows by hyperslab in the file's precision (HDF5's own
+// conversion to double is a serial pass), converts and de-interleaves them into the batch's
+// double columns on threads, and validates them.
 #include "formats/hdf5_reader.h"
 
 #include <fmt/format.h>
 #include <hdf5.h>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <array>
@@ -106,8 +108,11 @@ class Hdf5Reader final : public SnapshotReader {
   void select_fields(const Part& ref, const ReadOptions& options);
   void check_part(const Part& part);
   hid_t part_file(std::size_t part);
+  // Rows [first, first + count) of `dataset`; component c goes to dst[c] (skipped where null)
+  // times `scale`.
   void read_rows(std::size_t part, const std::string& dataset, const Shape& shape,
-                 std::uint64_t first, std::uint64_t count, double* out);
+                 std::uint64_t first, std::uint64_t count, const std::array<double*, 3>& dst,
+                 double scale = 1.0);
   void read_span(const PartSpan& span, ParticleBatch& b);
 
   int type_;
@@ -117,7 +122,10 @@ class Hdf5Reader final : public SnapshotReader {
   std::vector<std::uint64_t> counts_;
   std::vector<FieldRead> fields_;
   ColumnLabels labels_;
-  std::vector<double> scratch_;  // (n,3) rows before de-interleaving
+  // Rows as read, before conversion and de-interleaving, on huge pages and kept between reads:
+  // float where the file's values fit in one, double otherwise.
+  std::vector<float> scratch_f_;
+  std::vector<double> scratch_d_;
   std::size_t open_part_ = SIZE_MAX;
   Hid open_file_;
 };
@@ -336,59 +344,91 @@ hid_t Hdf5Reader::part_file(std::size_t part) {
   return open_file_.get();
 }
 
-// Rows [first, first + count) of `dataset` (in the type's group) as doubles, row-major.
+namespace {
+
+// dst[c][i] = scale · rows[components·i + c] on threads (a serial pass was a third of reading).
+template <class T>
+void split_rows(const T* rows, int components, std::size_t count, const std::array<double*, 3>& dst,
+                double scale) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 65536), [&](const auto& r) {
+    for (int c = 0; c < components; ++c) {
+      double* out = dst[c];
+      if (out == nullptr) continue;
+      if (scale == 1.0) {
+        for (std::size_t i = r.begin(); i < r.end(); ++i) out[i] = rows[components * i + c];
+      } else {
+        for (std::size_t i = r.begin(); i < r.end(); ++i)
+          out[i] = scale * double(rows[components * i + c]);
+      }
+    }
+  });
+}
+
+}  // namespace
+
 void Hdf5Reader::read_rows(std::size_t part, const std::string& dataset, const Shape& shape,
-                           std::uint64_t first, std::uint64_t count, double* out) {
+                           std::uint64_t first, std::uint64_t count,
+                           const std::array<double*, 3>& dst, double scale) {
   const hid_t file = part_file(part);
   const std::string path = layout_.group + "/" + dataset;
   QuietErrors quiet;
   Hid d(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose);
   if (!d.valid()) throw InputError(parts_[part].path, path, -1, "cannot open dataset");
   Hid fspace(H5Dget_space(d.get()), H5Sclose);
+  const int components = shape.components;
   const hsize_t start[2] = {first, 0};
-  const hsize_t rows[2] = {count, static_cast<hsize_t>(shape.components)};
-  const hsize_t total = count * static_cast<hsize_t>(shape.components);
+  const hsize_t rows[2] = {count, static_cast<hsize_t>(components)};
+  const hsize_t total = count * static_cast<hsize_t>(components);
   Hid mspace(H5Screate_simple(1, &total, nullptr), H5Sclose);
+  // Values stored in at most 4 bytes (float32, half, small integers) are read as float, which
+  // holds them exactly; anything wider as double.
+  Hid type(H5Dget_type(d.get()), H5Tclose);
+  bool narrow = false;
+  if (type.valid() && H5Tget_class(type.get()) == H5T_FLOAT) {
+    std::size_t spos, epos, esize, mpos, msize;  // float's own fields: 8 and 23 bits
+    narrow = H5Tget_fields(type.get(), &spos, &epos, &esize, &mpos, &msize) >= 0 && esize <= 8 &&
+             msize <= 23;
+  } else if (type.valid()) {
+    narrow = H5Tget_class(type.get()) == H5T_INTEGER && H5Tget_size(type.get()) <= 2;
+  }
+  void* out = nullptr;
+  if (narrow) {
+    resize_on_huge_pages(scratch_f_, total);
+    out = scratch_f_.data();
+  } else {
+    resize_on_huge_pages(scratch_d_, total);
+    out = scratch_d_.data();
+  }
   if (H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, rows, nullptr) < 0 ||
-      H5Dread(d.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT, out) < 0)
+      H5Dread(d.get(), narrow ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(),
+              H5P_DEFAULT, out) < 0)
     throw InputError(parts_[part].path, path, static_cast<std::int64_t>(first),
                      fmt::format("reading {} rows failed (corrupt or truncated file?)", count));
+  if (narrow)
+    split_rows(scratch_f_.data(), components, count, dst, scale);
+  else
+    split_rows(scratch_d_.data(), components, count, dst, scale);
 }
 
 void Hdf5Reader::read_span(const PartSpan& s, ParticleBatch& b) {
   const CrashGuard guard(parts_[s.part].path);
   const std::size_t o = s.out_offset, n = s.count;
-  // An (n,3) dataset is read whole (one hyperslab: a compressed file's chunks are inflated once)
-  // into a scratch array on huge pages, then split into columns.
-  const auto read_vector = [&](const std::string& dataset, const Shape& shape,
-                               const std::array<double*, 3>& dst) {
-    resize_on_huge_pages(scratch_, 3 * n);
-    read_rows(s.part, dataset, shape, s.first, n, scratch_.data());
-    for (int c = 0; c < 3; ++c) {
-      if (dst[c] == nullptr) continue;
-      double* out = dst[c] + o;
-      for (std::size_t i = 0; i < n; ++i) out[i] = scratch_[3 * i + c];
-    }
-  };
-  read_vector("Coordinates", {2, 3}, {b.x.data(), b.y.data(), b.z.data()});
-  read_rows(s.part, layout_.hsml, {1, 1}, s.first, n, b.h.data() + o);
-  for (std::size_t i = 0; i < n; ++i) b.h[o + i] *= layout_.h_factor;
+  auto at = [&](std::vector<double>& column) { return column.data() + o; };
+  // An (n,3) dataset is read whole (one hyperslab: a compressed file's chunks are inflated once).
+  read_rows(s.part, "Coordinates", {2, 3}, s.first, n, {at(b.x), at(b.y), at(b.z)});
+  read_rows(s.part, layout_.hsml, {1, 1}, s.first, n, {at(b.h)}, layout_.h_factor);
   if (layout_.mass.empty()) {
     std::fill_n(b.mass.begin() + o, n, parts_[s.part].mass_table);
   } else {
-    read_rows(s.part, layout_.mass, {1, 1}, s.first, n, b.mass.data() + o);
+    read_rows(s.part, layout_.mass, {1, 1}, s.first, n, {at(b.mass)});
   }
   if (!layout_.density.empty())
-    read_rows(s.part, layout_.density, {1, 1}, s.first, n, b.density.data() + o);
+    read_rows(s.part, layout_.density, {1, 1}, s.first, n, {at(b.density)});
   for (const FieldRead& fr : fields_) {
-    if (fr.shape.components == 1) {
-      read_rows(s.part, fr.dataset, fr.shape, s.first, n, b.fields[fr.targets[0]].data() + o);
-      continue;
-    }
     std::array<double*, 3> dst{};
-    for (int c = 0; c < 3; ++c)
-      if (!fr.targets[c].empty()) dst[c] = b.fields[fr.targets[c]].data();
-    read_vector(fr.dataset, fr.shape, dst);
+    for (int c = 0; c < fr.shape.components; ++c)
+      if (!fr.targets[c].empty()) dst[c] = at(b.fields[fr.targets[c]]);
+    read_rows(s.part, fr.dataset, fr.shape, s.first, n, dst);
   }
 }
 

@@ -2,6 +2,8 @@
 // carry (h with support 2h, positions in double) are set by the readers, see particle_batch.h.
 #include "formats/particle_batch.h"
 
+#include <tbb/parallel_for.h>
+
 #include <stdexcept>
 
 #include "formats/huge_pages.h"
@@ -9,10 +11,13 @@
 namespace sphstream::formats {
 
 void ParticleBatch::resize(std::size_t n) {
-  for (std::vector<double>* c : {&x, &y, &z, &h, &mass}) resize_on_huge_pages(*c, n);
+  std::vector<std::vector<double>*> columns = {&x, &y, &z, &h, &mass};
   // An empty density column means "the input has none"; keep that meaning.
-  if (!density.empty()) resize_on_huge_pages(density, n);
-  for (auto& [name, column] : fields) resize_on_huge_pages(column, n);
+  if (!density.empty()) columns.push_back(&density);
+  for (auto& [name, column] : fields) columns.push_back(&column);
+  // Zeroing (and faulting in) the new elements is most of the cost: columns on threads.
+  tbb::parallel_for(std::size_t(0), columns.size(),
+                    [&](std::size_t c) { resize_on_huge_pages(*columns[c], n); });
 }
 
 void ParticleBatch::append(const ParticleBatch& other) {

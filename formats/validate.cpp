@@ -2,7 +2,10 @@
 #include "formats/validate.h"
 
 #include <fmt/format.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <stdexcept>
@@ -13,12 +16,24 @@ namespace sphstream::formats {
 
 namespace {
 
+// The first index in [0, n) for which bad(i) holds, or n; blocks on threads, the smallest
+// index found wins, so the answer is the serial scan's.
+template <typename Bad>
+std::size_t first_where(std::size_t n, Bad bad) {
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, n, 65536), n,
+      [&](const tbb::blocked_range<std::size_t>& r, std::size_t found) {
+        for (std::size_t i = r.begin(); i < std::min(r.end(), found); ++i)
+          if (bad(i)) return i;
+        return found;
+      },
+      [](std::size_t a, std::size_t b) { return std::min(a, b); });
+}
+
 // Index of the first value in v[0, n) failing `ok`, or n.
 template <typename Ok>
 std::size_t first_bad(const double* v, std::size_t n, Ok ok) {
-  for (std::size_t i = 0; i < n; ++i)
-    if (!ok(v[i])) return i;
-  return n;
+  return first_where(n, [&](std::size_t i) { return !ok(v[i]); });
 }
 
 bool finite(double v) { return std::isfinite(v); }
@@ -53,8 +68,10 @@ void validate_particles(const ParticleBatch& batch, std::size_t begin, std::size
   {
     const double *x = batch.x.data() + begin, *y = batch.y.data() + begin,
                  *z = batch.z.data() + begin;
-    for (std::size_t i = 0; i < count; ++i) {
-      if (std::isfinite(x[i]) && std::isfinite(y[i]) && std::isfinite(z[i])) continue;
+    const std::size_t i = first_where(count, [&](std::size_t k) {
+      return !(std::isfinite(x[k]) && std::isfinite(y[k]) && std::isfinite(z[k]));
+    });
+    if (i < count) {
       const double bad = !std::isfinite(x[i]) ? x[i] : !std::isfinite(y[i]) ? y[i] : z[i];
       const int axis = !std::isfinite(x[i]) ? 0 : !std::isfinite(y[i]) ? 1 : 2;
       const std::string& label = labels.axes[axis].empty() ? labels.position : labels.axes[axis];

@@ -4,6 +4,8 @@
 // values are exactly representable, so the comparisons are exact.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "formats/input_error.h"
 #include "formats/snapshot_fixture.h"
 #include "formats/snapshot_reader.h"
@@ -198,6 +200,60 @@ TEST(Hdf5Reader, FieldSelection) {
       test::input_error_message([&] { open_snapshot({dir.path("a.0.hdf5")}, opt); });
   EXPECT_NE(msg.find("PartType0/Nonexistent"), std::string::npos) << msg;
   EXPECT_NE(msg.find("Velocities.x"), std::string::npos) << msg;  // lists what there is
+}
+
+// The reader reads each dataset in the file's precision and converts on threads: values stored
+// in 4-byte floats, big-endian floats and 2-byte integers come through float, wider ones
+// (4- and 8-byte integers, doubles) through double, so none loses a bit: 2^24 + 1 and 1e300 are
+// not floats.
+TEST(Hdf5Reader, StoredPrecisionKept) {
+  test::TempDir dir;
+  H5Fixture f;
+  f.attributes = test::gadget_header({3, 0, 0, 0, 0, 0}, {3, 0, 0, 0, 0, 0}, {0, 0, 0, 0, 0, 0}, 1);
+  const double big = 16777217.0;  // 2^24 + 1
+  f.datasets = {{"PartType0/Coordinates", H5T_IEEE_F32BE, 3, {0.5, -1.25, 3, 4, 5, 6, 7, 8, 9}},
+                {"PartType0/SmoothingLength", H5T_IEEE_F32LE, 1, {0.25, 0.5, 1.0}},
+                {"PartType0/Masses", H5T_IEEE_F64LE, 1, {1e300, 0.1, 2}},
+                {"PartType0/Density", H5T_IEEE_F64LE, 1, {1, 2, 3}},
+                {"PartType0/Small", H5T_STD_I16LE, 1, {-32768, 7, 32767}},
+                {"PartType0/Wide", H5T_STD_U32LE, 1, {big, 4294967295.0, 0}},
+                {"PartType0/Wider", H5T_STD_I64LE, 1, {-big, 1, 9007199254740992.0}}};
+  test::write_h5(dir.path("types.hdf5"), f);
+  ReadOptions opt;
+  opt.fields = {"Small", "Wide", "Wider"};
+  const ParticleBatch b = read_snapshot({dir.path("types.hdf5")}, opt);
+  ASSERT_EQ(b.size(), 3u);
+  EXPECT_EQ(b.x[0], 0.5);
+  EXPECT_EQ(b.y[0], -1.25);
+  EXPECT_EQ(b.z[2], 9.0);
+  EXPECT_EQ(b.h[2], 0.5);  // GADGET's support radius halved
+  EXPECT_EQ(b.mass[0], 1e300);
+  EXPECT_EQ(b.mass[1], 0.1);
+  EXPECT_EQ(b.fields.at("Small")[0], -32768.0);
+  EXPECT_EQ(b.fields.at("Small")[2], 32767.0);
+  EXPECT_EQ(b.fields.at("Wide")[0], big);
+  EXPECT_EQ(b.fields.at("Wide")[1], 4294967295.0);
+  EXPECT_EQ(b.fields.at("Wider")[0], -big);
+  EXPECT_EQ(b.fields.at("Wider")[2], 9007199254740992.0);
+}
+
+// Conversion and validation run on threads; the first bad value named is still the serial
+// scan's: of 300000 particles, the smoothing lengths at 299999 and 150001 are NaN.
+TEST(Hdf5Reader, FirstBadIndexOfALargeRead) {
+  test::TempDir dir;
+  const std::size_t n = 300000;
+  H5Fixture f;
+  f.attributes = test::gadget_header({double(n), 0, 0, 0, 0, 0}, {double(n), 0, 0, 0, 0, 0},
+                                     {1.0, 0, 0, 0, 0, 0}, 1);
+  std::vector<double> pos(3 * n, 1.0), hsml(n, 0.5);
+  hsml[299999] = hsml[150001] = std::nan("");
+  f.datasets = {{"PartType0/Coordinates", H5T_IEEE_F32LE, 3, pos},
+                {"PartType0/SmoothingLength", H5T_IEEE_F32LE, 1, hsml}};
+  test::write_h5(dir.path("bad.hdf5"), f);
+  const std::string msg =
+      test::input_error_message([&] { read_snapshot({dir.path("bad.hdf5")}, {}); });
+  EXPECT_NE(msg.find("150001"), std::string::npos) << msg;
+  EXPECT_EQ(msg.find("299999"), std::string::npos) << msg;
 }
 
 TEST(Hdf5Reader, FormatSniffedNotFromExtension) {
