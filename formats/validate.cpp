@@ -36,8 +36,9 @@ std::size_t first_bad(const double* v, std::size_t n, Ok ok) {
   return first_where(n, [&](std::size_t i) { return !ok(v[i]); });
 }
 
-bool finite(double v) { return std::isfinite(v); }
-bool finite_positive(double v) { return std::isfinite(v) && v > 0.0; }
+// Lambdas, not functions: first_bad's loop then inlines them.
+constexpr auto finite = [](double v) { return std::isfinite(v); };
+constexpr auto finite_positive = [](double v) { return std::isfinite(v) && v > 0.0; };
 
 [[noreturn]] void fail(const std::string& file, const std::string& label, std::uint64_t index,
                        const std::string& what, double value) {

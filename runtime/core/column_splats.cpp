@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <memory>
+#include <numbers>
 
 #include "runtime/core/view_particles.h"
 
@@ -31,7 +32,38 @@ struct Footprint {
   double x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // base pixels, clipped to the image
 };
 
-Footprint footprint(double x, double y, double z, double rho, const Frame& f, int max_level) {
+// The level of a footprint of radius r pixels: L = ceil(log2(r / r_max) − 1e-12), at most
+// max_level, 0 for r <= r_max; as the smallest L with r <= T_L = r_max 2^L 2^1e-12. For the
+// angular radius r = asin(ρ/d)/κ the same test reads ρ/d <= sin(κ T_L) (every ratio passes once
+// κ T_L >= π/2), so that a frame's particles need neither asin nor log2, only compares against
+// the few thresholds made once per frame (the two libm calls were most of the footprints' time).
+struct LevelRule {
+  static constexpr int kMaxLevels = 31;
+  double r_max = 0.0;
+  int max_level = 0;
+  std::array<double, kMaxLevels + 1> radius{}, sine{};
+  LevelRule(double r_max_px, int max_level_, double kappa)
+      : r_max(r_max_px), max_level(max_level_) {
+    for (int l = 0; l <= std::min(max_level, kMaxLevels); ++l) {
+      radius[l] = r_max * std::exp2(double(l) + 1e-12);
+      const double angle = kappa * radius[l];
+      sine[l] = angle < 0.5 * std::numbers::pi ? std::sin(angle) : 2.0;
+    }
+  }
+  int of_radius(double r) const {
+    int l = 0;
+    while (l < max_level && r > radius[l]) ++l;
+    return l;
+  }
+  int of_ratio(double rho_over_dist) const {
+    int l = 0;
+    while (l < max_level && rho_over_dist > sine[l]) ++l;
+    return l;
+  }
+};
+
+Footprint footprint(double x, double y, double z, double rho, const Frame& f,
+                    const LevelRule& rule) {
   Footprint fp;
   const Camera& cam = f.view.camera();
   const double W = cam.width, H = cam.height;
@@ -47,11 +79,9 @@ Footprint footprint(double x, double y, double z, double rho, const Frame& f, in
   // pixel subtends (κ, at the image centre). The box of a support near the eye stretches far
   // across the image while its line integrals vary over α; choosing by the box alone put such
   // particles on levels too coarse for them (6.7e-3 rel. L2 from inside a Plummer sphere at
-  // 16 px, against 1e-3 from outside).
-  const double dist = std::sqrt(x * x + y * y + z * z), kappa = 2.0 * ty / H;
-  const double r_angular = dist > rho ? std::asin(rho / dist) / kappa : 0.5 * std::max(W, H);
-  double r_px = 0.0;
-  const double r_max = f.settings.splat_max_radius_px;
+  // 16 px, against 1e-3 from outside). The level of the smaller radius is the smaller level.
+  const double dist = std::sqrt(x * x + y * y + z * z);
+  double r_box = 0.0;
   if (z > rho * (1.0 + 1e-9)) {
     double mx0, mx1, my0, my1;
     tangent_slopes(x, z, rho, mx0, mx1);
@@ -60,17 +90,20 @@ Footprint footprint(double x, double y, double z, double rho, const Frame& f, in
     fp.x1 = (mx1 / tx + 1.0) * 0.5 * W;
     fp.y0 = (1.0 - my1 / ty) * 0.5 * H;  // image rows grow downwards
     fp.y1 = (1.0 - my0 / ty) * 0.5 * H;
-    r_px = std::min(0.5 * std::max(fp.x1 - fp.x0, fp.y1 - fp.y0), r_angular);
+    r_box = 0.5 * std::max(fp.x1 - fp.x0, fp.y1 - fp.y0);
   } else {
     // The support contains the eye or crosses z = 0: no bounded box, so the whole image, at the
     // level of its angular radius (all of the image's when the eye is inside): a huge particle
     // of a Plummer sphere's outskirts beside the camera would otherwise cost a partial integral
     // at every pixel of level 0.
     fp.x0 = 0.0, fp.y0 = 0.0, fp.x1 = W, fp.y1 = H;
-    r_px = std::min(0.5 * std::max(W, H), r_angular);
+    r_box = 0.5 * std::max(W, H);
   }
-  if (r_max > 0.0 && r_px > r_max && !box_cut)
-    fp.level = std::min(max_level, int(std::ceil(std::log2(r_px / r_max) - 1e-12)));
+  if (rule.r_max > 0.0 && !box_cut) {
+    const int by_angle =
+        dist > rho ? rule.of_ratio(rho / dist) : rule.of_radius(0.5 * std::max(W, H));
+    fp.level = std::min(rule.of_radius(r_box), by_angle);
+  }
   fp.x0 = std::max(fp.x0, 0.0), fp.y0 = std::max(fp.y0, 0.0);
   fp.x1 = std::min(fp.x1, W), fp.y1 = std::min(fp.y1, H);
   fp.visible = fp.x1 > fp.x0 && fp.y1 > fp.y0;
@@ -97,6 +130,7 @@ ColumnSplats prepare_column_splats(const Frame& frame) {
   const double kappa = 2.0 * frame.view.tan_half_fov_y() / cam.height;
   const double min_h_cells = frame.settings.min_h_cells;
   const int max_level = max_level_for(cam);
+  const LevelRule rule(frame.settings.splat_max_radius_px, max_level, kappa);
   const std::size_t n = p.size();
   // Stable counting sort by key, in parallel: each chunk of particles places its footprints and
   // counts its keys, a prefix over (key, chunk) gives every chunk its places, and each chunk fills
@@ -129,7 +163,7 @@ ColumnSplats prepare_column_splats(const Frame& frame) {
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     for (std::size_t i = c * chunk_size; i < std::min(n, (c + 1) * chunk_size); ++i) {
       const double h = widened_h(p.h[i], p.z[i], kappa, min_h_cells);
-      const Footprint fp = footprint(p.x[i], p.y[i], p.z[i], 2.0 * h, frame, max_level);
+      const Footprint fp = footprint(p.x[i], p.y[i], p.z[i], 2.0 * h, frame, rule);
       Placed& pl = placed[i];
       pl.key = -1;
       if (!fp.visible) continue;
