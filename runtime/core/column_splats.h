@@ -5,8 +5,8 @@
 // 2D level of detail (RenderSettings::splat_max_radius_px = r_max): a particle whose footprint
 // radius r (pixels of the final image) exceeds r_max is splatted into level L = ceil(log2(r/r_max))
 // — an image 2^L times coarser, sampled at the rays through its own pixel centres — so it covers
-// at most ~(2 r_max)² pixels there. Levels are upsampled (cubic convolution, centre-aligned,
-// clamped to the edge: catmull_rom_weights) and summed into level 0. Particles whose support
+// at most ~(2 r_max)² pixels there. Levels are upsampled (upsample_weights, below) and summed
+// into level 0. Particles whose support
 // contains the eye or crosses the z = 0 plane have no bounded footprint; they are splatted at level
 // 0 over the whole image (exact), as are supports cut by a periodic box's face (a coarse level
 // would blur the box's outline).
@@ -51,15 +51,27 @@ ColumnSplats prepare_column_splats(const Frame& frame);
 // far or the box, which take the partial integrals).
 ColumnSplats prepare_column_splats(const Frame& frame, RenderStats& stats);
 
-// Weights of the four level pixels around continuous coordinate x = floor(x) + t, 0 <= t < 1:
-// Keys' cubic convolution with a = −1/2 (Catmull–Rom), interpolating, summing to 1, third-order
-// accurate. Bilinear interpolation, what the levels had before, errs by Δ²/8·|F''| of a
-// footprint sampled every Δ, ≈ 0.75/r² of an isolated particle's peak at radius r level pixels:
-// 1.9e-2 rel. L2 for one particle (or 1000 coincident ones) at r ≈ 9.
-inline std::array<float, 4> catmull_rom_weights(float t) {
-  const float t2 = t * t;
-  return {0.5f * t * ((2.0f - t) * t - 1.0f), 0.5f * (t2 * (3.0f * t - 5.0f) + 2.0f),
-          0.5f * t * ((4.0f - 3.0f * t) * t + 1.0f), 0.5f * t2 * (t - 1.0f)};
+// Levels are summed from the coarsest down, each upsampled by 2 into the next finer one (a
+// level's pixel i of the finer level sits at continuous coordinate x = i/2 − 1/4 of the coarser),
+// by Lagrange interpolation of degree 7 through the kUpsampleTaps level pixels floor(x) − 3 …
+// floor(x) + 4, clamped to the edge, rows and columns separately. Against the cubic convolution
+// (Catmull–Rom, 4 taps, third order) the levels had before, it halves the level-of-detail error
+// at r_max = 6-8 px (1.3e-3 -> 5.2e-4 and 4.7e-4 -> 1.7e-4 rel. L2 on a 10⁶-particle Plummer
+// sphere at 1024²), so a smaller r_max reaches a given error; the footprints' limited smoothness
+// (f ~ (2 − b)^3.5 at the support's edge) bounds what more taps would gain. Summing level by
+// level costs 4/3 of one full-image pass in all, where upsampling each level straight to the
+// image cost a pass per level.
+inline constexpr int kUpsampleTaps = 8;
+// Weights at fraction t ∈ [0, 1) past floor(x); they sum to 1 and interpolate (t = 0: tap 3).
+inline std::array<float, kUpsampleTaps> upsample_weights(float t) {
+  std::array<float, kUpsampleTaps> w{};
+  for (int k = 0; k < kUpsampleTaps; ++k) {
+    double p = 1.0;
+    for (int j = 0; j < kUpsampleTaps; ++j)
+      if (j != k) p *= (double(t) - double(j - kUpsampleTaps / 2 + 1)) / double(k - j);
+    w[k] = float(p);
+  }
+  return w;
 }
 
 // Size of level L of a W × H image: ceil(W / 2^L) × ceil(H / 2^L).

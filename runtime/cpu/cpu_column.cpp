@@ -273,42 +273,41 @@ void bin_level(const ColumnSplats& s, int l, Level& lv) {
   });
 }
 
-// Adds level `src` to `dst` (level 0): base pixel i (centre i + 1/2) reads the level at continuous
-// coordinate x = (i + 1/2) / 2^L − 1/2 by cubic convolution (Catmull–Rom, column_splats.h) over
-// the four level pixels around it, clamped to the edge, rows first, as splat_upsample.frag.
-void add_upsampled(const Level& src, int l, Level& dst) {
-  struct Tap {
-    int at[4];
-    float w[4];
-  };
-  auto taps = [&](int n, int n_level) {
-    std::vector<Tap> out(n);
-    for (int i = 0; i < n; ++i) {
-      const float x = (float(i) + 0.5f) / float(1 << l) - 0.5f;
-      const float fl = std::floor(x);
-      const std::array<float, 4> w = catmull_rom_weights(x - fl);
-      Tap& t = out[i];
-      for (int k = 0; k < 4; ++k) {
-        t.at[k] = std::clamp(int(fl) - 1 + k, 0, n_level - 1);
-        t.w[k] = w[k];
-      }
-    }
-    return out;
-  };
-  const std::vector<Tap> tx = taps(dst.w, src.w), ty = taps(dst.h, src.h);
-  tbb::parallel_for(0, dst.h, [&](int j) {
-    const float* rows[4];
-    for (int k = 0; k < 4; ++k) rows[k] = &src.pixels[std::size_t(ty[j].at[k]) * src.w];
-    float* out = &dst.pixels[std::size_t(j) * dst.w];
+// Adds level l (src, holding the levels above it already) to level l − 1 (dst), upsampled by 2
+// as column_splats.h describes: dst pixel i sits at src coordinate x = i/2 − 1/4, so even i take
+// the weights at t = 3/4 around floor(x) = i/2 − 1 and odd i those at t = 1/4 around (i − 1)/2;
+// rows first into a scratch image (src's rows at dst's width), then columns into dst, each a
+// kUpsampleTaps-tap sum, clamped to the edge (as splat_upsample.frag, which takes the 2D taps).
+void add_upsampled(const Level& src, Level& dst) {
+  constexpr int kTaps = kUpsampleTaps, kBefore = kTaps / 2 - 1;
+  const std::array<float, kTaps> weights[2] = {upsample_weights(0.75f), upsample_weights(0.25f)};
+  auto first_tap = [](int i) { return ((i & 1) ? i >> 1 : (i >> 1) - 1) - kBefore; };
+  std::vector<float> rows(std::size_t(src.h) * dst.w);
+  tbb::parallel_for(0, src.h, [&](int r) {
+    const float* in = &src.pixels[std::size_t(r) * src.w];
+    float* out = &rows[std::size_t(r) * dst.w];
     for (int i = 0; i < dst.w; ++i) {
-      const Tap& x = tx[i];
+      const std::array<float, kTaps>& w = weights[i & 1];
+      const int a = first_tap(i);
       float sum = 0.0f;
-      for (int k = 0; k < 4; ++k) {
-        const float* r = rows[k];
-        const float row =
-            x.w[0] * r[x.at[0]] + x.w[1] * r[x.at[1]] + x.w[2] * r[x.at[2]] + x.w[3] * r[x.at[3]];
-        sum += ty[j].w[k] * row;
+      if (a >= 0 && a + kTaps <= src.w) {
+        for (int k = 0; k < kTaps; ++k) sum += w[k] * in[a + k];
+      } else {
+        for (int k = 0; k < kTaps; ++k) sum += w[k] * in[std::clamp(a + k, 0, src.w - 1)];
       }
+      out[i] = sum;
+    }
+  });
+  tbb::parallel_for(0, dst.h, [&](int j) {
+    const std::array<float, kTaps>& w = weights[j & 1];
+    const int a = first_tap(j);
+    const float* in[kTaps];
+    for (int k = 0; k < kTaps; ++k)
+      in[k] = &rows[std::size_t(std::clamp(a + k, 0, src.h - 1)) * dst.w];
+    float* __restrict out = &dst.pixels[std::size_t(j) * dst.w];
+    for (int i = 0; i < dst.w; ++i) {
+      float sum = 0.0f;
+      for (int k = 0; k < kTaps; ++k) sum += w[k] * in[k][i];
       out[i] += sum;
     }
   });
@@ -379,9 +378,13 @@ Image render_column(const Frame& frame, RenderStats& stats) {
   stats.stage_seconds["splat"] = seconds_since(t0);
 
   t0 = Clock::now();
-  for (int l = 1; l < levels; ++l)
-    if (splats.bucket_begin[2 * l] != splats.bucket_begin[2 * l + 2])
-      add_upsampled(lv[l], l, lv[0]);
+  // From the coarsest level down, each level (with what the levels above it added) into the
+  // next finer one; levels with nothing at or above them are skipped.
+  bool above = false;
+  for (int l = levels - 1; l >= 1; --l) {
+    above = above || splats.bucket_begin[2 * l] != splats.bucket_begin[2 * l + 2];
+    if (above) add_upsampled(lv[l], lv[l - 1]);
+  }
   // A column density is a sum of non-negative terms: what float rounding of the partial
   // integrals' differences leaves below 0 is 0 (as the GL renderer does).
   for (std::size_t k = 0; k < image.pixels.size(); ++k)

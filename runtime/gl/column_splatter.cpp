@@ -95,15 +95,20 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     }
   }
   if (levels > 1) {
+    // From the coarsest level down, each level (with what the levels above it added) blended
+    // into the next finer one (column_splats.h); levels with nothing at or above them skipped.
+    // A level is sampled only once it is no longer the framebuffer's attachment.
     const Program& up = rc.programs().get({"splat_upsample.vert", "splat_upsample.frag"});
     up.use();
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo[0].id());
-    glViewport(0, 0, lw[0], lh[0]);
     glUniform1i(up.uniform("u_level"), 0);
-    for (int l = 1; l < levels; ++l) {
-      if (splats.bucket_begin[2 * l] == splats.bucket_begin[2 * l + 2]) continue;
+    glUniform1f(up.uniform("u_inv_scale"), 0.5f);
+    bool above = false;
+    for (int l = levels - 1; l >= 1; --l) {
+      above = above || splats.bucket_begin[2 * l] != splats.bucket_begin[2 * l + 2];
+      if (!above) continue;
+      glBindFramebuffer(GL_FRAMEBUFFER, fbo[l - 1].id());
+      glViewport(0, 0, lw[l - 1], lh[l - 1]);
       glBindTextureUnit(0, level_tex[l].id());
-      glUniform1f(up.uniform("u_inv_scale"), 1.0f / float(1 << l));
       glUniform2f(up.uniform("u_level_size"), float(lw[l]), float(lh[l]));
       glDrawArrays(GL_TRIANGLES, 0, 3);
     }

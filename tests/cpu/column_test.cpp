@@ -39,9 +39,10 @@ TEST(CpuColumn, ExactSplattingMatchesReference) {
 
 // LOD on (default 16 px): the GL renderer's scheme and bound (tests/gl/column_test.cpp derives
 // it for bilinear upsampling: <= 1.2% of an isolated particle's peak at radius 8 level pixels,
-// averaged down by overlap; the cubic convolution of column_splats.h errs less, 1.9e-3 for an
-// isolated footprint at radius 9, ExtremeCases). Measured on this close-up 2.0e-4 / 4.4e-4 (16
-// px) and 9.3e-4 / 1.5e-3 (8 px, footprints half as wide); bilinear gave 3.4e-4 and 2.9e-3.
+// averaged down by overlap; the degree-7 Lagrange upsampling of column_splats.h errs less,
+// 1.9e-4 for an isolated footprint at radius 9, ExtremeCases). Measured on this close-up
+// 2.0e-4 / 4.3e-4 (16 px) and 7.1e-4 / 1.4e-3 (8 px, footprints half as wide); the cubic
+// convolution before gave 2.0e-4 / 4.4e-4 and 9.3e-4 / 1.5e-3, bilinear 3.4e-4 and 2.9e-3.
 // Bounds 1e-3 / 2e-3 and 2e-3 / 4e-3.
 TEST(CpuColumn, LevelOfDetailWithinStatedBound) {
   auto exact = prepare(plummer(20000), make_camera(128, 128, {0, 0, 5}), column_settings(0.0));

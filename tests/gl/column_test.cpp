@@ -33,12 +33,14 @@ TEST(Column, ExactSplattingMatchesReference) {
 // LOD on (default 16 px): a particle wider than 16 px is splatted at a level 2^L coarser, where
 // its radius r is 8–16 level pixels, and upsampled. Bilinear interpolation of the footprint
 // q f(R/h)/h² would err by ≈ Δ²/8·|F''| ≈ 0.75/r² of that particle's peak (|f''|/f ≈ 1.5 for
-// M4), i.e. <= 1.2% at r = 8 for an isolated particle; the cubic convolution the levels take
-// (column_splats.h) is third-order and measured 1.9e-3 rel. L2 for an isolated footprint at
-// r ≈ 9 (ExtremeCases); overlapping particles of different levels and phases average this
-// down. Measured on this close-up (2e4 particles, 128², eye at 5a, most of the column in LOD
-// particles) with bilinear upsampling 6.3e-4 / 9.1e-4 (rel. L2 / max of peak), with cubic
-// 2.0e-4 / 4.4e-4. Stated bound for the default: 1e-3 in L2, 2e-3 of the peak.
+// M4), i.e. <= 1.2% at r = 8 for an isolated particle; the degree-7 Lagrange interpolation the
+// levels take (column_splats.h) measured 1.9e-4 rel. L2 for an isolated footprint at r ≈ 9
+// (ExtremeCases; 1.9e-3 with the cubic convolution before it); overlapping particles of
+// different levels and phases average this down. Measured on this close-up (2e4 particles,
+// 128², eye at 5a, most of the column in LOD particles) with bilinear upsampling 6.3e-4 /
+// 9.1e-4 (rel. L2 / max of peak), with cubic 2.0e-4 / 4.4e-4, with Lagrange 2.0e-4 / 4.3e-4
+// (at 16 px the small image's few coarse level pixels, clamped at its edges, not the
+// interpolation, set the error). Stated bound for the default: 1e-3 in L2, 2e-3 of the peak.
 TEST(Column, LevelOfDetailWithinStatedBound) {
   auto f = prepare(plummer(20000), make_camera(128, 128, {0, 0, 5}), column_settings(16.0));
   const auto gl = gl_renderer().render(f->frame());

@@ -32,8 +32,9 @@ void add(formats::ParticleBatch& b, double x, double y, double z, double h, doub
 // (7.5e-6 measured) in practice; the tables' linear interpolation by 1e-7 of f(0): bound 1e-5
 // without LOD. With the default 16 px the support is drawn on level 1 (radius ≈ 9 level
 // pixels) and upsampled: one isolated footprint is the level of detail's worst case (nothing
-// averages its interpolation error), measured 1.9e-3 with cubic convolution (1.9e-2 with the
-// bilinear upsampling before it, issue #9's 2.3e-2): bound 3e-3.
+// averages its interpolation error), measured 1.9e-4 with the degree-7 Lagrange upsampling of
+// column_splats.h (1.9e-3 with the cubic convolution before it, 1.9e-2 with bilinear, issue
+// #9's 2.3e-2): bound 5e-4.
 TEST(ExtremeCases, CoincidentParticlesAddUpToOne) {
   formats::ParticleBatch b;
   const double h = 0.25, total = 2.0;
@@ -57,7 +58,7 @@ TEST(ExtremeCases, CoincidentParticlesAddUpToOne) {
       std::printf("1000 coincident, LOD %g, %s: rel. L2 %.3g vs the line integral\n", lod, r.name,
                   d.rel_l2);
       const bool exact = lod == 0.0 || std::string(r.name) == "reference";
-      EXPECT_LT(d.rel_l2, exact ? 1e-5 : 3e-3) << r.name << " LOD " << lod;
+      EXPECT_LT(d.rel_l2, exact ? 1e-5 : 5e-4) << r.name << " LOD " << lod;
     }
   }
 }
