@@ -1,6 +1,9 @@
 // Snapshots and paged LOD stores as frames of particles (frame_source.h).
 #include "runtime/stream/frame_source.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -61,15 +64,38 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
   // One pass: the positions' bounds (to locate a periodic box), the supports' (camera fitting)
   // and the largest support radius (tiling).
   const formats::ParticleBatch& b = *snapshot_;
+  struct Bounds {
+    glm::dvec3 lo, hi, support_lo, support_hi;
+    double reach = 0.0;
+  };
   glm::dvec3 lo(0.0), hi(0.0);
-  if (b.size() > 0) lo = hi = support_lo_ = support_hi_ = glm::dvec3(b.x[0], b.y[0], b.z[0]);
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    const glm::dvec3 p(b.x[i], b.y[i], b.z[i]);
-    lo = glm::min(lo, p);
-    hi = glm::max(hi, p);
-    support_lo_ = glm::min(support_lo_, p - 2.0 * b.h[i]);
-    support_hi_ = glm::max(support_hi_, p + 2.0 * b.h[i]);
-    reach_ = std::max(reach_, 2.0 * b.h[i]);
+  if (b.size() > 0) {
+    const glm::dvec3 p0(b.x[0], b.y[0], b.z[0]);
+    const Bounds first{p0, p0, p0, p0, 0.0};
+    const Bounds all = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, b.size(), 65536), first,
+        [&](const tbb::blocked_range<std::size_t>& r, Bounds acc) {
+          for (std::size_t i = r.begin(); i < r.end(); ++i) {
+            const glm::dvec3 p(b.x[i], b.y[i], b.z[i]);
+            acc.lo = glm::min(acc.lo, p);
+            acc.hi = glm::max(acc.hi, p);
+            acc.support_lo = glm::min(acc.support_lo, p - 2.0 * b.h[i]);
+            acc.support_hi = glm::max(acc.support_hi, p + 2.0 * b.h[i]);
+            acc.reach = std::max(acc.reach, 2.0 * b.h[i]);
+          }
+          return acc;
+        },
+        [](Bounds a, const Bounds& c) {
+          a.lo = glm::min(a.lo, c.lo);
+          a.hi = glm::max(a.hi, c.hi);
+          a.support_lo = glm::min(a.support_lo, c.support_lo);
+          a.support_hi = glm::max(a.support_hi, c.support_hi);
+          a.reach = std::max(a.reach, c.reach);
+          return a;
+        });
+    lo = all.lo, hi = all.hi;
+    support_lo_ = all.support_lo, support_hi_ = all.support_hi;
+    reach_ = all.reach;
   }
   if (o.periodic && info_.box_size > 0.0 && b.size() > 0) {
     box_ = locate_periodic_box(info_.box_size, lo, hi);
