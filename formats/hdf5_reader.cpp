@@ -391,11 +391,13 @@ void Hdf5Reader::read_rows(std::size_t part, const std::string& dataset, const S
   } else if (type.valid()) {
     narrow = H5Tget_class(type.get()) == H5T_INTEGER && H5Tget_size(type.get()) <= 2;
   }
-  void* out = nullptr;
+  // A column stored as double goes straight to its destination, as before the scratch arrays.
+  const bool direct = !narrow && components == 1 && dst[0] != nullptr;
+  void* out = dst[0];
   if (narrow) {
     resize_on_huge_pages(scratch_f_, total);
     out = scratch_f_.data();
-  } else {
+  } else if (!direct) {
     resize_on_huge_pages(scratch_d_, total);
     out = scratch_d_.data();
   }
@@ -406,8 +408,10 @@ void Hdf5Reader::read_rows(std::size_t part, const std::string& dataset, const S
                      fmt::format("reading {} rows failed (corrupt or truncated file?)", count));
   if (narrow)
     split_rows(scratch_f_.data(), components, count, dst, scale);
-  else
+  else if (!direct)
     split_rows(scratch_d_.data(), components, count, dst, scale);
+  else if (scale != 1.0)
+    split_rows(dst[0], 1, count, dst, scale);  // in place: each element read before written
 }
 
 void Hdf5Reader::read_span(const PartSpan& s, ParticleBatch& b) {

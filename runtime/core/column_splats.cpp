@@ -43,8 +43,8 @@ struct LevelRule {
   int max_level = 0;
   std::array<double, kMaxLevels + 1> radius{}, sine{};
   LevelRule(double r_max_px, int max_level_, double kappa)
-      : r_max(r_max_px), max_level(max_level_) {
-    for (int l = 0; l <= std::min(max_level, kMaxLevels); ++l) {
+      : r_max(r_max_px), max_level(std::min(max_level_, kMaxLevels)) {
+    for (int l = 0; l <= max_level; ++l) {
       radius[l] = r_max * std::exp2(double(l) + 1e-12);
       const double angle = kappa * radius[l];
       sine[l] = angle < 0.5 * std::numbers::pi ? std::sin(angle) : 2.0;
@@ -99,11 +99,9 @@ Footprint footprint(double x, double y, double z, double rho, const Frame& f,
     fp.x0 = 0.0, fp.y0 = 0.0, fp.x1 = W, fp.y1 = H;
     r_box = 0.5 * std::max(W, H);
   }
-  if (rule.r_max > 0.0 && !box_cut) {
-    const int by_angle =
-        dist > rho ? rule.of_ratio(rho / dist) : rule.of_radius(0.5 * std::max(W, H));
-    fp.level = std::min(rule.of_radius(r_box), by_angle);
-  }
+  if (rule.r_max > 0.0 && !box_cut)  // without a bounded angle (eye inside), the box's alone
+    fp.level = dist > rho ? std::min(rule.of_radius(r_box), rule.of_ratio(rho / dist))
+                          : rule.of_radius(r_box);
   fp.x0 = std::max(fp.x0, 0.0), fp.y0 = std::max(fp.y0, 0.0);
   fp.x1 = std::min(fp.x1, W), fp.y1 = std::min(fp.y1, H);
   fp.visible = fp.x1 > fp.x0 && fp.y1 > fp.y0;

@@ -226,13 +226,11 @@ void splat_tile(const ColumnSplats& s, const Level& lv, int t, std::size_t clipp
   }
 }
 
-// Lists each splat of level l in the tiles its box touches, in splat order. In parallel, as
-// prepare_column_splats sorts: chunks of splats count their tiles, a prefix over (tile, chunk)
-// gives each chunk its places, and each fills them in its own order (at 4·10⁶ particles the
-// serial pass over level 0 was 0.08 s, a tenth of the command).
+// Lists each splat of level l in the tiles its box touches, in splat order.
 void bin_level(const ColumnSplats& s, int l, Level& lv) {
   const std::size_t a = s.bucket_begin[2 * l], b = s.bucket_begin[2 * l + 2];
   const std::size_t tiles = std::size_t(lv.tiles_x) * lv.tiles_y;
+  lv.tile_begin.assign(tiles + 1, 0);
   auto tile_span = [&](std::size_t k, int& x0, int& x1, int& y0, int& y1) {
     const float* box = &s.box[4 * k];
     const auto [i0, i1] = centre_range(box[0], box[2], lv.w);
@@ -241,36 +239,19 @@ void bin_level(const ColumnSplats& s, int l, Level& lv) {
     x0 = i0 / kColumnTile, x1 = i1 / kColumnTile, y0 = j0 / kColumnTile, y1 = j1 / kColumnTile;
     return true;
   };
-  const std::size_t chunk = std::max<std::size_t>(65536, (b - a + 63) / 64);
-  const std::size_t chunks = (b - a + chunk - 1) / chunk;
-  std::vector<std::uint64_t> place(chunks * tiles, 0);  // [chunk][tile]
-  auto each = [&](std::size_t c, auto&& visit) {
-    int x0, x1, y0, y1;
-    for (std::size_t k = a + c * chunk; k < std::min(b, a + (c + 1) * chunk); ++k)
-      if (tile_span(k, x0, x1, y0, y1))
-        for (int y = y0; y <= y1; ++y)
-          for (int x = x0; x <= x1; ++x) visit(k, std::size_t(y) * lv.tiles_x + x);
-  };
-  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-    std::uint64_t* count = &place[c * tiles];
-    each(c, [&](std::size_t, std::size_t t) { ++count[t]; });
-  });
-  lv.tile_begin.assign(tiles + 1, 0);
-  std::uint64_t at = 0;
-  for (std::size_t t = 0; t < tiles; ++t) {
-    lv.tile_begin[t] = at;
-    for (std::size_t c = 0; c < chunks; ++c) {
-      const std::uint64_t n = place[c * tiles + t];
-      place[c * tiles + t] = at;
-      at += n;
-    }
-  }
-  lv.tile_begin[tiles] = at;
-  lv.tile_items.resize(at);
-  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-    std::uint64_t* next = &place[c * tiles];
-    each(c, [&](std::size_t k, std::size_t t) { lv.tile_items[next[t]++] = std::uint32_t(k); });
-  });
+  int x0, x1, y0, y1;
+  for (std::size_t k = a; k < b; ++k)
+    if (tile_span(k, x0, x1, y0, y1))
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) ++lv.tile_begin[std::size_t(y) * lv.tiles_x + x + 1];
+  for (std::size_t t = 0; t < tiles; ++t) lv.tile_begin[t + 1] += lv.tile_begin[t];
+  lv.tile_items.resize(lv.tile_begin[tiles]);
+  std::vector<std::uint64_t> next(lv.tile_begin.begin(), lv.tile_begin.end() - 1);
+  for (std::size_t k = a; k < b; ++k)
+    if (tile_span(k, x0, x1, y0, y1))
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x)
+          lv.tile_items[next[std::size_t(y) * lv.tiles_x + x]++] = std::uint32_t(k);
 }
 
 // Adds level l (src, holding the levels above it already) to level l − 1 (dst), upsampled by 2
