@@ -5,7 +5,6 @@
 // pixels floor(x) − 3 … floor(x) + 4, clamped to the edge, weighted by Lagrange interpolation of
 // degree 7 in each direction (the cpu renderer sums the same taps rows first).
 uniform sampler2D u_level;
-uniform float u_inv_scale;  // 1/2: the level is twice as coarse as the target
 uniform vec2 u_level_size;  // W_L, H_L
 layout(location = 0) out float o_column;
 
@@ -22,7 +21,7 @@ void lagrange(float t, out float w[kTaps]) {
 }
 
 void main() {
-  const vec2 x = gl_FragCoord.xy * u_inv_scale - 0.5;
+  const vec2 x = gl_FragCoord.xy * 0.5 - 0.5;  // the level is twice as coarse as the target
   const vec2 fl = floor(x);
   float wx[kTaps], wy[kTaps];
   lagrange(x.x - fl.x, wx);

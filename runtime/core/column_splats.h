@@ -38,6 +38,8 @@ struct ColumnSplats {
   std::uint64_t pairs = 0;  // (particle, pixel) pairs the boxes cover
   std::size_t size() const { return q.size(); }
   int levels() const { return int(bucket_begin.size() - 1) / 2; }
+  // Whether level l holds any splat (clipped or not).
+  bool level_used(int l) const { return bucket_begin[2 * l] != bucket_begin[2 * l + 2]; }
   // Splats in the clipped buckets, over all levels.
   std::size_t clipped() const {
     std::size_t n = 0;

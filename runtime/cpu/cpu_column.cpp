@@ -363,7 +363,7 @@ Image render_column(const Frame& frame, RenderStats& stats) {
   // next finer one; levels with nothing at or above them are skipped.
   bool above = false;
   for (int l = levels - 1; l >= 1; --l) {
-    above = above || splats.bucket_begin[2 * l] != splats.bucket_begin[2 * l + 2];
+    above = above || splats.level_used(l);
     if (above) add_upsampled(lv[l], lv[l - 1]);
   }
   // A column density is a sum of non-negative terms: what float rounding of the partial

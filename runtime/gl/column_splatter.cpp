@@ -101,10 +101,9 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     const Program& up = rc.programs().get({"splat_upsample.vert", "splat_upsample.frag"});
     up.use();
     glUniform1i(up.uniform("u_level"), 0);
-    glUniform1f(up.uniform("u_inv_scale"), 0.5f);
     bool above = false;
     for (int l = levels - 1; l >= 1; --l) {
-      above = above || splats.bucket_begin[2 * l] != splats.bucket_begin[2 * l + 2];
+      above = above || splats.level_used(l);
       if (!above) continue;
       glBindFramebuffer(GL_FRAMEBUFFER, fbo[l - 1].id());
       glViewport(0, 0, lw[l - 1], lh[l - 1]);
