@@ -84,6 +84,42 @@ struct SlabGeometry {
   const double* z;  // slice depths k0 … k0 + S
 };
 
+// Per slice c in [c_lo, c_hi] of a particle at (px, py, pz) with support radius² rad2 and 1/h
+// = ih: the rows b with |dy(b)| < rc, dy(b) = d0 + b·e (e < 0), and the columns a with
+// |dx(a)| < rc, dx(a) = f0 + a·gx, rc the radius of the support's disc in the slice — the box
+// around the disc (its corners cost a few lanes of W = 0; bounding each row instead cost more
+// than it saved) — and the row loop's offsets in units of h. In double, so that depths of 1e8
+// lose nothing; the disc is empty where a_lo > a_hi. The arrays are the per-slice inputs (z, …,
+// inv_gx) and outputs (b_lo, …, dz2), restrict parameters, so that GCC runs the loop as vector
+// code, one slice per lane (a particle meets 7-8 slices of the dam break's lattices, and the scalar
+// set-up was 40 % of the time).
+SPHSTREAM_INLINE void slice_discs(int c_lo, int c_hi, int cells, double px, double py, double pz,
+                                  double rad2, double ih, double ih2, const double* __restrict z,
+                                  const double* __restrict v0z, const double* __restrict e,
+                                  const double* __restrict inv_e, const double* __restrict u0z,
+                                  const double* __restrict gx, const double* __restrict inv_gx,
+                                  int* __restrict b_lo, int* __restrict b_hi, int* __restrict a_lo,
+                                  int* __restrict a_hi, float* __restrict x0, float* __restrict fdx,
+                                  float* __restrict fe, float* __restrict fd0,
+                                  float* __restrict dz2) {
+  // floor_index and ceil_index without their branches.
+  const double lo = -1.0, hi = double(cells) + 1.0;
+  auto fl = [&](double x) { return int(std::min(std::max(std::floor(x), lo), hi - 1.0)); };
+  auto ce = [&](double x) { return int(std::min(std::max(std::ceil(x), lo + 1.0), hi)); };
+  for (int c = c_lo; c <= c_hi; ++c) {
+    const double dz = z[c] - pz, rc2 = rad2 - dz * dz;
+    const double rc = std::sqrt(std::max(rc2, 0.0));
+    const double d0 = v0z[c] - py, f0 = u0z[c] - px;
+    b_lo[c] = ce((rc - d0) * inv_e[c]);
+    b_hi[c] = fl((-rc - d0) * inv_e[c]);
+    const int first = ce((-rc - f0) * inv_gx[c]);
+    a_lo[c] = first;
+    a_hi[c] = rc2 > 0.0 ? fl((rc - f0) * inv_gx[c]) : -1;  // empty outside the support
+    x0[c] = float((f0 + first * gx[c]) * ih), fdx[c] = float(gx[c] * ih);
+    fe[c] = float(e[c] * ih), fd0[c] = float(d0 * ih), dz2[c] = float(dz * dz * ih2);
+  }
+}
+
 // Adds particles [first, last) of the tile's active list (those whose level passes `take`) to
 // lattice L, each exactly at the vertices its support meets.
 template <class K, bool kDen, class Take>
@@ -93,18 +129,27 @@ SPHSTREAM_INLINE void scatter(const SlabGeometry& sg, const BrickParticles& p, c
   const PerspectiveGrid& g = sg.grid;
   const double u0 = g.u(L.i0), du = g.u(L.i0 + L.st) - u0;
   const double v0 = g.v(L.j0), dv = g.v(L.j0 + L.st) - v0;  // < 0
-  // Per lattice slice: its depth, the view-space offsets of local row and column 0 and of one
-  // lattice step there, and the steps' reciprocals (no division per particle).
-  struct Slice {
-    double z, v0z, e, inv_e, u0z, gx, inv_gx;
+  // Per lattice slice, one array per quantity (so that slice_discs runs as vector code): its
+  // depth, the view-space offsets of local row and column 0 there, one lattice step in rows (e)
+  // and columns (gx) and their reciprocals (no division per particle); then what slice_discs
+  // makes of them for the particle at hand.
+  struct Slices {
+    std::vector<double> z, v0z, e, inv_e, u0z, gx, inv_gx;
+    std::vector<int> b_lo, b_hi, a_lo, a_hi;
+    std::vector<float> x0, fdx, fe, fd0, dz2;
   };
-  static thread_local std::vector<Slice> slices;  // one allocation per thread, not per call
-  slices.resize(L.depth_cells + 1);
+  static thread_local Slices sl;  // one allocation per thread, not per call
+  const std::size_t ns = L.depth_cells + 1;
+  for (auto* v : {&sl.z, &sl.v0z, &sl.e, &sl.inv_e, &sl.u0z, &sl.gx, &sl.inv_gx}) v->resize(ns);
+  for (auto* v : {&sl.x0, &sl.fdx, &sl.fe, &sl.fd0, &sl.dz2}) v->resize(ns);
+  for (auto* v : {&sl.b_lo, &sl.b_hi, &sl.a_lo, &sl.a_hi}) v->resize(ns);
   for (int c = L.c_first; c <= L.depth_cells; ++c) {
     const double zc = sg.z[c * L.depth_step];
-    slices[c] = {zc, v0 * zc, dv * zc, 1.0 / (dv * zc), u0 * zc, du * zc, 1.0 / (du * zc)};
+    sl.z[c] = zc, sl.v0z[c] = v0 * zc, sl.e[c] = dv * zc, sl.inv_e[c] = 1.0 / (dv * zc);
+    sl.u0z[c] = u0 * zc, sl.gx[c] = du * zc, sl.inv_gx[c] = 1.0 / (du * zc);
   }
   const double k0 = sg.k0, inv_step = 1.0 / L.depth_step;
+  const int cells = L.cells;
   for (const std::uint32_t* it = first; it != last; ++it) {
     const std::uint32_t n = *it;
     if (!take(bg.particle_level(n))) continue;
@@ -114,28 +159,18 @@ SPHSTREAM_INLINE void scatter(const SlabGeometry& sg, const BrickParticles& p, c
     // The lattice slices its depth extent may reach (one of slack each side against rounding).
     const int c_lo = ceil_index((p.k_lo[n] - k0) * inv_step - 1.0, L.c_first, L.depth_cells);
     const int c_hi = floor_index((p.k_hi[n] - k0) * inv_step + 1.0, L.c_first, L.depth_cells);
+    slice_discs(c_lo, c_hi, cells, px, py, pz, rad2, ih, ih2, sl.z.data(), sl.v0z.data(),
+                sl.e.data(), sl.inv_e.data(), sl.u0z.data(), sl.gx.data(), sl.inv_gx.data(),
+                sl.b_lo.data(), sl.b_hi.data(), sl.a_lo.data(), sl.a_hi.data(), sl.x0.data(),
+                sl.fdx.data(), sl.fe.data(), sl.fd0.data(), sl.dz2.data());
     for (int c = c_lo; c <= c_hi; ++c) {
-      const Slice& sl = slices[c];
-      const double zc = sl.z, dz = zc - pz;
-      const double rc2 = rad2 - dz * dz;
-      if (rc2 <= 0.0) continue;
-      const double rc = std::sqrt(rc2);
-      // The rows b with |dy(b)| < rc, dy(b) = d0 + b·e (e < 0), and the columns a with
-      // |dx(a)| < rc, dx(a) = f0 + a·gx: the box around the support's disc in this slice. Its
-      // corners cost a few lanes of W = 0; bounding each row instead cost more than it saved.
-      const double d0 = sl.v0z - py, e = sl.e;
-      const int b_lo = ceil_index((rc - d0) * sl.inv_e, 0, L.cells);
-      const int b_hi = floor_index((-rc - d0) * sl.inv_e, 0, L.cells);
-      const double f0 = sl.u0z - px, gx = sl.gx;
-      const int a_lo = ceil_index((-rc - f0) * sl.inv_gx, 0, L.cells);
-      const int a_hi = floor_index((rc - f0) * sl.inv_gx, 0, L.cells);
-      if (a_lo > a_hi) continue;
-      const int chunks = (a_hi - a_lo) / kLanes + 1;
-      const float x0 = float((f0 + a_lo * gx) * ih), dx = float(gx * ih);
-      const float fe = float(e * ih), fd0 = float(d0 * ih), dz2 = float(dz * dz * ih2);
+      const int a_lo = sl.a_lo[c];
+      if (a_lo > sl.a_hi[c]) continue;
+      const int chunks = (sl.a_hi[c] - a_lo) / kLanes + 1;
+      const float x0 = sl.x0[c], dx = sl.fdx[c], fe = sl.fe[c], fd0 = sl.fd0[c], dz2 = sl.dz2[c];
       float* num = L.num + c * L.slice + a_lo;
       float* den = kDen ? L.den + c * L.slice + a_lo : nullptr;
-      for (int b = b_lo; b <= b_hi; ++b) {
+      for (int b = sl.b_lo[c]; b <= sl.b_hi[c]; ++b) {
         const float dy = fd0 + float(b) * fe;
         add_row<K, kDen>(num + b * L.row, kDen ? den + b * L.row : nullptr, chunks, x0, dx,
                          dy * dy + dz2, qw, ww);
