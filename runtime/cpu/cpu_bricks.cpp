@@ -23,10 +23,10 @@ constexpr int kLanes = 8;
 constexpr int kLevels = BrickGrid::kMaxLevel + 1;
 
 // floor/ceil of a lattice coordinate clamped to [lo, hi] (far-off particles give huge ones).
-int floor_index(double x, int lo, int hi) {
+SPHSTREAM_INLINE int floor_index(double x, int lo, int hi) {
   return int(std::clamp(std::floor(x), double(lo - 1), double(hi)));
 }
-int ceil_index(double x, int lo, int hi) {
+SPHSTREAM_INLINE int ceil_index(double x, int lo, int hi) {
   return int(std::clamp(std::ceil(x), double(lo), double(hi + 1)));
 }
 
