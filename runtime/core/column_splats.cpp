@@ -16,15 +16,6 @@ namespace sphstream::runtime {
 
 namespace {
 
-// Angular extent of a sphere (centre (a, z) in one view-space plane, radius rho, z > rho) as
-// slopes m = a'/z' of its two tangent lines through the eye: (a − m z)² = rho² (1 + m²).
-void tangent_slopes(double a, double z, double rho, double& lo, double& hi) {
-  const double denom = z * z - rho * rho;
-  const double root = rho * std::sqrt(std::max(0.0, a * a + denom));
-  lo = (a * z - root) / denom;
-  hi = (a * z + root) / denom;
-}
-
 struct Footprint {
   bool visible = false;
   bool clipped = false;  // support reaches outside [near, far] or outside the periodic box
@@ -41,13 +32,13 @@ struct LevelRule {
   static constexpr int kMaxLevels = 31;
   double r_max = 0.0;
   int max_level = 0;
-  std::array<double, kMaxLevels + 1> radius{}, sine{};
+  std::array<double, kMaxLevels + 1> radius{}, sine2{};  // T_L and sin²(κ T_L)
   LevelRule(double r_max_px, int max_level_, double kappa)
       : r_max(r_max_px), max_level(std::min(max_level_, kMaxLevels)) {
     for (int l = 0; l <= max_level; ++l) {
       radius[l] = r_max * std::exp2(double(l) + 1e-12);
       const double angle = kappa * radius[l];
-      sine[l] = angle < 0.5 * std::numbers::pi ? std::sin(angle) : 2.0;
+      sine2[l] = angle < 0.5 * std::numbers::pi ? std::sin(angle) * std::sin(angle) : 4.0;
     }
   }
   int of_radius(double r) const {
@@ -55,42 +46,61 @@ struct LevelRule {
     while (l < max_level && r > radius[l]) ++l;
     return l;
   }
-  int of_ratio(double rho_over_dist) const {
+  // The level of ρ/d as rho2 = ρ² against dist2 = d² (ρ/d > sin ⇔ ρ² > sin² d²: no square root
+  // and no division per particle).
+  int of_ratio(double rho2, double dist2) const {
     int l = 0;
-    while (l < max_level && rho_over_dist > sine[l]) ++l;
+    while (l < max_level && rho2 > sine2[l] * dist2) ++l;
     return l;
   }
 };
 
-Footprint footprint(double x, double y, double z, double rho, const Frame& f,
+// What footprint() takes from a frame, once per frame.
+struct FootprintFrame {
+  double W, H, z_near, z_far;
+  double sx, sy;  // pixels per unit slope: W / (2 tan_x), H / (2 tan_y)
+  const ClipBox& clip;
+  explicit FootprintFrame(const Frame& f)
+      : W(f.view.camera().width),
+        H(f.view.camera().height),
+        z_near(f.depth.z_near),
+        z_far(f.depth.z_far),
+        sx(0.5 * W / (f.view.tan_half_fov_y() * f.view.aspect())),
+        sy(0.5 * H / f.view.tan_half_fov_y()),
+        clip(f.particles.clip) {}
+};
+
+Footprint footprint(double x, double y, double z, double rho, const FootprintFrame& f,
                     const LevelRule& rule) {
   Footprint fp;
-  const Camera& cam = f.view.camera();
-  const double W = cam.width, H = cam.height;
-  if (z + rho <= f.depth.z_near || z - rho >= f.depth.z_far) return fp;  // outside [near, far]
-  fp.clipped = z - rho < f.depth.z_near || z + rho > f.depth.z_far;
+  const double W = f.W, H = f.H;
+  if (z + rho <= f.z_near || z - rho >= f.z_far) return fp;  // outside [near, far]
+  fp.clipped = z - rho < f.z_near || z + rho > f.z_far;
   // A support crossing a face of a periodic box is cut there: a sharp edge in the image, so it
   // is splatted at full resolution (a coarse level would blur the box's outline).
-  const bool box_cut = f.particles.clip.enabled && f.particles.clip.crosses({x, y, z}, rho);
+  const bool box_cut = f.clip.enabled && f.clip.crosses({x, y, z}, rho);
   fp.clipped = fp.clipped || box_cut;
-  const double ty = f.view.tan_half_fov_y(), tx = ty * f.view.aspect();
   // The footprint's radius in pixels for the level choice: the box's, but never more than the
   // angular radius α = asin(ρ/|c|) of the support seen from the eye over the largest angle a
   // pixel subtends (κ, at the image centre). The box of a support near the eye stretches far
   // across the image while its line integrals vary over α; choosing by the box alone put such
   // particles on levels too coarse for them (6.7e-3 rel. L2 from inside a Plummer sphere at
   // 16 px, against 1e-3 from outside). The level of the smaller radius is the smaller level.
-  const double dist = std::sqrt(x * x + y * y + z * z);
+  const double rho2 = rho * rho, dist2 = x * x + y * y + z * z;
   double r_box = 0.0;
   if (z > rho * (1.0 + 1e-9)) {
-    double mx0, mx1, my0, my1;
-    tangent_slopes(x, z, rho, mx0, mx1);
-    tangent_slopes(y, z, rho, my0, my1);
-    fp.x0 = (mx0 / tx + 1.0) * 0.5 * W;
-    fp.x1 = (mx1 / tx + 1.0) * 0.5 * W;
-    fp.y0 = (1.0 - my1 / ty) * 0.5 * H;  // image rows grow downwards
-    fp.y1 = (1.0 - my0 / ty) * 0.5 * H;
-    r_box = 0.5 * std::max(fp.x1 - fp.x0, fp.y1 - fp.y0);
+    // The angular extent in each view plane (centre (a, z), a = x or y): the slopes m = a'/z' of
+    // the two tangent lines through the eye, (a − m z)² = ρ² (1 + m²), are
+    // (a z ∓ ρ √(a² + z² − ρ²)) / (z² − ρ²); one division for all four.
+    const double denom = z * z - rho2, inv = 1.0 / denom;
+    const double rx = rho * std::sqrt(std::max(0.0, x * x + denom));
+    const double ry = rho * std::sqrt(std::max(0.0, y * y + denom));
+    const double cx = 0.5 * W, cy = 0.5 * H, kx = f.sx * inv, ky = f.sy * inv;
+    fp.x0 = cx + (x * z - rx) * kx;
+    fp.x1 = cx + (x * z + rx) * kx;
+    fp.y0 = cy - (y * z + ry) * ky;  // image rows grow downwards
+    fp.y1 = cy - (y * z - ry) * ky;
+    r_box = std::max(rx * kx, ry * ky);
   } else {
     // The support contains the eye or crosses z = 0: no bounded box, so the whole image, at the
     // level of its angular radius (all of the image's when the eye is inside): a huge particle
@@ -100,8 +110,8 @@ Footprint footprint(double x, double y, double z, double rho, const Frame& f,
     r_box = 0.5 * std::max(W, H);
   }
   if (rule.r_max > 0.0 && !box_cut)  // without a bounded angle (eye inside), the box's alone
-    fp.level = dist > rho ? std::min(rule.of_radius(r_box), rule.of_ratio(rho / dist))
-                          : rule.of_radius(r_box);
+    fp.level = dist2 > rho2 ? std::min(rule.of_radius(r_box), rule.of_ratio(rho2, dist2))
+                            : rule.of_radius(r_box);
   fp.x0 = std::max(fp.x0, 0.0), fp.y0 = std::max(fp.y0, 0.0);
   fp.x1 = std::min(fp.x1, W), fp.y1 = std::min(fp.y1, H);
   fp.visible = fp.x1 > fp.x0 && fp.y1 > fp.y0;
@@ -129,6 +139,9 @@ ColumnSplats prepare_column_splats(const Frame& frame) {
   const double min_h_cells = frame.settings.min_h_cells;
   const int max_level = max_level_for(cam);
   const LevelRule rule(frame.settings.splat_max_radius_px, max_level, kappa);
+  const FootprintFrame geometry(frame);
+  std::array<double, LevelRule::kMaxLevels + 1> level_scale;  // 2^−L, exact
+  for (int l = 0; l <= LevelRule::kMaxLevels; ++l) level_scale[l] = std::ldexp(1.0, -l);
   const std::size_t n = p.size();
   // Stable counting sort by key, in parallel: each chunk of particles places its footprints and
   // counts its keys, a prefix over (key, chunk) gives every chunk its places, and each chunk fills
@@ -161,12 +174,12 @@ ColumnSplats prepare_column_splats(const Frame& frame) {
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     for (std::size_t i = c * chunk_size; i < std::min(n, (c + 1) * chunk_size); ++i) {
       const double h = widened_h(p.h[i], p.z[i], kappa, min_h_cells);
-      const Footprint fp = footprint(p.x[i], p.y[i], p.z[i], 2.0 * h, frame, rule);
+      const Footprint fp = footprint(p.x[i], p.y[i], p.z[i], 2.0 * h, geometry, rule);
       Placed& pl = placed[i];
       pl.key = -1;
       if (!fp.visible) continue;
       const int bucket = 2 * fp.level + (fp.clipped ? 1 : 0);
-      const double inv = 1.0 / double(1 << fp.level);
+      const double inv = level_scale[fp.level];
       const double b[4] = {fp.x0 * inv, fp.y0 * inv, fp.x1 * inv, fp.y1 * inv};
       for (int e = 0; e < 4; ++e) pl.box[e] = float(b[e]);
       const int tx = int(b[0]) / kSplatOrderTile, ty = int(b[1]) / kSplatOrderTile;
