@@ -206,6 +206,10 @@ ColumnSplats prepare_column_splats(const Frame& frame) {
     if (count[b + 1] > count[b]) levels = b / 2 + 1;
   ColumnSplats s;
   s.bucket_begin.assign(count.begin(), count.begin() + 2 * levels + 1);
+  s.order_first.assign(key_begin.begin(), key_begin.begin() + 2 * levels + 1);
+  s.order_begin.resize(key_begin[2 * levels] + 1);
+  for (std::size_t key = 0; key < key_begin[2 * levels]; ++key) s.order_begin[key] = place[key];
+  s.order_begin.back() = count[2 * levels];
   const std::size_t m = count[buckets];
   s.pos_h.resize(4 * m);
   s.box.resize(4 * m);

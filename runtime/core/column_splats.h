@@ -35,6 +35,11 @@ struct ColumnSplats {
   // outside [near, far] or outside the periodic box (they take the partial integrals; the others
   // the cheaper full ones). Bucket b holds [bucket_begin[b], bucket_begin[b+1]).
   std::vector<std::size_t> bucket_begin;
+  // Within bucket b, the splats of order tile t (the level's kSplatOrderTile² tiles, row-major)
+  // are [order_begin[order_first[b] + t], order_begin[order_first[b] + t + 1]): the CPU splatter
+  // takes a tile's own splats as a range and lists only those reaching into further tiles.
+  std::vector<std::size_t> order_first;  // per bucket, its first entry of order_begin
+  std::vector<std::size_t> order_begin;
   std::uint64_t pairs = 0;  // (particle, pixel) pairs the boxes cover
   std::size_t size() const { return q.size(); }
   int levels() const { return int(bucket_begin.size() - 1) / 2; }

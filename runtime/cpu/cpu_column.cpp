@@ -89,8 +89,15 @@ struct Tables {
 struct Level {
   int w = 0, h = 0, tiles_x = 0, tiles_y = 0;
   std::vector<float> u, v, pixels;
-  std::vector<std::uint64_t> tile_begin;  // splats of tile t: [tile_begin[t], tile_begin[t + 1])
-  UninitializedVector<std::uint32_t> tile_items;  // filled by bin_level, each once
+  // The splats of tile t: per bucket of the level (unclipped, then clipped), those of earlier
+  // tiles reaching into t (bin_level lists them, [extra_begin[2t + c], extra_begin[2t + c + 1])
+  // of extra_items), then t's own range of the bucket (ColumnSplats::order_begin): all in splat
+  // order, as a list of every splat touching t would hold them.
+  std::vector<std::uint64_t> extra_begin;
+  UninitializedVector<std::uint32_t> extra_items;  // filled by bin_level, each once
+  std::size_t own_begin(const ColumnSplats& s, int level, int c, int t) const {
+    return s.order_begin[s.order_first[2 * level + c] + std::size_t(t)];
+  }
 };
 
 // Level pixels whose centres lie in the box [a, b) (the pixels a GL rasteriser covers).
@@ -170,8 +177,9 @@ SPHSTREAM_INLINE void add_row(const float* __restrict u_row, const float* __rest
 
 // Adds the splats listed in tile t of `lv` into acc (kColumnTile rows of kAccStride floats).
 SPHSTREAM_VECTOR_CLONES
-void splat_tile(const ColumnSplats& s, const Level& lv, int t, std::size_t clipped_from,
-                const Tables& tables, const Segment& segment, float* acc) {
+void splat_tile(const ColumnSplats& s, const Level& lv, int level, int t, const Tables& tables,
+                const Segment& segment, float* acc) {
+  const std::size_t clipped_from = s.bucket_begin[2 * level + 1];
   const int tx = t % lv.tiles_x, ty = t / lv.tiles_x;
   const int ti0 = tx * kColumnTile, tj0 = ty * kColumnTile;
   const int ti1 = std::min(ti0 + kColumnTile, lv.w) - 1,
@@ -184,8 +192,7 @@ void splat_tile(const ColumnSplats& s, const Level& lv, int t, std::size_t clipp
     float* out = &inv_d2[std::size_t(j - tj0) * kAccStride];
     for (int i = 0; i < columns; ++i) out[i] = 1.0f / (lv.u[ti0 + i] * lv.u[ti0 + i] + vv1);
   }
-  for (std::uint64_t it = lv.tile_begin[t]; it != lv.tile_begin[t + 1]; ++it) {
-    const std::uint32_t k = lv.tile_items[it];
+  auto splat = [&](std::size_t k) SPHSTREAM_INLINE_LAMBDA {
     const float* ph = &s.pos_h[4 * std::size_t(k)];
     const float* box = &s.box[4 * std::size_t(k)];
     const float px = ph[0], py = ph[1], pz = ph[2], inv_h = 1.0f / ph[3];
@@ -194,7 +201,7 @@ void splat_tile(const ColumnSplats& s, const Level& lv, int t, std::size_t clipp
     const auto [j0, j1] = centre_range(box[1], box[3], lv.h);
     const int ia = std::max(i0, ti0), ib = std::min(i1, ti1);
     const int ja = std::max(j0, tj0), jb = std::min(j1, tj1);
-    if (ib < ia) continue;
+    if (ib < ia) return;
     const int chunks = (ib - ia + kLanes) / kLanes;
     const float* u_row = lv.u.data() + ia;
     if (k < clipped_from) {
@@ -203,7 +210,7 @@ void splat_tile(const ColumnSplats& s, const Level& lv, int t, std::size_t clipp
         add_row(u_row, inv_d2.data() + at, chunks, lv.v[j], px, py, pz, inv_h2, weight, tables.fit,
                 acc + at);
       }
-      continue;
+      return;
     }
     // A support reaching outside [near, far] or the periodic box: the partial integrals over
     // the ray's segment inside (splat_column.frag's CLIPPED path).
@@ -223,35 +230,64 @@ void splat_tile(const ColumnSplats& s, const Level& lv, int t, std::size_t clipp
                             tables.partial_at(b[m], (lo - closest) * inv_h));
       }
     }
+  };
+  for (int c = 0; c < 2; ++c) {
+    for (std::uint64_t it = lv.extra_begin[2 * t + c]; it != lv.extra_begin[2 * t + c + 1]; ++it)
+      splat(lv.extra_items[it]);
+    for (std::size_t k = lv.own_begin(s, level, c, t); k != lv.own_begin(s, level, c, t + 1); ++k)
+      splat(k);
   }
 }
 
-// Lists each splat of level l in the tiles its box touches, in splat order.
+// Lists each splat of level l in the tiles its box touches besides its own order tile (the tile
+// of its box's first corner, whose range holds it), per bucket, in splat order. At R = 6 a
+// quarter of the splats reach past their own tile (4·10⁶-particle Plummer sphere, 1024²);
+// listing every splat in every tile it touched had cost a quarter of the splatting's time.
 void bin_level(const ColumnSplats& s, int l, Level& lv) {
-  const std::size_t a = s.bucket_begin[2 * l], b = s.bucket_begin[2 * l + 2];
   const std::size_t tiles = std::size_t(lv.tiles_x) * lv.tiles_y;
-  lv.tile_begin.assign(tiles + 1, 0);
-  auto tile_span = [&](std::size_t k, int& x0, int& x1, int& y0, int& y1) {
-    const float* box = &s.box[4 * k];
-    const auto [i0, i1] = centre_range(box[0], box[2], lv.w);
-    const auto [j0, j1] = centre_range(box[1], box[3], lv.h);
-    if (i1 < i0 || j1 < j0) return false;
-    x0 = i0 / kColumnTile, x1 = i1 / kColumnTile, y0 = j0 / kColumnTile, y1 = j1 / kColumnTile;
-    return true;
+  // The splats reaching past their own tile, with the tiles they touch, in splat order: found
+  // in parallel over blocks of own tiles (each block's in order), then joined.
+  struct Reach {
+    std::uint32_t k, own;
+    std::uint16_t x0, x1, y0, y1;  // tiles touched
   };
-  int x0, x1, y0, y1;
-  for (std::size_t k = a; k < b; ++k)
-    if (tile_span(k, x0, x1, y0, y1))
-      for (int y = y0; y <= y1; ++y)
-        for (int x = x0; x <= x1; ++x) ++lv.tile_begin[std::size_t(y) * lv.tiles_x + x + 1];
-  for (std::size_t t = 0; t < tiles; ++t) lv.tile_begin[t + 1] += lv.tile_begin[t];
-  lv.tile_items.resize(lv.tile_begin[tiles]);
-  std::vector<std::uint64_t> next(lv.tile_begin.begin(), lv.tile_begin.end() - 1);
-  for (std::size_t k = a; k < b; ++k)
-    if (tile_span(k, x0, x1, y0, y1))
-      for (int y = y0; y <= y1; ++y)
-        for (int x = x0; x <= x1; ++x)
-          lv.tile_items[next[std::size_t(y) * lv.tiles_x + x]++] = std::uint32_t(k);
+  constexpr std::size_t kBlock = 8;
+  const std::size_t blocks = (tiles + kBlock - 1) / kBlock;
+  std::vector<std::vector<Reach>> found(2 * blocks);  // [bucket c][block]
+  tbb::parallel_for(std::size_t(0), 2 * blocks, [&](std::size_t task) {
+    const int c = int(task / blocks);
+    const std::size_t first = (task % blocks) * kBlock;
+    std::vector<Reach>& out = found[task];
+    for (std::size_t t = first; t < std::min(tiles, first + kBlock); ++t)
+      for (std::size_t k = lv.own_begin(s, l, c, int(t)); k != lv.own_begin(s, l, c, int(t) + 1);
+           ++k) {
+        const float* box = &s.box[4 * k];
+        const auto [i0, i1] = centre_range(box[0], box[2], lv.w);
+        const auto [j0, j1] = centre_range(box[1], box[3], lv.h);
+        if (i1 < i0 || j1 < j0) continue;
+        const int x0 = i0 / kColumnTile, x1 = i1 / kColumnTile;
+        const int y0 = j0 / kColumnTile, y1 = j1 / kColumnTile;
+        if (x0 == x1 && y0 == y1 && std::size_t(y0) * lv.tiles_x + x0 == t) continue;
+        out.push_back({std::uint32_t(k), std::uint32_t(t), std::uint16_t(x0), std::uint16_t(x1),
+                       std::uint16_t(y0), std::uint16_t(y1)});
+      }
+  });
+  // Calls f(tile u, bucket c, splat k) for every tile u but its own that splat k touches.
+  auto each_extra = [&](auto&& f) {
+    for (std::size_t task = 0; task < found.size(); ++task)
+      for (const Reach& r : found[task])
+        for (int y = r.y0; y <= r.y1; ++y)
+          for (int x = r.x0; x <= r.x1; ++x) {
+            const std::size_t u = std::size_t(y) * lv.tiles_x + x;
+            if (u != r.own) f(u, int(task / blocks), r.k);
+          }
+  };
+  lv.extra_begin.assign(2 * tiles + 1, 0);
+  each_extra([&](std::size_t u, int c, std::uint32_t) { ++lv.extra_begin[2 * u + c + 1]; });
+  for (std::size_t e = 0; e < 2 * tiles; ++e) lv.extra_begin[e + 1] += lv.extra_begin[e];
+  lv.extra_items.resize(lv.extra_begin[2 * tiles]);
+  std::vector<std::uint64_t> next(lv.extra_begin.begin(), lv.extra_begin.end() - 1);
+  each_extra([&](std::size_t u, int c, std::uint32_t k) { lv.extra_items[next[2 * u + c]++] = k; });
 }
 
 // Adds level l (src, holding the levels above it already) to level l − 1 (dst), upsampled by 2
@@ -341,7 +377,10 @@ Image render_column(const Frame& frame, RenderStats& stats) {
   for (int l = 0; l < levels; ++l) {
     lv[l].pixels.assign(std::size_t(lv[l].w) * lv[l].h, 0.0f);
     for (int t = 0; t < lv[l].tiles_x * lv[l].tiles_y; ++t)
-      if (lv[l].tile_begin[t + 1] > lv[l].tile_begin[t]) tasks.emplace_back(l, t);
+      if (lv[l].extra_begin[2 * t + 2] > lv[l].extra_begin[2 * t] ||
+          lv[l].own_begin(splats, l, 0, t + 1) > lv[l].own_begin(splats, l, 0, t) ||
+          lv[l].own_begin(splats, l, 1, t + 1) > lv[l].own_begin(splats, l, 1, t))
+        tasks.emplace_back(l, t);
   }
   tbb::parallel_for(
       std::size_t(0), tasks.size(),
@@ -349,7 +388,7 @@ Image render_column(const Frame& frame, RenderStats& stats) {
         const auto [l, t] = tasks[n];
         Level& L = lv[l];
         std::array<float, kColumnTile * kAccStride> acc{};
-        splat_tile(splats, L, t, splats.bucket_begin[2 * l + 1], tables, segment, acc.data());
+        splat_tile(splats, L, l, t, tables, segment, acc.data());
         const int i0 = (t % L.tiles_x) * kColumnTile, j0 = (t / L.tiles_x) * kColumnTile;
         for (int j = j0; j < std::min(j0 + kColumnTile, L.h); ++j)
           std::copy_n(&acc[std::size_t(j - j0) * kAccStride], std::min(kColumnTile, L.w - i0),
