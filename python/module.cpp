@@ -133,7 +133,7 @@ py::tuple render_arrays(const py::array_t<double, py::array::forcecast>& positio
                         const py::array_t<double, py::array::forcecast>& masses,
                         const py::object& values, const py::object& densities,
                         const py::dict& camera, Look look, double z_near, double z_far,
-                        double box_size) {
+                        double box_size, const std::string& periodic) {
   if (positions.ndim() != 2 || positions.shape(1) != 3)
     throw std::invalid_argument("positions: expected shape (N, 3)");
   const std::size_t n = positions.shape(0);
@@ -161,40 +161,51 @@ py::tuple render_arrays(const py::array_t<double, py::array::forcecast>& positio
   }
   const std::string name = "arrays";
   formats::validate_particles(*batch, 0, n, name, 0, labels);
-  // A periodic box, located as a snapshot's BoxSize is (runtime/core/periodic.h), with the
-  // images of the particles whose supports cross a face.
-  runtime::PeriodicBox box;
-  std::shared_ptr<const formats::ParticleBatch> images;
+  // The arrays as a snapshot whose BoxSize is box_size: FrameSource locates the box as it does
+  // a file's (runtime/core/periodic.h) and wraps the supports crossing a face, or tiles space
+  // with the box's copies.
   if (!(box_size >= 0.0) || !std::isfinite(box_size))
     throw std::invalid_argument("box_size: " + std::to_string(box_size) + " is not >= 0");
-  if (box_size > 0.0 && n > 0) {
+  if (periodic != "auto" && periodic != "off" && periodic != "tile")
+    throw std::invalid_argument("periodic: '" + periodic + "' is none of auto, off, tile");
+  if (periodic == "tile" && !(box_size > 0.0))
+    throw std::invalid_argument("periodic='tile' needs the box: box_size > 0");
+  formats::SnapshotInfo info;
+  info.files = {name};
+  info.format = "arrays";
+  info.count = n;
+  info.box_size = box_size;
+  runtime::SourceOptions options;
+  options.field = look.names.field;
+  options.periodic = periodic != "off";
+  options.tile = periodic == "tile";
+  options.tile_far = z_far;
+  // A box that does not hold the positions: named with their span (found only then).
+  auto outside_the_box = [&] {
     glm::dvec3 lo(batch->x[0], batch->y[0], batch->z[0]), hi = lo;
     for (std::size_t i = 0; i < n; ++i) {
       const glm::dvec3 q(batch->x[i], batch->y[i], batch->z[i]);
       lo = glm::min(lo, q);
       hi = glm::max(hi, q);
     }
-    box = runtime::locate_periodic_box(box_size, lo, hi);
-    if (!box.enabled())
-      throw std::invalid_argument(fmt::format(
-          "box_size: the positions span [{}, {}] x [{}, {}] x [{}, {}], inside neither [0, {})^3 "
-          "nor [-{}, {})^3",
-          lo.x, hi.x, lo.y, hi.y, lo.z, hi.z, box_size, box_size / 2, box_size / 2));
-    const formats::ParticleBatch* one = batch.get();
-    images =
-        std::make_shared<const formats::ParticleBatch>(runtime::periodic_images({&one, 1}, box));
+    return std::invalid_argument(fmt::format(
+        "box_size: the positions span [{}, {}] x [{}, {}] x [{}, {}], inside neither [0, {})^3 "
+        "nor [-{}, {})^3",
+        lo.x, hi.x, lo.y, hi.y, lo.z, hi.z, box_size, box_size / 2, box_size / 2));
+  };
+  std::unique_ptr<runtime::FrameSource> source;
+  try {
+    py::gil_scoped_release release;
+    source = std::make_unique<runtime::FrameSource>(batch, info, options);
+  } catch (const std::invalid_argument&) {
+    if (options.tile && n > 0) throw outside_the_box();  // FrameSource: no box to tile with
+    throw;
   }
+  if (options.periodic && box_size > 0.0 && n > 0 && !source->periodic_box().enabled())
+    throw outside_the_box();
   return render_source(
-      [&](const runtime::ViewTransform&) {
-        runtime::SourceFrame f;
-        f.batches.push_back(batch);
-        f.box = box;
-        if (images) {
-          f.batches.push_back(images);
-          f.periodic_images = images->size();
-        }
-        f.particles = n;
-        return f;
+      [&](const runtime::ViewTransform& view) {
+        return source->acquire(view, runtime::Fidelity::Exact);
       },
       name, camera, look, z_near, z_far);
 }
@@ -381,7 +392,8 @@ PYBIND11_MODULE(_sphstream, m) {
   });
   m.def("render_arrays", &render_arrays, py::arg("positions"), py::arg("smoothing_lengths"),
         py::arg("masses"), py::arg("values"), py::arg("densities"), py::arg("camera"),
-        py::arg("look"), py::arg("near"), py::arg("far"), py::arg("box_size") = 0.0);
+        py::arg("look"), py::arg("near"), py::arg("far"), py::arg("box_size") = 0.0,
+        py::arg("periodic") = "auto");
 
   py::class_<runtime::SourceOptions>(m, "SourceOptions")
       .def(py::init<>())
@@ -390,7 +402,8 @@ PYBIND11_MODULE(_sphstream, m) {
       .def_readwrite("quality", &runtime::SourceOptions::quality)
       .def_readwrite("frame_bytes", &runtime::SourceOptions::frame_bytes)
       .def_readwrite("cache_bytes", &runtime::SourceOptions::cache_bytes)
-      .def_readwrite("periodic", &runtime::SourceOptions::periodic);
+      .def_readwrite("periodic", &runtime::SourceOptions::periodic)
+      .def_readwrite("tile", &runtime::SourceOptions::tile);
   py::class_<Source>(m, "Source")
       .def(py::init<const std::vector<std::string>&, const runtime::SourceOptions&>())
       .def_property_readonly("info", &Source::info)

@@ -125,13 +125,15 @@ def render(positions, smoothing_lengths, masses, values=None, *, densities=None,
            mode: str = "column", camera: Optional[Camera] = None, width: int = 512,
            height: int = 512, hsml: str = "h", kernel: str = "m4", backend: str = "auto",
            tf=None, near: float = 0.0, far: float = 0.0, box_size: float = 0.0,
-           stats: bool = False, **settings):
+           periodic: str = "auto", stats: bool = False, **settings):
     """Renders particles given as arrays: ``positions`` (N, 3), ``smoothing_lengths`` (N,) in the
     convention ``hsml`` names (see ``HSML_CONVENTIONS``), ``masses`` (N,), optionally ``values``
     (N,) of a field to render instead of the density (with ``densities``, for the volumes m/ρ);
     ``masses`` may be one number for all. ``box_size`` > 0: the particles fill a periodic box of
     that side, [0, L)³ (GADGET) or [−L/2, L/2)³ (Phantom), as a snapshot's BoxSize makes it on the
-    command line: kernels crossing a face reach in from the opposite one, nothing outside is drawn.
+    command line: kernels crossing a face reach in from the opposite one, nothing outside is drawn
+    (``periodic="auto"``); ``periodic="tile"``: the box's periodic copies fill space, up to ``far``
+    from the eye (0: two box sides), as ``--periodic tile``; ``"off"``: the box is ignored.
     Keywords are the command line's look options (``iso=[...]``, ``range=(lo, hi)``, ``log=True``,
     ``splat_max_radius=8``, ...). Returns the image, or ``(image, stats)`` with ``stats=True``
     (the ``--stats`` figures of the frame). Bad input raises ValueError naming the array and the
@@ -145,7 +147,7 @@ def render(positions, smoothing_lengths, masses, values=None, *, densities=None,
     look = _look(mode, kernel, backend, tf, settings)
     image, st = _sphstream.render_arrays(positions, h, masses, values,
                                          densities, camera._dict(width, height), look,
-                                         float(near), float(far), float(box_size))
+                                         float(near), float(far), float(box_size), periodic)
     return (image, st) if stats else image
 
 
@@ -167,11 +169,16 @@ class Source:
     multi-file snapshot) or a LOD store, opened once (``sphstream.open``)."""
 
     def __init__(self, paths, *, particle_type: int = 0, field: str = "density",
-                 quality: float = 1.0, memory: Optional[int] = None, periodic: bool = True):
+                 quality: float = 1.0, memory: Optional[int] = None, periodic=True):
         paths = [os.fspath(paths)] if isinstance(paths, (str, os.PathLike)) else \
             [os.fspath(p) for p in paths]
         o = _sphstream.SourceOptions()
-        o.particle_type, o.field, o.quality, o.periodic = particle_type, field, quality, periodic
+        # periodic: True/"auto" (wrap into the input's box), False/"off", or "tile" (as the
+        # command line's --periodic).
+        if periodic not in (True, False, "auto", "off", "tile"):
+            raise ValueError(f"periodic: {periodic!r} is none of True, False, 'auto', 'off', 'tile'")
+        o.particle_type, o.field, o.quality = particle_type, field, quality
+        o.periodic, o.tile = periodic not in (False, "off"), periodic == "tile"
         o.frame_bytes = int(memory) if memory else _half_the_memory()
         self._field = field
         self._source = _sphstream.Source(paths, o)

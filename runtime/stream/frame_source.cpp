@@ -59,8 +59,20 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
   formats::ReadOptions read_options;
   read_options.particle_type = o.particle_type;
   if (!is_density(o.field)) read_options.fields = {o.field};
-  snapshot_ = std::make_shared<const formats::ParticleBatch>(
+  auto batch = std::make_shared<const formats::ParticleBatch>(
       formats::read_snapshot(inputs, read_options, &info_));
+  adopt_snapshot(std::move(batch));
+}
+
+FrameSource::FrameSource(NodeBatch particles, formats::SnapshotInfo info,
+                         const SourceOptions& options)
+    : options_(options), info_(std::move(info)) {
+  adopt_snapshot(std::move(particles));
+}
+
+void FrameSource::adopt_snapshot(NodeBatch particles) {
+  snapshot_ = std::move(particles);
+  const SourceOptions& o = options_;
   // One pass: the positions' bounds (to locate a periodic box), the supports' (camera fitting)
   // and the largest support radius (tiling).
   const formats::ParticleBatch& b = *snapshot_;

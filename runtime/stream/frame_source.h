@@ -72,6 +72,9 @@ struct SourceFrame {
 class FrameSource {
  public:
   FrameSource(const std::vector<std::string>& inputs, const SourceOptions& options);
+  // Particles already in memory (the Python module's arrays), served as a snapshot is: its
+  // periodic box (info.box_size) located, wrapped or tiled as `options` say.
+  FrameSource(NodeBatch particles, formats::SnapshotInfo info, const SourceOptions& options);
   ~FrameSource();
 
   bool is_store() const { return store_ != nullptr; }
@@ -100,6 +103,7 @@ class FrameSource {
  private:
   std::vector<std::uint32_t> cut(const ViewTransform& view, LodFrameStats& lod) const;
   SourceFrame acquire_tiled(const ViewTransform& view, Fidelity fidelity);
+  void adopt_snapshot(NodeBatch particles);
   void check_tiling() const;
   std::vector<glm::dvec3> box_copies(const ViewTransform& view) const;
   static std::vector<ViewTransform> copy_views(const ViewTransform& view,

@@ -171,6 +171,34 @@ def test_arrays_in_a_periodic_box_render_as_the_snapshot_does(tmp_path):
         sphstream.render(pos, hsml, mass, box_size=float("nan"), **kw)
 
 
+def test_arrays_tile_space_with_their_box_as_the_program_does(tmp_path):
+    """periodic="tile": the box's copies fill space around the GADGET box seen from outside at a
+    wide angle; the image equals `render --periodic tile` of the file bit for bit and differs from
+    the wrapped box alone; `open(..., periodic="tile")` gives the same; tiling needs a box."""
+    snap = os.path.join(DATA, "gadget2-lcdm-gas-z0.hdf5")
+    with h5py.File(snap) as f:
+        g = f["PartType0"]
+        pos, hsml = g["Coordinates"][()], g["SmoothingLength"][()]
+        mass, box = f["Header"].attrs["MassTable"][0], f["Header"].attrs["BoxSize"]
+    cam = sphstream.Camera(eye=(25000, 25000, 120000), look_at=(25000,) * 3, fov=70)
+    kw = dict(hsml="gadget", camera=cam, width=64, height=64, backend="cpu")
+    tiled = sphstream.render(pos, hsml, mass, box_size=box, periodic="tile", **kw)
+    run("render", snap, "--eye", "25000,25000,120000", "--look-at", "25000,25000,25000", "--fov",
+        70, "--width", 64, "--height", 64, "--backend", "cpu", "--periodic", "tile", "--raw",
+        tmp_path / "tile.npy")
+    assert np.array_equal(tiled, np.load(tmp_path / "tile.npy"))
+    wrapped = sphstream.render(pos, hsml, mass, box_size=box, **kw)
+    assert tiled.sum() > 1.5 * wrapped.sum()  # the copies beside and behind the box are drawn
+    opened = sphstream.open(snap, periodic="tile").render(cam, width=64, height=64, backend="cpu")
+    assert np.array_equal(opened, tiled)
+    with pytest.raises(ValueError, match="needs the box"):
+        sphstream.render(pos, hsml, mass, periodic="tile", **kw)
+    with pytest.raises(ValueError, match="box_size: the positions span"):
+        sphstream.render(pos, hsml, mass, box_size=box / 4, periodic="tile", **kw)
+    with pytest.raises(ValueError, match="periodic"):
+        sphstream.render(pos, hsml, mass, box_size=box, periodic="wrap", **kw)
+
+
 def test_two_threads_render_at_once(plummer):
     _, p = plummer
     cams = [sphstream.Camera.orbit(distance=6, azimuth=a, fov=40) for a in (0, 60)]
