@@ -2,7 +2,8 @@
 // program: a store frame is its LOD cut (node for node, particle for particle), fitted to the
 // frame's memory budget; a frame from resident nodes only covers the cut with stand-ins while the
 // loads run, then is the cut itself; a snapshot frame is all of it, plus its periodic images when
-// it has a box; tiling gives every box copy in view its own cut and shift; and prepare_frame
+// it has a box, and so is one of particles handed over in memory; tiling gives every box copy
+// in view its own cut and shift; and prepare_frame
 // honours --near/--far and refuses a near plane behind the far one.
 #include <gtest/gtest.h>
 
@@ -166,6 +167,35 @@ TEST(SnapshotSource, TilingNeedsABox) {
   o.tile = true;
   const std::string sedov = std::string(SPHSTREAM_SHARED_DATA) + "/phantom-sedov-t0.1.gadget";
   EXPECT_THROW(FrameSource({sedov}, o), std::invalid_argument);
+}
+
+// Particles handed over in memory (the Python module's arrays) with the file's BoxSize: the same
+// box, the same periodic images, the same frame as the file's.
+TEST(SnapshotSource, ParticlesInMemoryAreServedAsTheirFile) {
+  FrameSource file({kBox}, SourceOptions{});
+  formats::SnapshotInfo info;
+  formats::ParticleBatch batch = formats::read_snapshot({kBox}, {}, &info);
+  FrameSource memory(std::make_shared<const formats::ParticleBatch>(std::move(batch)), info,
+                     SourceOptions{});
+  ASSERT_TRUE(memory.periodic_box().enabled());
+  EXPECT_EQ(memory.periodic_box().lo, file.periodic_box().lo);
+  EXPECT_EQ(memory.periodic_box().size, file.periodic_box().size);
+  Camera cam;
+  cam.width = cam.height = 64;
+  cam.eye = file.periodic_box().lo + glm::dvec3(0.5, 0.5, 3.0) * file.periodic_box().size;
+  cam.look_at = file.periodic_box().lo + glm::dvec3(0.5 * file.periodic_box().size);
+  const SourceFrame a = memory.acquire(ViewTransform(cam), Fidelity::Exact);
+  const SourceFrame b = file.acquire(ViewTransform(cam), Fidelity::Exact);
+  ASSERT_EQ(a.batches.size(), 2u);
+  ASSERT_EQ(b.batches.size(), 2u);
+  EXPECT_EQ(a.periodic_images, b.periodic_images);
+  EXPECT_EQ(a.batches[1]->x, b.batches[1]->x);  // the images, particle for particle
+  EXPECT_EQ(mass_of(a), mass_of(b));
+  // Tiling from memory needs the box as from a file.
+  SourceOptions tile;
+  tile.tile = true;
+  info.box_size = 0.0;
+  EXPECT_THROW(FrameSource(a.batches[0], info, tile), std::invalid_argument);
 }
 
 TEST(PrepareFrame, NearAndFarAreTheUsers) {
