@@ -3,8 +3,8 @@
 // frame's memory budget; a frame from resident nodes only covers the cut with stand-ins while the
 // loads run, then is the cut itself; a snapshot frame is all of it, plus its periodic images when
 // it has a box, and so is one of particles handed over in memory; tiling gives every box copy
-// in view its own cut and shift; and prepare_frame
-// honours --near/--far and refuses a near plane behind the far one.
+// in view its own cut and shift; and prepare_frame honours --near/--far and refuses a near plane
+// behind the far one.
 #include <gtest/gtest.h>
 
 #include <cmath>
