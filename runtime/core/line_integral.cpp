@@ -149,13 +149,27 @@ void LineIntegralTable::build_partial() const {
   });
   for (int r = 1; r <= kGhost; ++r)
     for (int c = -kGhost; c <= np + kGhost; ++c) at(-r, c) = at(r, c);
+}
 
-  // Float samples for the GPU.
+void LineIntegralTable::build_partial_samples() const {
+  // g(b_r, u_c) = f(b)/2 + sign(u) G(b, |u|), G(b, a) = ∫_0^a w dt summed along the row over the
+  // nodes' own |u| (the columns are symmetric about u = 0: u_c = −u_{cols−1−c}).
+  static_assert(kPartialCols % 2 == 0);
+  constexpr int kHalf = kPartialCols / 2;
   partial_f_.resize(std::size_t(kPartialRows) * kPartialCols);
-  for (int r = 0; r < kPartialRows; ++r)
-    for (int c = 0; c < kPartialCols; ++c)
-      partial_f_[std::size_t(r) * kPartialCols + c] = float(
-          partial_at_built(2.0 * r / (kPartialRows - 1), -2.0 + 4.0 * c / (kPartialCols - 1)));
+  tbb::parallel_for(0, kPartialRows, [&](int r) {
+    const double b = 2.0 * r / (kPartialRows - 1), half = 0.5 * full(b);
+    float* row = &partial_f_[std::size_t(r) * kPartialCols];
+    double G = 0.0, a_prev = 0.0;
+    for (int c = kHalf; c < kPartialCols; ++c) {
+      const double u = -2.0 + 4.0 * c / (kPartialCols - 1);
+      G += integrate_t(kernel_, b, a_prev, u);
+      a_prev = u;
+      const bool last = c == kPartialCols - 1;  // u = ±2: the whole line or nothing
+      row[c] = float(last ? 2.0 * half : half + G);
+      row[kPartialCols - 1 - c] = float(last ? 0.0 : half - G);
+    }
+  });
 }
 
 const LineIntegralTable& LineIntegralTable::get(KernelType kernel) {
@@ -178,7 +192,7 @@ double LineIntegralTable::full(double b) const {
 }
 
 const std::vector<float>& LineIntegralTable::partial_samples() const {
-  std::call_once(partial_built_, [this] { build_partial(); });
+  std::call_once(partial_samples_built_, [this] { build_partial_samples(); });
   return partial_f_;
 }
 

@@ -7,9 +7,12 @@
 //     F(R, h; s) = g(R/h, s/h) / h²,                         g(b, u) = ∫_{−∞}^{u} w(√(b²+t²)) dt.
 // The tables are built once per kernel by adaptive Gauss–Legendre quadrature in double. `full`
 // and `partial` evaluate them with cubic interpolation (error < 1e-9 of f(0)); the float samples
-// are what the GL renderer uploads and interpolates linearly. The partial table (half a million
-// integrals, 45 ms of CPU) is built on its first use: most frames clip no support, and a
-// command renders one frame.
+// are what the GL renderer uploads and interpolates linearly. The partial tables are built on
+// their first use (most frames clip no support, and a command renders one frame): the double
+// one for `partial` (the exact reference; half a million integrals, 80 ms of CPU) apart from
+// the float samples (the GL and cpu renderers'), which are integrated directly at their own
+// 256² nodes (a few ms): made from the double table, they had cost a 4·10⁶-particle column
+// render 0.04 s of its 0.65 s whenever one support was clipped.
 #pragma once
 
 #include <mutex>
@@ -37,6 +40,7 @@ class LineIntegralTable {
  private:
   explicit LineIntegralTable(KernelType kernel);
   void build_partial() const;
+  void build_partial_samples() const;
   double partial_at_built(double b, double u) const;
   KernelType kernel_;
   std::vector<double> full_;  // fine table in double for full()
@@ -45,6 +49,7 @@ class LineIntegralTable {
   mutable std::once_flag partial_built_;
   mutable std::vector<double> partial_;  // fine table in double for partial()
   mutable int partial_rows_ = 0, partial_cols_ = 0;
+  mutable std::once_flag partial_samples_built_;
   mutable std::vector<float> partial_f_;
 };
 

@@ -57,7 +57,8 @@ TEST_P(LineIntegralTest, ProjectedKernelIsNormalised) {
 }
 
 // The float samples the GPU uploads: the documented abscissae, float rounding only (2^-24 of
-// f(0), plus the 1e-9 of the table).
+// f(0), plus the 1e-9 of the table); the partial samples are integrated at their own nodes,
+// each of which is checked.
 TEST_P(LineIntegralTest, FloatSamplesFollowTheLayout) {
   const KernelType k = GetParam();
   const auto& table = LineIntegralTable::get(k);
@@ -71,8 +72,8 @@ TEST_P(LineIntegralTest, FloatSamplesFollowTheLayout) {
   const auto& part = table.partial_samples();
   const int rows = LineIntegralTable::kPartialRows, cols = LineIntegralTable::kPartialCols;
   ASSERT_EQ(part.size(), std::size_t(rows) * cols);
-  for (int r = 0; r < rows; r += 5)
-    for (int c = 0; c < cols; c += 3) {
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
       const double b = 2.0 * r / (rows - 1), u = -2.0 + 4.0 * c / (cols - 1);
       EXPECT_NEAR(part[std::size_t(r) * cols + c], test::closed_line_integral(k, b, -2, u),
                   1e-7 * f0);
