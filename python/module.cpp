@@ -324,16 +324,17 @@ py::dict preprocess_inputs(const std::vector<std::string>& inputs, const std::st
   return d;
 }
 
-// An image array (H, W) or (H, W, C) as the program writes its PNG (image.h: log-viridis for
-// one channel over [lo, hi] or four decades below the maximum; RGBA over black).
+// An image array (H, W) or (H, W, C) as the program writes its PNG (image.h: one channel through
+// log10 over [lo, hi] or four decades below the maximum and the colours of `tf`; RGBA over
+// black).
 void write_png(const std::string& path,
                const py::array_t<float, py::array::c_style | py::array::forcecast>& a, double lo,
-               double hi) {
+               double hi, const std::string& tf) {
   if (a.ndim() != 2 && a.ndim() != 3)
     throw std::invalid_argument("image: expected (H, W) or (H, W, C)");
   runtime::Image image(int(a.shape(1)), int(a.shape(0)), a.ndim() == 3 ? int(a.shape(2)) : 1);
   std::copy_n(a.data(), image.pixels.size(), image.pixels.begin());
-  runtime::write_png(path, image, lo, hi);
+  runtime::write_png(path, image, lo, hi, tf);
 }
 
 }  // namespace
@@ -410,7 +411,7 @@ PYBIND11_MODULE(_sphstream, m) {
       .def("render", &Source::render);
 
   m.def("write_png", &write_png, py::arg("path"), py::arg("image"), py::arg("lo") = 0.0,
-        py::arg("hi") = 0.0);
+        py::arg("hi") = 0.0, py::arg("tf") = "auto");
   m.def("preprocess", &preprocess_inputs, py::arg("inputs"), py::arg("output"), py::arg("memory"),
         py::arg("kernel"), py::arg("leaf_capacity"), py::arg("lossless"), py::arg("force"),
         py::arg("progress"));

@@ -173,7 +173,7 @@ void run_fly(FlyCommand& c) {
       budget_stats["model"] = {{"fixed_seconds", budget->fixed_seconds()},
                                {"seconds_per_particle", budget->seconds_per_particle()}};
     }
-    if (!c.output.empty()) runtime::write_png(frame_name(c.output, k), out.render.image);
+    if (!c.output.empty()) write_image(frame_name(c.output, k), out.render.image, o.settings);
     if (!c.raw.empty()) runtime::write_npy(frame_name(c.raw, k), out.render.image);
     nlohmann::json fs = frame_stats(out, particles, view);
     if (k == 0) backend = out.render.stats.backend;

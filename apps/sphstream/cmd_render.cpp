@@ -83,7 +83,7 @@ void run_render(RenderCommand& c) {
   auto staged = [&](const std::string& path) {
     return outputs.emplace_back(std::make_unique<formats::AtomicFile>(path))->temp_path();
   };
-  if (!c.output.empty()) runtime::write_png(staged(c.output), frame.render.image);
+  if (!c.output.empty()) write_image(staged(c.output), frame.render.image, o.settings);
   if (!c.raw.empty()) runtime::write_npy(staged(c.raw), frame.render.image);
   nlohmann::json stats = frame_stats(frame, particles, view);
   stats["stage_seconds"]["write"] = seconds_since(t_write);

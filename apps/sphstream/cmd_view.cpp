@@ -151,7 +151,7 @@ class RenderThread {
         Shown s;
         s.width = out.render.image.width;
         s.height = out.render.image.height;
-        s.rgb = runtime::to_rgb8(out.render.image);
+        s.rgb = shown_rgb(out.render.image, o.settings);
         s.preview = r.preview;
         s.id = r.id;
         char caption[256];
@@ -164,6 +164,12 @@ class RenderThread {
         s.caption = caption;
         s.range_min = out.resolved.range_min;
         s.range_max = out.resolved.range_max;
+        if (out.render.image.channels == 1) {  // column density: the range its colours span
+          const auto shown = runtime::column_colour_range(
+              out.render.image, std::isnan(o.settings.range_min) ? 0.0 : o.settings.range_min,
+              std::isnan(o.settings.range_max) ? 0.0 : o.settings.range_max);
+          s.range_min = shown[0], s.range_max = shown[1];
+        }
         s.hud = hud_lines(r, s, out, particles, source, seconds_since(t0),
                           budgeted ? budget->target() : 0.0);
         std::lock_guard lock(mutex_);

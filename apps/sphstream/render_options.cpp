@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
@@ -180,6 +181,28 @@ runtime::ViewTransform checked_view(const runtime::Camera& cam, const std::strin
                                   " (without --eye/--look-at the camera is fitted to the "
                                   "particles' extent, which may overflow)");
   }
+}
+
+namespace {
+
+// --range as to_rgb8 takes it: 0 (automatic) where not given.
+std::array<double, 2> column_range(const runtime::RenderSettings& asked) {
+  return {std::isnan(asked.range_min) ? 0.0 : asked.range_min,
+          std::isnan(asked.range_max) ? 0.0 : asked.range_max};
+}
+
+}  // namespace
+
+std::vector<unsigned char> shown_rgb(const runtime::Image& image,
+                                     const runtime::RenderSettings& asked) {
+  const auto [lo, hi] = column_range(asked);
+  return runtime::to_rgb8(image, lo, hi, asked.tf);
+}
+
+void write_image(const std::string& path, const runtime::Image& image,
+                 const runtime::RenderSettings& asked) {
+  const auto [lo, hi] = column_range(asked);
+  runtime::write_png(path, image, lo, hi, asked.tf);
 }
 
 void write_json(const std::string& path, const nlohmann::json& j) {

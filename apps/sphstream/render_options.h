@@ -13,6 +13,7 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
+#include "runtime/core/image.h"
 #include "runtime/core/renderer.h"
 #include "runtime/core/stage_timer.h"
 #include "runtime/stream/frame_budget.h"
@@ -73,5 +74,12 @@ double fit_distance(const glm::dvec3& lo, const glm::dvec3& hi, double fov_deg);
 runtime::ViewTransform checked_view(const runtime::Camera& cam, const std::string& input);
 // Through a temporary name, so a failed write leaves nothing at `path`.
 void write_json(const std::string& path, const nlohmann::json& j);
+// The image as render -o writes it and view shows it (runtime::to_rgb8): a column-density image
+// coloured by --tf over --range (log10; without --range, four decades below the frame's
+// maximum), a volume mode's as composited. `asked` are the settings before resolution.
+std::vector<unsigned char> shown_rgb(const runtime::Image& image,
+                                     const runtime::RenderSettings& asked);
+void write_image(const std::string& path, const runtime::Image& image,
+                 const runtime::RenderSettings& asked);
 
 }  // namespace sphstream::app

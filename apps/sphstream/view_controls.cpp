@@ -35,7 +35,8 @@ void tf_range(Input& in, double dx, double dy) {
   double lo = std::isfinite(s.range_min) ? s.range_min : in.shown_range_min;
   double hi = std::isfinite(s.range_max) ? s.range_max : in.shown_range_max;
   if (!(hi > lo)) return;  // no frame shown yet
-  const bool log = s.log_scale && lo > 0.0;
+  // Column density is always shown on a log scale (runtime::to_rgb8).
+  const bool log = (s.log_scale || s.mode == runtime::RenderMode::Column) && lo > 0.0;
   if (log) lo = std::log(lo), hi = std::log(hi);
   const double centre = 0.5 * (lo + hi) + dx * (hi - lo),
                half = 0.5 * (hi - lo) * std::exp(2.0 * dy);

@@ -151,10 +151,12 @@ def render(positions, smoothing_lengths, masses, values=None, *, densities=None,
     return (image, st) if stats else image
 
 
-def save_png(path, image, lo: float = 0.0, hi: float = 0.0) -> None:
-    """Writes an image as ``sphstream render -o`` does: column density through log10 and
-    viridis over [lo, hi] (default: four decades below the maximum), RGBA over black."""
-    _sphstream.write_png(os.fspath(path), np.asarray(image, np.float32), float(lo), float(hi))
+def save_png(path, image, lo: float = 0.0, hi: float = 0.0, tf: str = "auto") -> None:
+    """Writes an image as ``sphstream render -o`` does: column density through log10 over
+    [lo, hi] (``--range``; default: four decades below the maximum) and the colours of ``tf``
+    (``--tf``: a colormap name or JSON; "auto": viridis), RGBA over black."""
+    _sphstream.write_png(os.fspath(path), np.asarray(image, np.float32), float(lo), float(hi),
+                         str(tf))
 
 
 def _half_the_memory() -> int:

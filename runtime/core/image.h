@@ -3,6 +3,7 @@
 // 4 channels RGBA for dvr/iso/mixed (premultiplied colour, A = 1 − transmittance).
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -34,10 +35,16 @@ double relative_l2(const Image& a, const Image& reference);
 // Index of the first NaN or infinite value in image.pixels, or pixels.size() when there is none.
 std::size_t first_non_finite(const Image& image);
 
-// The image as people see it, 8-bit RGB rows from the top: a 1-channel image is mapped through
-// log10 over [max·1e-4, max] (or [lo, hi] when given) and the viridis colormap; RGBA is
-// composited over black. write_png writes this; `sphstream view` displays it.
-std::vector<unsigned char> to_rgb8(const Image& image, double lo = 0.0, double hi = 0.0);
-void write_png(const std::string& path, const Image& image, double lo = 0.0, double hi = 0.0);
+// The image as people see it, 8-bit RGB rows from the top: a 1-channel image (column density) is
+// mapped through log10 over [max·1e-4, max] (or [lo, hi] when given: `--range`) and the colours
+// of `colours`, a transfer-function spec (`--tf`: a colormap name or JSON; "auto": viridis; its
+// opacity is not used); pixels <= 0 are black. RGBA is composited over black. write_png writes
+// this; `sphstream view` displays it.
+std::vector<unsigned char> to_rgb8(const Image& image, double lo = 0.0, double hi = 0.0,
+                                   const std::string& colours = "auto");
+// The range [lo, hi] to_rgb8 maps a 1-channel image over for the lo, hi given.
+std::array<double, 2> column_colour_range(const Image& image, double lo = 0.0, double hi = 0.0);
+void write_png(const std::string& path, const Image& image, double lo = 0.0, double hi = 0.0,
+               const std::string& colours = "auto");
 
 }  // namespace sphstream::runtime

@@ -14,6 +14,7 @@
 #include "formats/atomic_file.h"
 #include "runtime/core/colormap.h"
 #include "runtime/core/image.h"
+#include "runtime/core/transfer_function.h"
 
 namespace sphstream::runtime {
 
@@ -137,19 +138,31 @@ unsigned char to_byte(double v) {
 
 }  // namespace
 
-std::vector<unsigned char> to_rgb8(const Image& image, double lo, double hi) {
+std::array<double, 2> column_colour_range(const Image& image, double lo, double hi) {
+  if (!(hi > 0.0) && !image.pixels.empty())
+    hi = *std::max_element(image.pixels.begin(), image.pixels.end());
+  if (!(hi > 0.0)) hi = 1.0;
+  if (!(lo > 0.0) || lo >= hi) lo = hi * 1e-4;
+  return {lo, hi};
+}
+
+std::vector<unsigned char> to_rgb8(const Image& image, double lo, double hi,
+                                   const std::string& colours) {
   const int w = image.width, h = image.height;
   std::vector<unsigned char> rgb(std::size_t(w) * h * 3);
   if (image.channels == 1) {
-    if (!(hi > 0.0)) hi = *std::max_element(image.pixels.begin(), image.pixels.end());
-    if (!(hi > 0.0)) hi = 1.0;
-    if (!(lo > 0.0) || lo >= hi) lo = hi * 1e-4;
+    const std::array<double, 2> range = column_colour_range(image, lo, hi);
+    lo = range[0], hi = range[1];
     const double llo = std::log10(lo), lhi = std::log10(hi);
+    // The colours baked once (a colormap is piecewise linear between its anchors, so its table
+    // reproduces it to rounding), not looked up by name per pixel.
+    const std::vector<float> table =
+        TransferFunction::from_spec(colours == "auto" ? "viridis" : colours).bake();
     tbb::parallel_for(0, h, [&](int row) {
       for (std::size_t p = std::size_t(row) * w; p < std::size_t(row + 1) * w; ++p) {
         const double v = image.pixels[p];
         const double t = v > 0 ? (std::log10(v) - llo) / (lhi - llo) : 0.0;
-        const auto c = viridis(std::clamp(t, 0.0, 1.0));
+        const Rgba c = sample_baked(table, t);
         for (int k = 0; k < 3; ++k) rgb[p * 3 + k] = v > 0 ? to_byte(c[k]) : 0;
       }
     });
@@ -162,8 +175,9 @@ std::vector<unsigned char> to_rgb8(const Image& image, double lo, double hi) {
   return rgb;
 }
 
-void write_png(const std::string& path, const Image& image, double lo, double hi) {
-  write_rgb_png(path, image.width, image.height, to_rgb8(image, lo, hi));
+void write_png(const std::string& path, const Image& image, double lo, double hi,
+               const std::string& colours) {
+  write_rgb_png(path, image.width, image.height, to_rgb8(image, lo, hi, colours));
 }
 
 }  // namespace sphstream::runtime

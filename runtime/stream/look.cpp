@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include "runtime/core/transfer_function.h"
 #include "runtime/cpu/cpu_renderer.h"
 #include "runtime/gl/gl_renderer.h"
 #include "runtime/reference/reference_renderer.h"
@@ -19,6 +20,9 @@ void resolve_look(const LookNames& n, RenderSettings& s) {
   // The column mode needs no volumes m/rho (coverage, default absorption) unless normalising.
   s.field = {n.field, n.normalize, s.mode != RenderMode::Column};
   s.tf = n.tf;
+  // A bad --tf (unknown name, unreadable or malformed JSON) is refused before any input is read,
+  // in every mode (the column mode colours its image with it).
+  if (s.tf != "auto") (void)TransferFunction::from_spec(s.tf);
   s.log_scale = n.log_scale;
   s.iso_values = n.iso;
   if (!n.range.empty()) {

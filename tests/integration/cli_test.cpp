@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 
 #include "formats/snapshot_reader.h"
@@ -180,6 +181,46 @@ TEST_P(RealSnapshotColumn, IntegratesToTheMassInView) {
   std::printf("%s via %s: image integral / mass in view = %.6f\n", snap.file, backend,
               m.image_integral / m.expected);
   EXPECT_NEAR(m.image_integral / m.expected, 1.0, 1e-3);
+}
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A column-density image is coloured by --tf over --range (both had been ignored in column mode:
+// every PNG was viridis over four decades below its own maximum, so a fly-through's frames had
+// no common scale). The PNG is exactly runtime::write_png of the raw image with that range and
+// colormap, differs from the automatic one, and a bad --tf is refused before the input is read.
+TEST(Cli, ColumnImageTakesTheRangeAndColoursAsked) {
+  TempDir dir;
+  const std::string file = kData + "/gadget2-lcdm-gas-z0.hdf5";
+  const std::string cam = "render '" + file +
+                          "' --width 48 --height 40 --eye 25000,25000,120000 --look-at "
+                          "25000,25000,25000 --fov 30 --backend cpu ";
+  ASSERT_EQ(
+      run_sphstream(cam + "--raw '" + dir.file("c.npy") + "' -o '" + dir.file("auto.png") + "'")
+          .exit_code,
+      0);
+  const CommandResult r =
+      run_sphstream(cam + "--range 1e-9,3e-7 --tf magma -o '" + dir.file("asked.png") + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const runtime::Image image = runtime::read_npy(dir.file("c.npy"));
+  runtime::write_png(dir.file("want-auto.png"), image);
+  runtime::write_png(dir.file("want-asked.png"), image, 1e-9, 3e-7, "magma");
+  EXPECT_EQ(file_bytes(dir.file("auto.png")), file_bytes(dir.file("want-auto.png")));
+  EXPECT_EQ(file_bytes(dir.file("asked.png")), file_bytes(dir.file("want-asked.png")));
+  EXPECT_NE(file_bytes(dir.file("asked.png")), file_bytes(dir.file("auto.png")));
+  // The asked range is not vacuous here: the image spans more than it.
+  const auto [lo, hi] = runtime::column_colour_range(image);
+  EXPECT_TRUE(lo < 1e-9 || hi > 3e-7) << lo << " " << hi;
+
+  const CommandResult bad =
+      run_sphstream(cam + "--tf no-such-map -o '" + dir.file("bad.png") + "'");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("no-such-map"), std::string::npos) << bad.err;
+  EXPECT_EQ(count_lines(bad.err), 1) << bad.err;
+  EXPECT_FALSE(fs::exists(dir.file("bad.png")));
 }
 
 // The default DVR of the GADGET box (log density, default camera) takes its absorption from the

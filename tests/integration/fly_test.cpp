@@ -1,12 +1,14 @@
 // `sphstream fly`: every frame of a path equals `render` with that frame's camera (the pager
 // serves the exact cut), nodes stay cached between frames (and are read again without a
 // cache), a frame-time target chooses the level of detail (and a still camera refines to the
-// exact cut), and a bad frame pattern or path file is refused with the option or key named.
+// exact cut), --range colours every frame alike, and a bad frame pattern or path file is refused
+// with the option or key named.
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 
 #include <nlohmann/json.hpp>
 
@@ -76,6 +78,27 @@ TEST_F(Fly, EveryFrameEqualsRenderOfItsCamera) {
   // The path's keyframes: frame 0 is the first, the last frame the last (both ends included).
   EXPECT_EQ(vec(s["frames"][0]["camera"]["eye"]), vec(nlohmann::json{0, 0, 12}));
   EXPECT_EQ(vec(s["frames"][3]["camera"]["eye"]), vec(nlohmann::json{10, -2, 2}));
+}
+
+// --range gives every frame one colour scale (a movie without it rescales each frame to its own
+// maximum): each PNG is runtime::write_png of its raw frame over that range.
+TEST_F(Fly, RangeColoursEveryFrameAlike) {
+  fly("--path '" + dir_->file("path.json") +
+      "' --frames 3 --backend cpu --range 1e-4,0.05 --raw '" + dir_->file("g%02d.npy") + "' -o '" +
+      dir_->file("g%02d.png") + "'");
+  auto bytes = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  for (int k = 0; k < 3; ++k) {
+    char npy[32], png[32];
+    std::snprintf(npy, sizeof npy, "g%02d.npy", k);
+    std::snprintf(png, sizeof png, "g%02d.png", k);
+    runtime::write_png(dir_->file("want.png"), runtime::read_npy(dir_->file(npy)), 1e-4, 0.05);
+    EXPECT_EQ(bytes(dir_->file(png)), bytes(dir_->file("want.png"))) << "frame " << k;
+    runtime::write_png(dir_->file("auto.png"), runtime::read_npy(dir_->file(npy)));
+    EXPECT_NE(bytes(dir_->file(png)), bytes(dir_->file("auto.png"))) << "frame " << k;
+  }
 }
 
 TEST_F(Fly, NodesStayCachedBetweenFrames) {

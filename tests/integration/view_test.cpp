@@ -260,5 +260,40 @@ TEST(View, RangeDragMovesTheTransferFunction) {
   EXPECT_GT(worst_level(dir.file("auto.npy")), 10);  // the drag changed the image
 }
 
+// The same drag on a column-density frame moves the range its colours span (log10 over four
+// decades below the maximum at first), in log space: the frame at rest is to_rgb8 of the raw
+// image over the moved range (the drag had moved the particles' density range, which column
+// frames never used).
+TEST(View, RangeDragMovesTheColumnColours) {
+  if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
+  TempDir dir;
+  const std::string snap = dir.file("p.hdf5");
+  ASSERT_EQ(run_sphstream("generate plummer --n 5000 -o '" + snap + "'").exit_code, 0);
+  const std::string look = " --width 96 --height 96 --eye 0,0,6 --look-at 0,0,0 --fov 50 ";
+  ASSERT_EQ(
+      run_sphstream("render '" + snap + "'" + look + "--raw '" + dir.file("c.npy") + "'").exit_code,
+      0);
+  const runtime::Image column = runtime::read_npy(dir.file("c.npy"));
+  const auto [lo0, hi0] = runtime::column_colour_range(column);
+  const double lo = std::log(lo0), hi = std::log(hi0);
+  const double centre = 0.5 * (lo + hi) + 0.25 * (hi - lo), half = 0.5 * (hi - lo) * std::exp(0.2);
+  std::ofstream(dir.file("script"))
+      << "wait\nrange 0.25 0.1\nwait\ngrab " << dir.file("g.npy") << "\n";
+  const std::string cmd = "xvfb-run -a -s '-screen 0 640x480x24' " SPHSTREAM_BINARY " view '" +
+                          snap + "'" + look + "--script '" + dir.file("script") + "' > '" +
+                          dir.file("log") + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const runtime::Image g = runtime::read_npy(dir.file("g.npy"));
+  auto worst_level = [&](const std::vector<unsigned char>& r) {
+    int worst = 0;
+    for (std::size_t i = 0; i < r.size(); ++i)
+      worst = std::max(worst, std::abs(int(std::lround(g.pixels[i])) - int(r[i])));
+    return worst;
+  };
+  EXPECT_LE(worst_level(runtime::to_rgb8(column, std::exp(centre - half), std::exp(centre + half))),
+            1);
+  EXPECT_GT(worst_level(runtime::to_rgb8(column)), 10);  // the drag changed the image
+}
+
 }  // namespace
 }  // namespace sphstream::test

@@ -52,6 +52,11 @@ def test_column_of_arrays_equals_the_command_line(plummer, tmp_path, backend):
     cli = np.load(tmp_path / "cli.npy")
     sphstream.save_png(tmp_path / "py.png", image)
     assert (tmp_path / "py.png").read_bytes() == (tmp_path / "cli.png").read_bytes()
+    run("render", path, *CLI_CAMERA, "--width", 96, "--height", 64, "--backend", backend,
+        "--splat-max-radius", 8, "--range", "1e-4,0.02", "--tf", "inferno", "-o",
+        tmp_path / "cli-asked.png")
+    sphstream.save_png(tmp_path / "py-asked.png", image, 1e-4, 0.02, tf="inferno")
+    assert (tmp_path / "py-asked.png").read_bytes() == (tmp_path / "cli-asked.png").read_bytes()
     assert image.shape == cli.shape == (64, 96) and image.dtype == np.float32
     assert cli.sum() > 0
     assert rel_l2(image, cli) < 1e-6
