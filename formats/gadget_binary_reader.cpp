@@ -98,7 +98,7 @@ GadgetBinaryReader::GadgetBinaryReader(const std::vector<std::string>& paths,
   while (ref + 1 < parts_.size() && parts_[ref].header.npart[type_] == 0) ++ref;
   if (counts_[ref] > 0) {
     const Block* rho = parts_[ref].find("RHO");
-    density_ = rho && rho->usable && rho->first_row[type_] >= 0;
+    density_ = options.density && rho && rho->usable && rho->first_row[type_] >= 0;
     select_fields(parts_[ref], options);
   }
   for (const Part& p : parts_)

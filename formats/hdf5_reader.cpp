@@ -141,6 +141,7 @@ Hdf5Reader::Hdf5Reader(const std::vector<std::string>& paths, const ReadOptions&
   std::size_t ref = 0;  // the first part holding particles of the type
   while (ref + 1 < parts_.size() && parts_[ref].count == 0) ++ref;
   decide_layout(file0.get(), parts_[ref]);
+  if (!options.density) layout_.density.clear();
   select_fields(parts_[ref], options);
   for (const Part& p : parts_)
     if (p.count > 0) check_part(p);

@@ -153,7 +153,7 @@ class RawReader final : public SnapshotReader {
     info_.files = paths;
     info_.format = "raw";
     info_.hsml_convention = "raw h is the sphstream h (kernel support 2h); used as stored";
-    density_ = ref.find("density") != nullptr;
+    density_ = options.density && ref.find("density") != nullptr;
     for (const RawColumn& c : ref.columns)
       if (!is_core(c.name)) info_.available_fields.push_back(c.name);
     for (const std::string& name : options.fields) {
@@ -172,7 +172,7 @@ class RawReader final : public SnapshotReader {
       }
     }
     labels_.axes = {"x", "y", "z"};
-    labels_.h = "h";
+    labels_.h = std::string(1, 'h');  // not = "h": GCC 12 -Wrestrict false positive
     labels_.mass = "mass";
     labels_.density = "density";
   }

@@ -17,9 +17,13 @@ namespace sphstream::formats {
 
 struct ReadOptions {
   int particle_type = 0;  // GADGET PartType; 0 = gas
-  // Extra named fields to read besides positions, h, mass and density (which are always read
-  // when present). Empty: none. "*": every per-particle scalar or (N,3) dataset of the type.
+  // Extra named fields to read besides positions, h, mass and density (read when present,
+  // unless `density` is false). Empty: none. "*": every per-particle scalar or (N,3) dataset of the
+  // type.
   std::vector<std::string> fields;
+  // The density, when the input has it. False: not read (the column density of the density
+  // field needs only positions, h and masses; a 4·10⁶-particle render reads 16 MB less).
+  bool density = true;
 };
 
 struct SnapshotInfo {

@@ -244,6 +244,7 @@ void run_view(ViewCommand& c) {
     ~Terminate() { glfwTerminate(); }
   } terminate;
   runtime::SourceOptions so = source_options(o);
+  so.density = true;  // the mode keys switch to the volume modes, which need it
   so.cache_bytes = c.cache.empty() ? physical_memory() / 4 : size_option("--cache", c.cache, true);
   so.resident_bytes = size_option("--resident", c.resident, true);
   RenderThread worker(c, so);

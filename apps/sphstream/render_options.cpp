@@ -132,6 +132,9 @@ runtime::SourceOptions source_options(const RenderOptions& o) {
   runtime::SourceOptions so;
   so.particle_type = o.particle_type;
   so.field = o.field;
+  // The column density of the density field sums masses only (view_particles.h: q = m).
+  so.density = !(o.settings.mode == runtime::RenderMode::Column &&
+                 (o.field == "density" || o.field == "Density") && !o.normalize);
   so.quality = o.quality;
   so.frame_bytes = frame_memory_budget(o);
   so.skip_bad = o.skip_bad_nodes;

@@ -64,17 +64,21 @@ RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,
     }
   }
   const bool fit_lo = std::isnan(r.range_min), fit_hi = std::isnan(r.range_max);
-  if (std::isnan(r.range_max)) r.range_max = std::isnan(p.value_max) ? 1.0 : p.value_max;
-  if (std::isnan(r.range_min)) {
-    r.range_min = std::isnan(p.value_min) ? 0.0 : p.value_min;
-    // Log scale: at most four decades below the maximum. A fitted minimum reaching further
-    // (the diffuse outskirts of a halo or a Plummer sphere span ten decades) would make all
-    // but the emptiest space opaque under the linear opacity ramp.
-    if (r.log_scale) r.range_min = std::max(r.range_min, r.range_max * 1e-4);
+  // The column mode classifies no particle value: its image's colours span a range of column
+  // density (image.h's column_colour_range), the user's or the image's own, not the particles'.
+  if (r.mode != RenderMode::Column) {
+    if (std::isnan(r.range_max)) r.range_max = std::isnan(p.value_max) ? 1.0 : p.value_max;
+    if (std::isnan(r.range_min)) {
+      r.range_min = std::isnan(p.value_min) ? 0.0 : p.value_min;
+      // Log scale: at most four decades below the maximum. A fitted minimum reaching further
+      // (the diffuse outskirts of a halo or a Plummer sphere span ten decades) would make all
+      // but the emptiest space opaque under the linear opacity ramp.
+      if (r.log_scale) r.range_min = std::max(r.range_min, r.range_max * 1e-4);
+    }
+    if (r.log_scale && !(r.range_min > 0.0)) r.range_min = r.range_max * 1e-6;
+    if (!(r.range_max > r.range_min))
+      r.range_max = r.range_min + (r.range_min != 0 ? std::fabs(r.range_min) : 1.0);
   }
-  if (r.log_scale && !(r.range_min > 0.0)) r.range_min = r.range_max * 1e-6;
-  if (!(r.range_max > r.range_min))
-    r.range_max = r.range_min + (r.range_min != 0 ? std::fabs(r.range_min) : 1.0);
   if (r.tf == "auto") {
     // A signed field: centre a diverging map on 0, both signs equally far from it.
     const bool straddles = !r.log_scale && r.range_min < 0.0 && 0.0 < r.range_max;

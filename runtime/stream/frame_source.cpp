@@ -27,7 +27,7 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
     store_ = std::make_unique<formats::StoreReader>(inputs[0]);
     PagerOptions po;
     po.columns = {"position", "SmoothingLength", "Masses"};
-    if (store_->column_index("Density") >= 0) po.columns.push_back("Density");
+    if (o.density && store_->column_index("Density") >= 0) po.columns.push_back("Density");
     if (!is_density(o.field)) {
       if (store_->column_index(o.field) < 0)
         throw formats::InputError(
@@ -58,6 +58,7 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
   }
   formats::ReadOptions read_options;
   read_options.particle_type = o.particle_type;
+  read_options.density = o.density;
   if (!is_density(o.field)) read_options.fields = {o.field};
   auto batch = std::make_shared<const formats::ParticleBatch>(
       formats::read_snapshot(inputs, read_options, &info_));

@@ -21,10 +21,11 @@ namespace sphstream::runtime {
 
 struct SourceOptions {
   int particle_type = 0;
-  std::string field = "density";     // the field rendered: its column is read too
-  double quality = 1.0;              // λ asked for (stores)
-  std::uint64_t frame_bytes = 0;     // budget for one frame's particles (stores)
-  std::uint64_t cache_bytes = 0;     // node cache kept between frames (stores)
+  std::string field = "density";  // the field rendered: its column is read too
+  bool density = true;            // read the density (false: the column mode of the density field)
+  double quality = 1.0;           // λ asked for (stores)
+  std::uint64_t frame_bytes = 0;  // budget for one frame's particles (stores)
+  std::uint64_t cache_bytes = 0;  // node cache kept between frames (stores)
   std::uint64_t resident_bytes = 0;  // pinned top levels: the stand-ins of acquire_resident
   bool skip_bad = false;
   bool periodic = true;   // wrap and clip to the input's periodic box when it has one

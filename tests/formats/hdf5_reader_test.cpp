@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
 #include "formats/input_error.h"
 #include "formats/snapshot_fixture.h"
@@ -200,6 +201,24 @@ TEST(Hdf5Reader, FieldSelection) {
       test::input_error_message([&] { open_snapshot({dir.path("a.0.hdf5")}, opt); });
   EXPECT_NE(msg.find("PartType0/Nonexistent"), std::string::npos) << msg;
   EXPECT_NE(msg.find("Velocities.x"), std::string::npos) << msg;  // lists what there is
+}
+
+// ReadOptions::density = false leaves the density unread in every format that has one (the
+// column mode of the density field needs none), and changes nothing else.
+TEST(SnapshotReaders, DensityLeftUnreadWhenNotWanted) {
+  const std::string data = SPHSTREAM_SHARED_DATA;
+  for (const std::string& file :
+       {data + "/gadget2-lcdm-gas-z0.hdf5", data + "/phantom-sedov-t0.1.gadget"}) {
+    const ParticleBatch with = read_snapshot({file}, ReadOptions{});
+    ReadOptions opt;
+    opt.density = false;
+    const ParticleBatch without = read_snapshot({file}, opt);
+    ASSERT_TRUE(with.has_density()) << file;
+    EXPECT_FALSE(without.has_density()) << file;
+    EXPECT_EQ(without.x, with.x) << file;
+    EXPECT_EQ(without.h, with.h) << file;
+    EXPECT_EQ(without.mass, with.mass) << file;
+  }
 }
 
 // The reader reads each dataset in the file's precision and converts on threads: values stored

@@ -212,7 +212,10 @@ TEST(PrepareFrame, NearAndFarAreTheUsers) {
   EXPECT_EQ(user.depth.z_near, 1.5);
   EXPECT_EQ(user.depth.z_far, 9.0);
   EXPECT_EQ(user.depth.z_uniform, 0.0);
-  EXPECT_TRUE(std::isfinite(user.settings.range_max));  // resolved for the frame
+  EXPECT_TRUE(std::isfinite(user.settings.absorption));  // resolved for the frame
+  // A column frame's colour range is its image's (image.h), not the particles' values.
+  ASSERT_EQ(user.settings.mode, RenderMode::Column);
+  EXPECT_TRUE(std::isnan(user.settings.range_max));
   EXPECT_THROW(prepare_frame({v, RenderSettings{}, 5.0, 2.0, "p"}, p), std::invalid_argument);
 }
 
