@@ -165,9 +165,8 @@ class RenderThread {
         s.range_min = out.resolved.range_min;
         s.range_max = out.resolved.range_max;
         if (out.render.image.channels == 1) {  // column density: the range its colours span
-          const auto shown = runtime::column_colour_range(
-              out.render.image, std::isnan(o.settings.range_min) ? 0.0 : o.settings.range_min,
-              std::isnan(o.settings.range_max) ? 0.0 : o.settings.range_max);
+          const auto shown = runtime::column_colour_range(out.render.image, o.settings.range_min,
+                                                          o.settings.range_max);
           s.range_min = shown[0], s.range_max = shown[1];
         }
         s.hud = hud_lines(r, s, out, particles, source, seconds_since(t0),

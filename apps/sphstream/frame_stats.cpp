@@ -68,9 +68,8 @@ nlohmann::json frame_stats(const runtime::FrameResult& f, const runtime::SourceF
   stats["mode"] = runtime::mode_name(f.resolved.mode);
   stats["kernel"] = runtime::kernel_name(f.resolved.kernel);
   if (f.resolved.mode == runtime::RenderMode::Column) {  // the range the image's colours span
-    const auto lo_hi = runtime::column_colour_range(
-        f.render.image, std::isnan(f.resolved.range_min) ? 0.0 : f.resolved.range_min,
-        std::isnan(f.resolved.range_max) ? 0.0 : f.resolved.range_max);
+    const auto lo_hi =
+        runtime::column_colour_range(f.render.image, f.resolved.range_min, f.resolved.range_max);
     stats["tf_range"] = {lo_hi[0], lo_hi[1]};
   } else {
     stats["tf_range"] = {f.resolved.range_min, f.resolved.range_max};

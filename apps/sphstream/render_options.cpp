@@ -2,7 +2,6 @@
 
 #include <unistd.h>
 
-#include <array>
 #include <cmath>
 #include <fstream>
 #include <stdexcept>
@@ -132,9 +131,7 @@ runtime::SourceOptions source_options(const RenderOptions& o) {
   runtime::SourceOptions so;
   so.particle_type = o.particle_type;
   so.field = o.field;
-  // The column density of the density field sums masses only (view_particles.h: q = m).
-  so.density = !(o.settings.mode == runtime::RenderMode::Column &&
-                 (o.field == "density" || o.field == "Density") && !o.normalize);
+  so.density = o.settings.field.reads_density();
   so.quality = o.quality;
   so.frame_bytes = frame_memory_budget(o);
   so.skip_bad = o.skip_bad_nodes;
@@ -186,26 +183,15 @@ runtime::ViewTransform checked_view(const runtime::Camera& cam, const std::strin
   }
 }
 
-namespace {
-
-// --range as to_rgb8 takes it: 0 (automatic) where not given.
-std::array<double, 2> column_range(const runtime::RenderSettings& asked) {
-  return {std::isnan(asked.range_min) ? 0.0 : asked.range_min,
-          std::isnan(asked.range_max) ? 0.0 : asked.range_max};
-}
-
-}  // namespace
-
+// An unset --range is NaN, which to_rgb8 takes as automatic.
 std::vector<unsigned char> shown_rgb(const runtime::Image& image,
                                      const runtime::RenderSettings& asked) {
-  const auto [lo, hi] = column_range(asked);
-  return runtime::to_rgb8(image, lo, hi, asked.tf);
+  return runtime::to_rgb8(image, asked.range_min, asked.range_max, asked.tf);
 }
 
 void write_image(const std::string& path, const runtime::Image& image,
                  const runtime::RenderSettings& asked) {
-  const auto [lo, hi] = column_range(asked);
-  runtime::write_png(path, image, lo, hi, asked.tf);
+  runtime::write_png(path, image, asked.range_min, asked.range_max, asked.tf);
 }
 
 void write_json(const std::string& path, const nlohmann::json& j) {

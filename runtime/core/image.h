@@ -36,7 +36,8 @@ double relative_l2(const Image& a, const Image& reference);
 std::size_t first_non_finite(const Image& image);
 
 // The image as people see it, 8-bit RGB rows from the top: a 1-channel image (column density) is
-// mapped through log10 over [max·1e-4, max] (or [lo, hi] when given: `--range`) and the colours
+// mapped through log10 over [max·1e-4, max] (or [lo, hi] when given: `--range`; a lo or hi that
+// is <= 0 or NaN is the automatic one) and the colours
 // of `colours`, a transfer-function spec (`--tf`: a colormap name or JSON; "auto": viridis; its
 // opacity is not used); pixels <= 0 are black. RGBA is composited over black. write_png writes
 // this; `sphstream view` displays it.

@@ -47,7 +47,7 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
                                   std::span<const glm::dvec3> shifts) {
   if (!shifts.empty() && shifts.size() != parts.size())
     throw std::invalid_argument("make_view_particles: one shift per part");
-  const bool is_density = field.name == "density" || field.name == "Density";
+  const bool is_density = field.is_density();
   const bool need_rho = field.normalize || !is_density;
   // Blocks of at most kBlock particles of one part: the unit of both passes.
   constexpr std::size_t kBlock = 1 << 16;

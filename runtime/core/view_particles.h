@@ -26,6 +26,10 @@ struct FieldSpec {
   // Fill w wherever the density exists, for the volume modes' coverage and default absorption
   // (render_settings.h); the column mode needs neither and saves 8 bytes a particle.
   bool weights = true;
+  bool is_density() const { return name == "density" || name == "Density"; }
+  // Whether a frame of this field reads the particles' density: for m/ρ (normalising, a field
+  // other than the density, the weights w). The column density of the density field does not.
+  bool reads_density() const { return normalize || !is_density() || weights; }
 };
 
 struct ViewParticles {

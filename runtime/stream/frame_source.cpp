@@ -13,14 +13,9 @@
 #include "formats/input_error.h"
 #include "runtime/core/lod_cut.h"
 #include "runtime/core/stage_timer.h"
+#include "runtime/core/view_particles.h"
 
 namespace sphstream::runtime {
-namespace {
-
-bool is_density(const std::string& field) { return field == "density" || field == "Density"; }
-
-}  // namespace
-
 FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOptions& o)
     : options_(o) {
   if (inputs.size() == 1 && is_store_file(inputs[0])) {
@@ -28,7 +23,7 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
     PagerOptions po;
     po.columns = {"position", "SmoothingLength", "Masses"};
     if (o.density && store_->column_index("Density") >= 0) po.columns.push_back("Density");
-    if (!is_density(o.field)) {
+    if (!FieldSpec{o.field}.is_density()) {
       if (store_->column_index(o.field) < 0)
         throw formats::InputError(
             inputs[0], o.field, -1,
@@ -59,7 +54,7 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
   formats::ReadOptions read_options;
   read_options.particle_type = o.particle_type;
   read_options.density = o.density;
-  if (!is_density(o.field)) read_options.fields = {o.field};
+  if (!FieldSpec{o.field}.is_density()) read_options.fields = {o.field};
   auto batch = std::make_shared<const formats::ParticleBatch>(
       formats::read_snapshot(inputs, read_options, &info_));
   adopt_snapshot(std::move(batch));

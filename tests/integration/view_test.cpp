@@ -216,6 +216,27 @@ TEST(View, HudKeyShowsAPanelOverTheFrame) {
   EXPECT_GT(backdrop, text);
 }
 
+// The frame `view` shows at rest after a scripted Ctrl + left drag of (0.25, 0.1) (`range`),
+// grabbed: RGB levels as floats.
+runtime::Image view_after_range_drag(const TempDir& dir, const std::string& snap,
+                                     const std::string& look) {
+  std::ofstream(dir.file("script"))
+      << "wait\nrange 0.25 0.1\nwait\ngrab " << dir.file("g.npy") << "\n";
+  const std::string cmd = "xvfb-run -a -s '-screen 0 640x480x24' " SPHSTREAM_BINARY " view '" +
+                          snap + "'" + look + "--script '" + dir.file("script") + "' > '" +
+                          dir.file("log") + "' 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  return runtime::read_npy(dir.file("g.npy"));
+}
+
+// The largest difference in 8-bit levels between a grabbed frame and an RGB image.
+int worst_level(const runtime::Image& grab, const std::vector<unsigned char>& rgb) {
+  int worst = 0;
+  for (std::size_t i = 0; i < rgb.size(); ++i)
+    worst = std::max(worst, std::abs(int(std::lround(grab.pixels[i])) - int(rgb[i])));
+  return worst;
+}
+
 // A Ctrl + left drag (script `range DX DY`) moves the transfer function's range: a quarter of its
 // width up in log space and wider by e^{2·0.1}, from the automatic range the frame was drawn
 // with; the frame at rest is then `render --range LO,HI` of that range.
@@ -242,22 +263,10 @@ TEST(View, RangeDragMovesTheTransferFunction) {
                           dir.file("moved.npy") + "'")
                 .exit_code,
             0);
-  std::ofstream(dir.file("script"))
-      << "wait\nrange 0.25 0.1\nwait\ngrab " << dir.file("g.npy") << "\n";
-  const std::string cmd = "xvfb-run -a -s '-screen 0 640x480x24' " SPHSTREAM_BINARY " view '" +
-                          snap + "'" + look + "--script '" + dir.file("script") + "' > '" +
-                          dir.file("log") + "' 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  const runtime::Image g = runtime::read_npy(dir.file("g.npy"));
-  auto worst_level = [&](const std::string& file) {
-    const std::vector<unsigned char> r = runtime::to_rgb8(runtime::read_npy(file));
-    int worst = 0;
-    for (std::size_t i = 0; i < r.size(); ++i)
-      worst = std::max(worst, std::abs(int(std::lround(g.pixels[i])) - int(r[i])));
-    return worst;
-  };
-  EXPECT_LE(worst_level(dir.file("moved.npy")), 1);
-  EXPECT_GT(worst_level(dir.file("auto.npy")), 10);  // the drag changed the image
+  const runtime::Image g = view_after_range_drag(dir, snap, look);
+  EXPECT_LE(worst_level(g, runtime::to_rgb8(runtime::read_npy(dir.file("moved.npy")))), 1);
+  EXPECT_GT(worst_level(g, runtime::to_rgb8(runtime::read_npy(dir.file("auto.npy")))),
+            10);  // the drag changed the image
 }
 
 // The same drag on a column-density frame moves the range its colours span (log10 over four
@@ -277,22 +286,11 @@ TEST(View, RangeDragMovesTheColumnColours) {
   const auto [lo0, hi0] = runtime::column_colour_range(column);
   const double lo = std::log(lo0), hi = std::log(hi0);
   const double centre = 0.5 * (lo + hi) + 0.25 * (hi - lo), half = 0.5 * (hi - lo) * std::exp(0.2);
-  std::ofstream(dir.file("script"))
-      << "wait\nrange 0.25 0.1\nwait\ngrab " << dir.file("g.npy") << "\n";
-  const std::string cmd = "xvfb-run -a -s '-screen 0 640x480x24' " SPHSTREAM_BINARY " view '" +
-                          snap + "'" + look + "--script '" + dir.file("script") + "' > '" +
-                          dir.file("log") + "' 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-  const runtime::Image g = runtime::read_npy(dir.file("g.npy"));
-  auto worst_level = [&](const std::vector<unsigned char>& r) {
-    int worst = 0;
-    for (std::size_t i = 0; i < r.size(); ++i)
-      worst = std::max(worst, std::abs(int(std::lround(g.pixels[i])) - int(r[i])));
-    return worst;
-  };
-  EXPECT_LE(worst_level(runtime::to_rgb8(column, std::exp(centre - half), std::exp(centre + half))),
-            1);
-  EXPECT_GT(worst_level(runtime::to_rgb8(column)), 10);  // the drag changed the image
+  const runtime::Image g = view_after_range_drag(dir, snap, look);
+  EXPECT_LE(
+      worst_level(g, runtime::to_rgb8(column, std::exp(centre - half), std::exp(centre + half))),
+      1);
+  EXPECT_GT(worst_level(g, runtime::to_rgb8(column)), 10);  // the drag changed the image
 }
 
 }  // namespace

@@ -153,15 +153,21 @@ def test_a_snapshot_opens_with_its_convention_and_box():
     assert image.min() >= 0 and image.sum() > 0
 
 
+def gadget_box_arrays(snap):
+    """The gas of a GADGET HDF5 box as h5py reads it: positions, SmoothingLength (the support
+    radius), the MassTable's mass and BoxSize."""
+    with h5py.File(snap) as f:
+        g = f["PartType0"]
+        return (g["Coordinates"][()], g["SmoothingLength"][()], f["Header"].attrs["MassTable"][0],
+                f["Header"].attrs["BoxSize"])
+
+
 def test_arrays_in_a_periodic_box_render_as_the_snapshot_does(tmp_path):
     """The GADGET box from h5py arrays with box_size=BoxSize: the image equals the program's of
     the file (which wraps by its BoxSize) bit for bit; without the box it does not (kernels
     crossing a face are no longer wrapped); a box that does not hold the positions is refused."""
     snap = os.path.join(DATA, "gadget2-lcdm-gas-z0.hdf5")
-    with h5py.File(snap) as f:
-        g = f["PartType0"]
-        pos, hsml = g["Coordinates"][()], g["SmoothingLength"][()]
-        mass, box = f["Header"].attrs["MassTable"][0], f["Header"].attrs["BoxSize"]
+    pos, hsml, mass, box = gadget_box_arrays(snap)
     cam = sphstream.Camera(eye=(25000, 25000, 120000), look_at=(25000,) * 3, fov=30)
     kw = dict(hsml="gadget", camera=cam, width=96, height=96, backend="cpu")
     image = sphstream.render(pos, hsml, mass, box_size=box, **kw)
@@ -181,10 +187,7 @@ def test_arrays_tile_space_with_their_box_as_the_program_does(tmp_path):
     wide angle; the image equals `render --periodic tile` of the file bit for bit and differs from
     the wrapped box alone; `open(..., periodic="tile")` gives the same; tiling needs a box."""
     snap = os.path.join(DATA, "gadget2-lcdm-gas-z0.hdf5")
-    with h5py.File(snap) as f:
-        g = f["PartType0"]
-        pos, hsml = g["Coordinates"][()], g["SmoothingLength"][()]
-        mass, box = f["Header"].attrs["MassTable"][0], f["Header"].attrs["BoxSize"]
+    pos, hsml, mass, box = gadget_box_arrays(snap)
     cam = sphstream.Camera(eye=(25000, 25000, 120000), look_at=(25000,) * 3, fov=70)
     kw = dict(hsml="gadget", camera=cam, width=64, height=64, backend="cpu")
     tiled = sphstream.render(pos, hsml, mass, box_size=box, periodic="tile", **kw)
