@@ -122,8 +122,8 @@ class Hdf5Reader final : public SnapshotReader {
   std::vector<std::uint64_t> counts_;
   std::vector<FieldRead> fields_;
   ColumnLabels labels_;
-  // Rows as read, before conversion and de-interleaving, on huge pages and kept between reads:
-  // float where the file's values fit in one, double otherwise.
+  // A block of rows as read (read_rows), before conversion and de-interleaving, kept between
+  // reads: float where the file's values fit in one, double otherwise.
   std::vector<float> scratch_f_;
   std::vector<double> scratch_d_;
   std::size_t open_part_ = SIZE_MAX;
@@ -365,6 +365,23 @@ void split_rows(const T* rows, int components, std::size_t count, const std::arr
   });
 }
 
+// Rows of at most this many go through the scratch arrays at a time (1.5 MiB of (n,3) doubles,
+// cached): a scratch holding a whole column was written once, so that each read faulted in fresh
+// pages for it, serially — 96 MiB for 4·10⁶ positions in double, most of the read's time on the
+// VMs measured (bench/results/column_cpu.md).
+constexpr std::uint64_t kBlockRows = 1 << 16;
+
+// Rows per block for a dataset: kBlockRows, or the least multiple of its chunks' rows above that,
+// with blocks starting at multiples of it, so that no chunk of a compressed file is inflated twice.
+std::uint64_t block_rows(hid_t dataset) {
+  const Hid plist(H5Dget_create_plist(dataset), H5Pclose);
+  hsize_t chunk[2] = {0, 0};
+  if (!plist.valid() || H5Pget_layout(plist.get()) != H5D_CHUNKED ||
+      H5Pget_chunk(plist.get(), 2, chunk) < 1 || chunk[0] == 0)
+    return kBlockRows;
+  return (kBlockRows + chunk[0] - 1) / chunk[0] * chunk[0];
+}
+
 }  // namespace
 
 void Hdf5Reader::read_rows(std::size_t part, const std::string& dataset, const Shape& shape,
@@ -377,10 +394,6 @@ void Hdf5Reader::read_rows(std::size_t part, const std::string& dataset, const S
   if (!d.valid()) throw InputError(parts_[part].path, path, -1, "cannot open dataset");
   Hid fspace(H5Dget_space(d.get()), H5Sclose);
   const int components = shape.components;
-  const hsize_t start[2] = {first, 0};
-  const hsize_t rows[2] = {count, static_cast<hsize_t>(components)};
-  const hsize_t total = count * static_cast<hsize_t>(components);
-  Hid mspace(H5Screate_simple(1, &total, nullptr), H5Sclose);
   // Values stored in at most 4 bytes (float32, half, small integers) are read as float, which
   // holds them exactly; anything wider as double.
   Hid type(H5Dget_type(d.get()), H5Tclose);
@@ -392,27 +405,39 @@ void Hdf5Reader::read_rows(std::size_t part, const std::string& dataset, const S
   } else if (type.valid()) {
     narrow = H5Tget_class(type.get()) == H5T_INTEGER && H5Tget_size(type.get()) <= 2;
   }
-  // A column stored as double goes straight to its destination, as before the scratch arrays.
+  // A column stored as double goes straight to its destination, in one read.
   const bool direct = !narrow && components == 1 && dst[0] != nullptr;
-  void* out = dst[0];
-  if (narrow) {
-    resize_on_huge_pages(scratch_f_, total);
-    out = scratch_f_.data();
-  } else if (!direct) {
-    resize_on_huge_pages(scratch_d_, total);
-    out = scratch_d_.data();
+  const std::uint64_t block = direct ? count : block_rows(d.get());
+  if (!direct) {
+    const std::size_t rows = std::size_t(std::min(block, count)) * components;
+    if (narrow && scratch_f_.size() < rows) scratch_f_.resize(rows);
+    if (!narrow && scratch_d_.size() < rows) scratch_d_.resize(rows);
   }
-  if (H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, rows, nullptr) < 0 ||
-      H5Dread(d.get(), narrow ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(),
-              H5P_DEFAULT, out) < 0)
-    throw InputError(parts_[part].path, path, static_cast<std::int64_t>(first),
-                     fmt::format("reading {} rows failed (corrupt or truncated file?)", count));
-  if (narrow)
-    split_rows(scratch_f_.data(), components, count, dst, scale);
-  else if (!direct)
-    split_rows(scratch_d_.data(), components, count, dst, scale);
-  else if (scale != 1.0)
-    split_rows(dst[0], 1, count, dst, scale);  // in place: each element read before written
+  for (std::uint64_t at = first; at < first + count;) {
+    const std::uint64_t end = std::min(first + count, (at / block + 1) * block);
+    const hsize_t start[2] = {at, 0};
+    const hsize_t rows[2] = {end - at, static_cast<hsize_t>(components)};
+    const hsize_t total = rows[0] * rows[1];
+    Hid mspace(H5Screate_simple(1, &total, nullptr), H5Sclose);
+    const std::size_t o = std::size_t(at - first);
+    void* out = direct   ? static_cast<void*>(dst[0] + o)
+                : narrow ? static_cast<void*>(scratch_f_.data())
+                         : static_cast<void*>(scratch_d_.data());
+    if (H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, rows, nullptr) < 0 ||
+        H5Dread(d.get(), narrow ? H5T_NATIVE_FLOAT : H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(),
+                H5P_DEFAULT, out) < 0)
+      throw InputError(parts_[part].path, path, static_cast<std::int64_t>(at),
+                       fmt::format("reading {} rows failed (corrupt or truncated file?)", rows[0]));
+    std::array<double*, 3> to{};
+    for (int c = 0; c < components; ++c) to[c] = dst[c] ? dst[c] + o : nullptr;
+    if (narrow)
+      split_rows(scratch_f_.data(), components, rows[0], to, scale);
+    else if (!direct)
+      split_rows(scratch_d_.data(), components, rows[0], to, scale);
+    else if (scale != 1.0)
+      split_rows(to[0], 1, rows[0], to, scale);  // in place: each element read before written
+    at = end;
+  }
 }
 
 void Hdf5Reader::read_span(const PartSpan& s, ParticleBatch& b) {

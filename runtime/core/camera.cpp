@@ -22,11 +22,6 @@ ViewTransform::ViewTransform(const Camera& camera) : camera_(camera) {
   tan_half_y_ = std::tan(0.5 * camera.fov_y_deg * std::numbers::pi / 180.0);
 }
 
-glm::dvec3 ViewTransform::to_view(const glm::dvec3& world) const {
-  const glm::dvec3 p = world - camera_.eye;
-  return {glm::dot(p, right_), glm::dot(p, up_), glm::dot(p, forward_)};
-}
-
 glm::dvec3 ViewTransform::pixel_ray(double i, double j) const {
   const double W = camera_.width, H = camera_.height;
   return {(2.0 * (i + 0.5) / W - 1.0) * tan_half_y_ * aspect(),

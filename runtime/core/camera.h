@@ -34,7 +34,12 @@ class ViewTransform {
   explicit ViewTransform(const Camera& camera);
 
   const Camera& camera() const { return camera_; }
-  glm::dvec3 to_view(const glm::dvec3& world) const;
+  // Inline: the column mode's preparation transforms every particle in each of its passes
+  // (world_particles.h).
+  glm::dvec3 to_view(const glm::dvec3& world) const {
+    const glm::dvec3 p = world - camera_.eye;
+    return {glm::dot(p, right_), glm::dot(p, up_), glm::dot(p, forward_)};
+  }
   // World-space directions of the view axes.
   const glm::dvec3& right() const { return right_; }
   const glm::dvec3& up() const { return up_; }

@@ -11,6 +11,7 @@
 #include <numbers>
 
 #include "runtime/core/view_particles.h"
+#include "runtime/core/world_particles.h"
 
 namespace sphstream::runtime {
 
@@ -60,18 +61,19 @@ struct FootprintFrame {
   double W, H, z_near, z_far;
   double sx, sy;  // pixels per unit slope: W / (2 tan_x), H / (2 tan_y)
   const ClipBox& clip;
-  explicit FootprintFrame(const Frame& f)
+  FootprintFrame(const Frame& f, const ClipBox& clip_box)
       : W(f.view.camera().width),
         H(f.view.camera().height),
         z_near(f.depth.z_near),
         z_far(f.depth.z_far),
         sx(0.5 * W / (f.view.tan_half_fov_y() * f.view.aspect())),
         sy(0.5 * H / f.view.tan_half_fov_y()),
-        clip(f.particles.clip) {}
+        clip(clip_box) {}
 };
 
-Footprint footprint(double x, double y, double z, double rho, const FootprintFrame& f,
-                    const LevelRule& rule) {
+// Always inlined: out of line in each of prepare's two instantiations, it cost 3 % of a frame.
+[[gnu::always_inline]] inline Footprint footprint(double x, double y, double z, double rho,
+                                                  const FootprintFrame& f, const LevelRule& rule) {
   Footprint fp;
   const double W = f.W, H = f.H;
   if (z + rho <= f.z_near || z - rho >= f.z_far) return fp;  // outside [near, far]
@@ -130,19 +132,18 @@ int max_level_for(const Camera& cam) {
   return l;
 }
 
-}  // namespace
-
-ColumnSplats prepare_column_splats(const Frame& frame) {
-  const ViewParticles& p = frame.particles;
+// The splats of the particles of `src` (a ViewParticleArrays or WorldParticles: world_particles.h).
+template <class Source>
+ColumnSplats prepare(const Frame& frame, const Source& src) {
   const Camera& cam = frame.view.camera();
   const double kappa = 2.0 * frame.view.tan_half_fov_y() / cam.height;
   const double min_h_cells = frame.settings.min_h_cells;
   const int max_level = max_level_for(cam);
   const LevelRule rule(frame.settings.splat_max_radius_px, max_level, kappa);
-  const FootprintFrame geometry(frame);
+  const FootprintFrame geometry(frame, src.clip());
   std::array<double, LevelRule::kMaxLevels + 1> level_scale;  // 2^−L, exact
   for (int l = 0; l <= LevelRule::kMaxLevels; ++l) level_scale[l] = std::ldexp(1.0, -l);
-  const std::size_t n = p.size();
+  const std::size_t n = src.size();
   // Stable counting sort by key, in parallel: each chunk of particles places its footprints and
   // counts its keys, a prefix over (key, chunk) gives every chunk its places, and each chunk fills
   // them in its own order — a serial pass's order. The key is the bucket (2·level + clipped) and,
@@ -150,7 +151,8 @@ ColumnSplats prepare_column_splats(const Frame& frame) {
   // splats are then neighbours in memory (the CPU splatter reads them tile by tile; in the input's
   // order, a random one for a generated sphere, a quarter of its time went to cache misses). The
   // per-particle array is compact and left uninitialised: at 10⁶ particles zeroing and faulting
-  // in a wider one cost more than the footprints' arithmetic.
+  // in a wider one cost more than the footprints' arithmetic. (Keeping only the keys and making
+  // the boxes again in the second pass was slower: 0.185 -> 0.216 s at 4·10⁶.)
   struct Placed {
     float box[4];      // level pixels
     std::int32_t key;  // −1: not visible
@@ -168,15 +170,19 @@ ColumnSplats prepare_column_splats(const Frame& frame) {
   const std::size_t keys = key_begin[buckets];
   // Enough chunks for the threads to share, few enough that the [chunk][key] table stays small.
   const std::size_t chunk_size = std::max<std::size_t>(16384, (n + 255) / 256);
-  const std::size_t chunks = (n + chunk_size - 1) / chunk_size;
+  const std::vector<ParticleChunk> chunk_list = src.chunks(chunk_size);
+  const std::size_t chunks = chunk_list.size();
   std::vector<std::size_t> place(chunks * keys, 0);  // [chunk][key]
   std::vector<std::uint64_t> pairs(chunks, 0);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-    for (std::size_t i = c * chunk_size; i < std::min(n, (c + 1) * chunk_size); ++i) {
-      const double h = widened_h(p.h[i], p.z[i], kappa, min_h_cells);
-      const Footprint fp = footprint(p.x[i], p.y[i], p.z[i], 2.0 * h, geometry, rule);
-      Placed& pl = placed[i];
+    const ParticleChunk& chunk = chunk_list[c];
+    ViewParticle p;
+    for (std::size_t i = chunk.begin; i < chunk.end; ++i) {
+      Placed& pl = placed[chunk.first + (i - chunk.begin)];
       pl.key = -1;
+      if (!src.load(chunk, i, p)) continue;
+      const double h = widened_h(p.h, p.z, kappa, min_h_cells);
+      const Footprint fp = footprint(p.x, p.y, p.z, 2.0 * h, geometry, rule);
       if (!fp.visible) continue;
       const int bucket = 2 * fp.level + (fp.clipped ? 1 : 0);
       const double inv = level_scale[fp.level];
@@ -215,22 +221,31 @@ ColumnSplats prepare_column_splats(const Frame& frame) {
   s.box.resize(4 * m);
   s.q.resize(m);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+    const ParticleChunk& chunk = chunk_list[c];
     std::size_t* next = &place[c * keys];
-    for (std::size_t i = c * chunk_size; i < std::min(n, (c + 1) * chunk_size); ++i) {
-      const Placed& pl = placed[i];
+    for (std::size_t i = chunk.begin; i < chunk.end; ++i) {
+      const Placed& pl = placed[chunk.first + (i - chunk.begin)];
       if (pl.key < 0) continue;
       const std::size_t k = next[pl.key]++;
-      const double h = widened_h(p.h[i], p.z[i], kappa, min_h_cells);
-      const float pos[4] = {float(p.x[i]), float(p.y[i]), float(p.z[i]), float(h)};
+      const ViewParticle p = src.at(chunk, i);  // in view: placed above
+      const double h = widened_h(p.h, p.z, kappa, min_h_cells);
+      const float pos[4] = {float(p.x), float(p.y), float(p.z), float(h)};
       for (int e = 0; e < 4; ++e) {
         s.pos_h[4 * k + e] = pos[e];
         s.box[4 * k + e] = pl.box[e];
       }
-      s.q[k] = float(p.q[i]);
+      s.q[k] = float(p.q);
     }
   });
   for (const std::uint64_t k : pairs) s.pairs += k;
   return s;
+}
+
+}  // namespace
+
+ColumnSplats prepare_column_splats(const Frame& frame) {
+  return frame.world ? prepare(frame, *frame.world)
+                     : prepare(frame, ViewParticleArrays(frame.particles));
 }
 
 ColumnSplats prepare_column_splats(const Frame& frame, RenderStats& stats) {

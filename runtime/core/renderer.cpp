@@ -46,7 +46,12 @@ bool needs_coverage(const RenderSettings& r, const ViewParticles& p) {
 DepthRange fit_frame_depth(const ViewParticles& p, const ViewTransform& view,
                            const RenderSettings& s) {
   const double kappa = 2.0 * view.tan_half_fov_y() / view.camera().height;
-  return fit_depth_range(p, 1e-6, kappa, s.min_h_cells);
+  return fit_depth_range(p, 1e-6, kappa, s.min_h_cells, s.mode != RenderMode::Column);
+}
+
+DepthRange fit_frame_depth(WorldParticles& w, const ViewTransform& view, const RenderSettings& s) {
+  const double kappa = 2.0 * view.tan_half_fov_y() / view.camera().height;
+  return fit_depth_range(w, 1e-6, kappa, s.min_h_cells, s.mode != RenderMode::Column);
 }
 
 RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,

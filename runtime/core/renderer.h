@@ -13,6 +13,7 @@
 #include "runtime/core/image.h"
 #include "runtime/core/render_settings.h"
 #include "runtime/core/view_particles.h"
+#include "runtime/core/world_particles.h"
 
 namespace sphstream::runtime {
 
@@ -44,19 +45,30 @@ struct Frame {
   const ViewParticles& particles;
   DepthRange depth;
   const RenderSettings& settings;
+  // Set for a renderer that reads the batches themselves (Renderer::reads_world): these are the
+  // frame's particles, and `particles` holds none of them.
+  const WorldParticles* world = nullptr;
+  std::size_t in_view() const { return world ? world->in_view : particles.size(); }
+  const ClipBox& clip() const { return world ? world->clip() : particles.clip; }
 };
 
 class Renderer {
  public:
   virtual ~Renderer() = default;
   virtual RenderResult render(const Frame& frame) = 0;
+  // Whether frames of these settings may come as WorldParticles (Frame::world) when
+  // WorldParticles::applies to their field.
+  virtual bool reads_world(const RenderSettings&) const { return false; }
 };
 
 // The depth range of a frame as the program fits it: fit_depth_range (view_particles.h) with the
 // perspective grid's κ = 2 tan(θ/2)/rows of the camera and the widening s.min_h_cells (one
-// function, so tests and benchmarks prepare frames exactly as `render` does).
+// function, so tests and benchmarks prepare frames exactly as `render` does); z_uniform only for
+// the modes with slices, not the column mode.
 DepthRange fit_frame_depth(const ViewParticles& p, const ViewTransform& view,
                            const RenderSettings& s);
+// The same for WorldParticles; sets w.in_view.
+DepthRange fit_frame_depth(WorldParticles& w, const ViewTransform& view, const RenderSettings& s);
 
 // Fills the NaN defaults of `s` (transfer-function range from the particles' values, absorption
 // from the depth range); a log range with min <= 0 becomes [max·1e-6, max].

@@ -10,28 +10,14 @@
 #include <utility>
 
 #include "formats/input_error.h"
+#include "runtime/core/depth_fit.h"
+#include "runtime/core/world_particles.h"
 
 namespace sphstream::runtime {
 
 void ViewParticles::reserve(std::size_t n) {
   for (auto* v : {&x, &y, &z, &h, &q}) v->reserve(n);
 }
-
-namespace {
-
-// Signed distances of a view-space point from the four side planes of the frustum (positive
-// outside); the support sphere meets the frustum iff all four and the z = 0 plane test pass.
-bool sphere_in_frustum(const glm::dvec3& p, double radius, double tx, double ty) {
-  if (p.z + radius <= 0.0) return false;
-  const double nx = 1.0 / std::sqrt(1.0 + tx * tx), ny = 1.0 / std::sqrt(1.0 + ty * ty);
-  if ((p.x - tx * p.z) * nx > radius) return false;
-  if ((-p.x - tx * p.z) * nx > radius) return false;
-  if ((p.y - ty * p.z) * ny > radius) return false;
-  if ((-p.y - ty * p.z) * ny > radius) return false;
-  return true;
-}
-
-}  // namespace
 
 ViewParticles make_view_particles(const formats::ParticleBatch& batch, const ViewTransform& view,
                                   const FieldSpec& field, const std::string& source,
@@ -74,12 +60,11 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
       blocks.push_back({&b, shift, i, std::min(b.size(), i + kBlock)});
   }
 
-  const double ty = view.tan_half_fov_y(), tx = ty * view.aspect();
+  const FrustumTest frustum(view);
   auto kept_at = [&](const Block& blk, std::size_t i, glm::dvec3& pv) {
     const formats::ParticleBatch& b = *blk.part;
     pv = view.to_view(glm::dvec3(b.x[i], b.y[i], b.z[i]) + blk.shift);
-    return sphere_in_frustum(pv, 2.0 * b.h[i], tx, ty) &&
-           !(clip.enabled && clip.outside(pv, 2.0 * b.h[i]));
+    return frustum.meets(pv, 2.0 * b.h[i]) && !(clip.enabled && clip.outside(pv, 2.0 * b.h[i]));
   };
   tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t k) {
     Block& blk = blocks[k];
@@ -133,58 +118,9 @@ ViewParticles make_view_particles(std::span<const formats::ParticleBatch* const>
 }
 
 DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio, double kappa,
-                           double min_h_cells) {
-  DepthRange range;
-  if (p.size() == 0) return range;
-  // The nearest support front, the farthest back, and the near plane: each particle's own front,
-  // floored at near_floor_ratio of its own back. (Floored at the ratio of the overall far, one
-  // smoothing length of 1e8 among particles of 0.1 put the near plane at 200 and clipped all the
-  // others away.)
-  struct Extent {
-    double front, back, near;
-  };
-  const double inf = std::numeric_limits<double>::infinity();
-  const Extent mm = tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, p.size()), Extent{inf, -inf, inf},
-      [&](const auto& r, Extent acc) {
-        for (std::size_t i = r.begin(); i != r.end(); ++i) {
-          const double h = widened_h(p.h[i], p.z[i], kappa, min_h_cells);
-          const double front = p.z[i] - 2.0 * h, back = p.z[i] + 2.0 * h;
-          acc.front = std::min(acc.front, front);
-          acc.back = std::max(acc.back, back);
-          acc.near = std::min(acc.near, std::max(front, back * near_floor_ratio));
-        }
-        return acc;
-      },
-      [](Extent a, Extent b) {
-        return Extent{std::min(a.front, b.front), std::max(a.back, b.back),
-                      std::min(a.near, b.near)};
-      });
-  range.z_far = mm.back;
-  range.z_near = mm.near;
-  range.empty = !(range.z_far > 0.0);
-  if (kappa > 0.0 && !range.empty && mm.front <= 0.0) {
-    // Smallest h of the supports reaching in front of z_c, for a shrinking z_c.
-    auto h_min_before = [&](double z_c) {
-      return tbb::parallel_reduce(
-          tbb::blocked_range<std::size_t>(0, p.size()), std::numeric_limits<double>::infinity(),
-          [&](const auto& r, double acc) {
-            for (std::size_t i = r.begin(); i != r.end(); ++i)
-              if (p.z[i] - 2.0 * p.h[i] < z_c) acc = std::min(acc, p.h[i]);
-            return acc;
-          },
-          [](double a, double b) { return std::min(a, b); });
-    };
-    const double log_ratio = std::log((2.0 + kappa) / (2.0 - kappa));
-    double z_c = range.z_far;
-    for (int it = 0; it < 16; ++it) {
-      const double next = std::min(z_c, 0.25 * h_min_before(z_c) / log_ratio);
-      if (!(next < z_c * (1.0 - 1e-9))) break;
-      z_c = next;
-    }
-    if (z_c > range.z_near) range.z_uniform = z_c;
-  }
-  return range;
+                           double min_h_cells, bool uniform_slices) {
+  return detail::fit_depth_range_of(ViewParticleArrays(p), near_floor_ratio, kappa, min_h_cells,
+                                    uniform_slices);
 }
 
 std::vector<double> widened_smoothing(const ViewParticles& p, double kappa, double min_h_cells) {

@@ -89,12 +89,14 @@ struct DepthRange {
 // a cell is drawn a cell wide, and its support must not be clipped to its own tiny one: a sheet
 // of such particles facing the camera drew nothing at all).
 //
-// With kappa > 0 (the grid's lateral cell size per unit depth) and supports reaching behind the
-// eye, it also sets z_uniform so that the evenly spaced slices near the eye are δ = h_min/4 apart,
-// h_min the smallest smoothing length among the particles whose supports reach into
-// [0, z_uniform] (found by fixed-point iteration: z_uniform only shrinks); supports wider than
+// With uniform_slices, kappa > 0 (the grid's lateral cell size per unit depth) and supports
+// reaching behind the eye, it also sets z_uniform so that the evenly spaced slices near the eye are
+// δ = h_min/4 apart, h_min the smallest smoothing length among the particles whose supports reach
+// into [0, z_uniform] (found by fixed-point iteration: z_uniform only shrinks); supports wider than
 // four such slices are then sampled at least as finely as by the geometric slices further out.
+// (Up to 16 more passes over the particles: the column mode, which has no slices, asks for none.)
 DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio = 1e-6,
-                           double kappa = 0.0, double min_h_cells = 0.0);
+                           double kappa = 0.0, double min_h_cells = 0.0,
+                           bool uniform_slices = true);
 
 }  // namespace sphstream::runtime

@@ -335,7 +335,7 @@ void add_upsampled(const Level& src, Level& dst) {
 Image render_column(const Frame& frame, RenderStats& stats) {
   const Camera& cam = frame.view.camera();
   Image image(cam.width, cam.height, 1);
-  if (frame.depth.empty || frame.particles.size() == 0) return image;
+  if (frame.depth.empty || frame.in_view() == 0) return image;
 
   const ColumnSplats splats = prepare_column_splats(frame, stats);
   if (splats.size() == 0) return image;
@@ -363,7 +363,7 @@ Image render_column(const Frame& frame, RenderStats& stats) {
   t0 = Clock::now();
   const Tables tables(LineIntegralTable::get(frame.settings.kernel), splats.clipped() > 0);
   Segment segment{float(frame.depth.z_near), float(frame.depth.z_far), nullptr, {}, {}};
-  const ClipBox& box = frame.particles.clip;
+  const ClipBox& box = frame.clip();
   if (box.enabled) {
     segment.box = &box;
     for (int a = 0; a < 3; ++a) {

@@ -17,7 +17,7 @@ RenderResult CpuRenderer::render(const Frame& frame) {
   RenderStats& stats = result.stats;
   stats.backend = "cpu";
   stats.device = "cpu (" + std::to_string(tbb::this_task_arena::max_concurrency()) + " threads)";
-  stats.particles_in_view = frame.particles.size();
+  stats.particles_in_view = frame.in_view();
   stats.extra = nlohmann::json::object();
   stats.grid_columns = frame.view.camera().width;
   stats.grid_rows = frame.view.camera().height;

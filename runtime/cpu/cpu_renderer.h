@@ -18,6 +18,8 @@ namespace sphstream::runtime::cpu {
 class CpuRenderer : public Renderer {
  public:
   RenderResult render(const Frame& frame) override;
+  // The column mode prepares its splats from the batches themselves (world_particles.h).
+  bool reads_world(const RenderSettings& s) const override { return s.mode == RenderMode::Column; }
 };
 
 }  // namespace sphstream::runtime::cpu

@@ -17,7 +17,7 @@ namespace sphstream::runtime::gl {
 Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   const Camera& cam = frame.view.camera();
   Image image(cam.width, cam.height, 1);
-  if (frame.depth.empty || frame.particles.size() == 0) return image;
+  if (frame.depth.empty || frame.in_view() == 0) return image;
 
   const ColumnSplats splats = prepare_column_splats(frame, stats);
   if (splats.size() == 0) return image;
@@ -57,7 +57,7 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
                 float(LineIntegralTable::kPartialRows));
     glUniform1i(prog->uniform("u_full"), 0);
     glUniform1i(prog->uniform("u_partial"), 1);
-    const ClipBox& box = frame.particles.clip;
+    const ClipBox& box = frame.clip();
     glUniform1i(prog->uniform("u_box"), box.enabled ? 1 : 0);
     glUniform3f(prog->uniform("u_box_origin"), float(box.origin.x), float(box.origin.y),
                 float(box.origin.z));

@@ -22,7 +22,7 @@ RenderResult GlRenderer::render(const Frame& frame) {
   RenderStats& stats = result.stats;
   stats.backend = "gl";
   stats.device = egl_->device();
-  stats.particles_in_view = frame.particles.size();
+  stats.particles_in_view = frame.in_view();
   stats.extra = nlohmann::json::object();
   rc_->tally().peak = rc_->tally().current;  // persistent tables count towards the peak
   if (frame.settings.mode == RenderMode::Column) {

@@ -29,6 +29,8 @@ class GlRenderer : public Renderer {
   ~GlRenderer() override;
 
   RenderResult render(const Frame& frame) override;
+  // The column mode prepares its splats from the batches themselves (world_particles.h).
+  bool reads_world(const RenderSettings& s) const override { return s.mode == RenderMode::Column; }
 
   // The GPU's resampled numerator (and denominator when normalising) at the vertices of slices
   // [k0, k1) of `grid`, for comparison with reference_resample.

@@ -335,7 +335,7 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   Image image(cam.width, cam.height, 4);
   if (frame.depth.empty || frame.particles.size() == 0) return image;
   const RenderSettings s = resolve_settings(frame.settings, frame.particles, frame.depth);
-  const Frame resolved{frame.view, frame.particles, frame.depth, s};
+  const Frame resolved{frame.view, frame.particles, frame.depth, s, frame.world};
   const RenderMode mode = s.mode;
   const bool gradients = mode == RenderMode::Iso || mode == RenderMode::Mixed;
   const PerspectiveGrid grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0,

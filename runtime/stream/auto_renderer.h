@@ -20,6 +20,8 @@ class AutoRenderer : public Renderer {
   AutoRenderer();
   ~AutoRenderer() override;
   RenderResult render(const Frame& frame) override;
+  // Column frames go to GL or cpu, which both read WorldParticles.
+  bool reads_world(const RenderSettings& s) const override { return s.mode == RenderMode::Column; }
 
   // Whether a GL_RENDERER string names a software rasteriser rather than a GPU.
   static bool is_software(const std::string& device);

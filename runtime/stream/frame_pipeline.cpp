@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <vector>
 
@@ -59,18 +60,46 @@ void check_image(const Image& image, const std::string& source, const std::strin
                   pixel / std::size_t(image.width)));
 }
 
-// The depth range and resolved settings of particles already in view space.
-PreparedFrame finish(const FrameRequest& r, ViewParticles particles,
-                     std::chrono::steady_clock::time_point t0) {
-  DepthRange depth = fit_frame_depth(particles, r.view, r.settings);
+// The depth range (the fitted one, or the user's near/far) and the resolved settings of a frame.
+PreparedFrame finish(const FrameRequest& r, ViewParticles particles, DepthRange depth,
+                     std::size_t in_view, std::chrono::steady_clock::time_point t0) {
   if (r.z_near > 0.0) depth.z_near = r.z_near, depth.z_uniform = 0.0;  // the user's near
   if (r.z_far > 0.0) depth.z_far = r.z_far;
   if ((r.z_near > 0.0 || r.z_far > 0.0) && !(depth.z_far > depth.z_near))
     throw std::invalid_argument("--near must be smaller than --far");
-  if (r.z_near > 0.0 && r.z_far > 0.0) depth.empty = particles.size() == 0;
+  if (r.z_near > 0.0 && r.z_far > 0.0) depth.empty = in_view == 0;
   RenderSettings resolved = resolve_settings(r.settings, particles, depth);
-  PreparedFrame f{r.view, std::move(particles), depth, std::move(resolved)};
+  PreparedFrame f{r.view, std::move(particles), depth, std::move(resolved), 0.0, std::nullopt};
   f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return f;
+}
+
+PreparedFrame finish(const FrameRequest& r, ViewParticles particles,
+                     std::chrono::steady_clock::time_point t0) {
+  const DepthRange depth = fit_frame_depth(particles, r.view, r.settings);
+  const std::size_t in_view = particles.size();
+  return finish(r, std::move(particles), depth, in_view, t0);
+}
+
+// A frame of WorldParticles, when the renderer reads them and they are cheaper than a
+// ViewParticles copy: they cost a slot of the column preparation and a view transform in each of
+// its passes for every particle of the batches, so at least half of those must be in view (a
+// tiled box's distant copies are mostly culled), and the parts must be few (each is split into
+// chunks of its own).
+std::optional<PreparedFrame> world_frame(const FrameRequest& r, const SourceFrame& source,
+                                         std::span<const formats::ParticleBatch* const> parts) {
+  constexpr std::size_t kMaxParts = 256;
+  if (!WorldParticles::applies(r.settings.field) || parts.size() > kMaxParts) return std::nullopt;
+  const auto t0 = std::chrono::steady_clock::now();
+  WorldParticles world(parts, r.view, clip_box(source.box, r.view), source.shifts);
+  const DepthRange depth = fit_frame_depth(world, r.view, r.settings);
+  if (2 * world.in_view < world.size()) return std::nullopt;
+  ViewParticles none;  // only its figures: the clip box, no value range (the column mode's)
+  none.clip = world.clip();
+  none.value_min = none.value_max = std::numeric_limits<double>::quiet_NaN();
+  const std::size_t in_view = world.in_view;
+  PreparedFrame f = finish(r, std::move(none), depth, in_view, t0);
+  f.world.emplace(std::move(world));
   return f;
 }
 
@@ -93,19 +122,21 @@ PreparedFrame prepare_frame(const FrameRequest& request, const formats::Particle
       make_view_particles(batch, request.view, request.settings.field, request.source_name), t0);
 }
 
-PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& source) {
+PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& source, bool world) {
   std::vector<const formats::ParticleBatch*> parts;
   for (const auto& b : source.batches) parts.push_back(b.get());
+  if (world)
+    if (std::optional<PreparedFrame> f = world_frame(request, source, parts)) return *std::move(f);
   return prepare_frame(request, parts, source.box, source.shifts);
 }
 
 FrameResult render_frame(Renderer& renderer, const FrameRequest& request,
                          const SourceFrame& source) {
-  const PreparedFrame p = prepare_frame(request, source);
+  const PreparedFrame p = prepare_frame(request, source, renderer.reads_world(request.settings));
   FrameResult f;
   f.depth = p.depth;
   f.resolved = p.settings;
-  f.particles_in_view = p.particles.size();
+  f.particles_in_view = p.frame().in_view();
   f.view_seconds = p.seconds;
   f.render = renderer.render(p.frame());
   if (first_non_finite(f.render.image) != f.render.image.pixels.size())

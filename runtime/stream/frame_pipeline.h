@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 
@@ -31,9 +32,10 @@ struct PreparedFrame {
   ViewTransform view;
   ViewParticles particles;
   DepthRange depth;
-  RenderSettings settings;  // resolved
-  double seconds = 0.0;     // view transform, depth range and resolution
-  Frame frame() const { return {view, particles, depth, settings}; }
+  RenderSettings settings;              // resolved
+  double seconds = 0.0;                 // view transform, depth range and resolution
+  std::optional<WorldParticles> world;  // set: the frame's particles, and `particles` is empty
+  Frame frame() const { return {view, particles, depth, settings, world ? &*world : nullptr}; }
 };
 
 // Throws std::invalid_argument for a near plane not in front of the far one, and the
@@ -42,7 +44,11 @@ PreparedFrame prepare_frame(const FrameRequest& request,
                             std::span<const formats::ParticleBatch* const> batches,
                             const PeriodicBox& box = {}, std::span<const glm::dvec3> shifts = {});
 PreparedFrame prepare_frame(const FrameRequest& request, const formats::ParticleBatch& batch);
-PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& source);
+// With `world`, a frame that WorldParticles::applies to may come as WorldParticles instead
+// (PreparedFrame::world; for renderers that read them: Renderer::reads_world), when they are the
+// cheaper of the two (see frame_pipeline.cpp).
+PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& source,
+                            bool world = false);
 
 struct FrameResult {
   RenderResult render;

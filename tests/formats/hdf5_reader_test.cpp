@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "formats/input_error.h"
 #include "formats/snapshot_fixture.h"
@@ -273,6 +275,47 @@ TEST(Hdf5Reader, FirstBadIndexOfALargeRead) {
       test::input_error_message([&] { read_snapshot({dir.path("bad.hdf5")}, {}); });
   EXPECT_NE(msg.find("150001"), std::string::npos) << msg;
   EXPECT_EQ(msg.find("299999"), std::string::npos) << msg;
+}
+
+// Columns go through a scratch block of 65536 rows (or a multiple of the chunks' rows): reads
+// longer than a block, starting and ending inside blocks, of contiguous and chunked (deflated)
+// datasets of several widths, give every value exactly.
+TEST(Hdf5Reader, ReadsInBlocksExactly) {
+  test::TempDir dir;
+  const std::size_t n = 150001;
+  H5Fixture f;
+  f.attributes = test::gadget_header({double(n), 0, 0, 0, 0, 0}, {double(n), 0, 0, 0, 0, 0},
+                                     {0, 0, 0, 0, 0, 0}, 1);
+  std::vector<double> pos(3 * n), hsml(n), mass(n), rho(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int c = 0; c < 3; ++c) pos[3 * i + c] = double(i) + 0.25 * c;  // exact in double
+    hsml[i] = 1.0 + double(i % 4096) / 8;                               // exact in float
+    mass[i] = double(i % 1000) + 0.5;
+    rho[i] = double(i + 1) * 0.125;
+  }
+  auto chunked = [](H5Data d, std::size_t rows) {
+    d.chunk_rows = rows;
+    return d;
+  };
+  f.datasets = {chunked({"PartType0/Coordinates", H5T_IEEE_F64LE, 3, pos}, 40000),
+                {"PartType0/SmoothingLength", H5T_IEEE_F32LE, 1, hsml},
+                chunked({"PartType0/Masses", H5T_IEEE_F32LE, 1, mass}, 1000),
+                chunked({"PartType0/Density", H5T_IEEE_F64LE, 1, rho}, 70000)};
+  test::write_h5(dir.path("blocks.hdf5"), f);
+  const auto reader = open_snapshot({dir.path("blocks.hdf5")}, {});
+  for (const auto& [first, count] : {std::pair<std::size_t, std::size_t>{0, n}, {70001, 65537}}) {
+    const ParticleBatch b = reader->read(first, count);
+    ASSERT_EQ(b.size(), count);
+    for (std::size_t k = 0; k < count; ++k) {
+      const std::size_t i = first + k;
+      ASSERT_EQ(b.x[k], pos[3 * i]) << i;
+      ASSERT_EQ(b.y[k], pos[3 * i + 1]) << i;
+      ASSERT_EQ(b.z[k], pos[3 * i + 2]) << i;
+      ASSERT_EQ(b.h[k], hsml[i] / 2) << i;  // GADGET's support radius halved
+      ASSERT_EQ(b.mass[k], mass[i]) << i;
+      ASSERT_EQ(b.density[k], rho[i]) << i;
+    }
+  }
 }
 
 TEST(Hdf5Reader, FormatSniffedNotFromExtension) {

@@ -93,8 +93,15 @@ void write_h5(const std::string& path, const H5Fixture& f) {
     const hsize_t dims[2] = {d.values.size() / static_cast<hsize_t>(d.components),
                              static_cast<hsize_t>(d.components)};
     const hid_t space = H5Screate_simple(d.components == 1 ? 1 : 2, dims, nullptr);
+    const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    if (d.chunk_rows > 0) {
+      const hsize_t chunk[2] = {d.chunk_rows, dims[1]};
+      H5Pset_chunk(dcpl, d.components == 1 ? 1 : 2, chunk);
+      H5Pset_deflate(dcpl, 1);
+    }
     const hid_t set = H5Dcreate2(g, d.path.substr(slash + 1).c_str(), d.file_type, space,
-                                 H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+                                 H5P_DEFAULT, dcpl, H5P_DEFAULT);
+    H5Pclose(dcpl);
     if (!d.values.empty())
       check(H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, d.values.data()),
             "dataset " + d.path);

@@ -60,6 +60,7 @@ struct H5Data {
   hid_t file_type;     // element type on disk; values are converted by HDF5
   int components = 1;  // 1: shape (N); 3: shape (N, 3), values row-major
   std::vector<double> values;
+  std::size_t chunk_rows = 0;  // > 0: chunked, this many rows a chunk, deflated
 };
 
 struct H5Fixture {

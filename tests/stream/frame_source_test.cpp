@@ -216,7 +216,8 @@ TEST(PrepareFrame, NearAndFarAreTheUsers) {
   // A column frame's colour range is its image's (image.h), not the particles' values.
   ASSERT_EQ(user.settings.mode, RenderMode::Column);
   EXPECT_TRUE(std::isnan(user.settings.range_max));
-  EXPECT_THROW(prepare_frame({v, RenderSettings{}, 5.0, 2.0, "p"}, p), std::invalid_argument);
+  const FrameRequest backwards{v, RenderSettings{}, 5.0, 2.0, "p"};  // named: GCC 12 warned
+  EXPECT_THROW(prepare_frame(backwards, p), std::invalid_argument);
 }
 
 }  // namespace
