@@ -36,6 +36,8 @@ struct SourceOptions {
 // Peak host bytes per particle handed to a renderer, measured (peak RSS over particles) on LOD
 // cuts of 5e6-7.5e7 particles: column 137 B, dvr 120 B. The decoded nodes are freed after the
 // view transform; what stays is ViewParticles (40-48 B) and the backend's per-particle staging.
+// (Column frames of few enough nodes, mostly in view, skip ViewParticles and keep the nodes
+// instead: world_particles.h; the bound holds for them too.)
 // A frame's budget (SourceOptions::frame_bytes) holds this many bytes per particle of its cut.
 constexpr std::uint64_t kRenderBytesPerParticle = 160;
 
