@@ -89,9 +89,10 @@ void run_render(RenderCommand& c) {
   std::future<void> png;
   if (!c.output.empty())
     png = std::async(std::launch::async, [&, path = staged(c.output)] {
-      write_image(path, frame.render.image, o.settings);
+      write_image(path, frame.render.image, o.settings, runtime::FileWrite::InPlace);
     });
-  if (!c.raw.empty()) runtime::write_npy(staged(c.raw), frame.render.image);
+  if (!c.raw.empty())
+    runtime::write_npy(staged(c.raw), frame.render.image, runtime::FileWrite::InPlace);
   if (png.valid()) png.get();  // rethrows what writing it threw
   nlohmann::json stats = frame_stats(frame, particles, view);
   stats["stage_seconds"]["write"] = seconds_since(t_write);
@@ -99,7 +100,7 @@ void run_render(RenderCommand& c) {
   const auto& info = source.info();
   stats["input"] = {
       {"files", info.files}, {"format", info.format}, {"hsml_convention", info.hsml_convention}};
-  if (!o.stats.empty()) write_json(staged(o.stats), stats);
+  if (!o.stats.empty()) write_json(staged(o.stats), stats, runtime::FileWrite::InPlace);
   for (auto& f : outputs) f->commit();
 
   std::printf("rendered %s, %llu particles (%llu in view), %dx%d %s via %s in %.3f s%s%s\n",

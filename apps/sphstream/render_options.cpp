@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <stdexcept>
 
 #include "apps/sphstream/option_checks.h"
@@ -190,18 +191,19 @@ std::vector<unsigned char> shown_rgb(const runtime::Image& image,
 }
 
 void write_image(const std::string& path, const runtime::Image& image,
-                 const runtime::RenderSettings& asked) {
-  runtime::write_png(path, image, asked.range_min, asked.range_max, asked.tf);
+                 const runtime::RenderSettings& asked, runtime::FileWrite how) {
+  runtime::write_png(path, image, asked.range_min, asked.range_max, asked.tf, how);
 }
 
-void write_json(const std::string& path, const nlohmann::json& j) {
-  formats::AtomicFile file(path);
+void write_json(const std::string& path, const nlohmann::json& j, runtime::FileWrite how) {
+  std::optional<formats::AtomicFile> file;
+  if (how == runtime::FileWrite::Atomic) file.emplace(path);
   {
-    std::ofstream out(file.temp_path());
+    std::ofstream out(file ? file->temp_path() : path);
     out << j.dump(2) << "\n";
     if (!out) throw std::runtime_error(path + ": write failed");
   }
-  file.commit();
+  if (file) file->commit();
 }
 
 }  // namespace sphstream::app

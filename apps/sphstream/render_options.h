@@ -73,13 +73,15 @@ double fit_distance(const glm::dvec3& lo, const glm::dvec3& hi, double fov_deg);
 // is refused as an InputError naming `input`, not as a bare camera error.
 runtime::ViewTransform checked_view(const runtime::Camera& cam, const std::string& input);
 // Through a temporary name, so a failed write leaves nothing at `path`.
-void write_json(const std::string& path, const nlohmann::json& j);
+void write_json(const std::string& path, const nlohmann::json& j,
+                runtime::FileWrite how = runtime::FileWrite::Atomic);
 // The image as render -o writes it and view shows it (runtime::to_rgb8): a column-density image
 // coloured by --tf over --range (log10; without --range, four decades below the frame's
 // maximum), a volume mode's as composited. `asked` are the settings before resolution.
 std::vector<unsigned char> shown_rgb(const runtime::Image& image,
                                      const runtime::RenderSettings& asked);
 void write_image(const std::string& path, const runtime::Image& image,
-                 const runtime::RenderSettings& asked);
+                 const runtime::RenderSettings& asked,
+                 runtime::FileWrite how = runtime::FileWrite::Atomic);
 
 }  // namespace sphstream::app

@@ -23,9 +23,14 @@ struct Image {
   }
 };
 
-// NumPy .npy, float32, shape (H, W) for one channel or (H, W, C). Written to a temporary name and
-// renamed, so a failed write leaves nothing at `path`.
-void write_npy(const std::string& path, const Image& image);
+// How an image file is put in place. Atomic: written to a temporary name, flushed and renamed,
+// so a failed write leaves nothing at `path`. InPlace: `path` itself is written, for a caller
+// that stages it already (formats/atomic_file.h: `sphstream render` commits all its outputs
+// together; staging each twice cost an fsync and a rename more per file).
+enum class FileWrite { Atomic, InPlace };
+
+// NumPy .npy, float32, shape (H, W) for one channel or (H, W, C).
+void write_npy(const std::string& path, const Image& image, FileWrite how = FileWrite::Atomic);
 Image read_npy(const std::string& path);  // the inverse, for tests and tools
 
 // ‖a − ref‖₂ / ‖ref‖₂ over all pixels and channels, in double (‖a − ref‖₂ when ref is 0): the
@@ -46,6 +51,6 @@ std::vector<unsigned char> to_rgb8(const Image& image, double lo = 0.0, double h
 // The range [lo, hi] to_rgb8 maps a 1-channel image over for the lo, hi given.
 std::array<double, 2> column_colour_range(const Image& image, double lo = 0.0, double hi = 0.0);
 void write_png(const std::string& path, const Image& image, double lo = 0.0, double hi = 0.0,
-               const std::string& colours = "auto");
+               const std::string& colours = "auto", FileWrite how = FileWrite::Atomic);
 
 }  // namespace sphstream::runtime

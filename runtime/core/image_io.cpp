@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -18,10 +19,20 @@
 
 namespace sphstream::runtime {
 
-void write_npy(const std::string& path, const Image& image) {
-  formats::AtomicFile file(path);
+namespace {
+
+// Where to write `path` as `how` says: a temporary of `file` (made here), or `path` itself.
+const std::string& target(const std::string& path, FileWrite how,
+                          std::optional<formats::AtomicFile>& file) {
+  return how == FileWrite::Atomic ? file.emplace(path).temp_path() : path;
+}
+
+}  // namespace
+
+void write_npy(const std::string& path, const Image& image, FileWrite how) {
+  std::optional<formats::AtomicFile> file;
   {
-    std::ofstream out(file.temp_path(), std::ios::binary);
+    std::ofstream out(target(path, how, file), std::ios::binary);
     if (!out) throw std::runtime_error(path + ": cannot open for writing");
     std::string shape = std::to_string(image.height) + ", " + std::to_string(image.width);
     if (image.channels > 1) shape += ", " + std::to_string(image.channels);
@@ -40,7 +51,7 @@ void write_npy(const std::string& path, const Image& image) {
               std::streamsize(image.pixels.size() * sizeof(float)));
     if (!out) throw std::runtime_error(path + ": write failed");
   }
-  file.commit();
+  if (file) file->commit();
 }
 
 Image read_npy(const std::string& path) {
@@ -101,10 +112,11 @@ double relative_l2(const Image& a, const Image& ref) {
 
 namespace {
 
-void write_rgb_png(const std::string& path, int w, int h, const std::vector<unsigned char>& rgb) {
-  formats::AtomicFile file(path);
+void write_rgb_png(const std::string& path, int w, int h, const std::vector<unsigned char>& rgb,
+                   FileWrite how) {
+  std::optional<formats::AtomicFile> file;
   {
-    FILE* fp = std::fopen(file.temp_path().c_str(), "wb");
+    FILE* fp = std::fopen(target(path, how, file).c_str(), "wb");
     if (!fp) throw std::runtime_error(path + ": cannot open for writing");
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
     png_infop info = png_create_info_struct(png);
@@ -129,7 +141,7 @@ void write_rgb_png(const std::string& path, int w, int h, const std::vector<unsi
     png_destroy_write_struct(&png, &info);
     if (std::fclose(fp) != 0) throw std::runtime_error(path + ": write failed");
   }
-  file.commit();
+  if (file) file->commit();
 }
 
 unsigned char to_byte(double v) {
@@ -176,8 +188,8 @@ std::vector<unsigned char> to_rgb8(const Image& image, double lo, double hi,
 }
 
 void write_png(const std::string& path, const Image& image, double lo, double hi,
-               const std::string& colours) {
-  write_rgb_png(path, image.width, image.height, to_rgb8(image, lo, hi, colours));
+               const std::string& colours, FileWrite how) {
+  write_rgb_png(path, image.width, image.height, to_rgb8(image, lo, hi, colours), how);
 }
 
 }  // namespace sphstream::runtime
