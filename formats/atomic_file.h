@@ -7,9 +7,16 @@
 
 namespace sphstream::formats {
 
+// How a writer puts its file in place. Atomic: through an AtomicFile of its own. InPlace: `path`
+// is written as it is, for a caller that stages it already (`sphstream render` commits all its
+// outputs together; staging each twice cost an fsync and a rename more per file).
+enum class FileWrite { Atomic, InPlace };
+
 class AtomicFile {
  public:
   explicit AtomicFile(std::string path);
+  // InPlace: temp_path() is `path` itself, and commit() and the destructor leave it alone.
+  AtomicFile(std::string path, FileWrite how);
   ~AtomicFile();
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;

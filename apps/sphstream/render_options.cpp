@@ -4,7 +4,6 @@
 
 #include <cmath>
 #include <fstream>
-#include <optional>
 #include <stdexcept>
 
 #include "apps/sphstream/option_checks.h"
@@ -196,14 +195,13 @@ void write_image(const std::string& path, const runtime::Image& image,
 }
 
 void write_json(const std::string& path, const nlohmann::json& j, runtime::FileWrite how) {
-  std::optional<formats::AtomicFile> file;
-  if (how == runtime::FileWrite::Atomic) file.emplace(path);
+  formats::AtomicFile file(path, how);
   {
-    std::ofstream out(file ? file->temp_path() : path);
+    std::ofstream out(file.temp_path());
     out << j.dump(2) << "\n";
     if (!out) throw std::runtime_error(path + ": write failed");
   }
-  if (file) file->commit();
+  file.commit();
 }
 
 }  // namespace sphstream::app

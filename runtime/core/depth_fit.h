@@ -2,11 +2,10 @@
 // (world_particles.h): ViewParticles and WorldParticles share it. Private to runtime/core.
 #pragma once
 
-#include <tbb/parallel_for.h>
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <limits>

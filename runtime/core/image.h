@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "formats/atomic_file.h"
+
 namespace sphstream::runtime {
 
 struct Image {
@@ -23,11 +25,10 @@ struct Image {
   }
 };
 
-// How an image file is put in place. Atomic: written to a temporary name, flushed and renamed,
-// so a failed write leaves nothing at `path`. InPlace: `path` itself is written, for a caller
-// that stages it already (formats/atomic_file.h: `sphstream render` commits all its outputs
-// together; staging each twice cost an fsync and a rename more per file).
-enum class FileWrite { Atomic, InPlace };
+// Image files are written to a temporary name, flushed and renamed, so a failed write leaves
+// nothing at `path`; FileWrite::InPlace writes `path` itself, staged by the caller
+// (formats/atomic_file.h).
+using formats::FileWrite;
 
 // NumPy .npy, float32, shape (H, W) for one channel or (H, W, C).
 void write_npy(const std::string& path, const Image& image, FileWrite how = FileWrite::Atomic);

@@ -8,7 +8,6 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -19,20 +18,10 @@
 
 namespace sphstream::runtime {
 
-namespace {
-
-// Where to write `path` as `how` says: a temporary of `file` (made here), or `path` itself.
-const std::string& target(const std::string& path, FileWrite how,
-                          std::optional<formats::AtomicFile>& file) {
-  return how == FileWrite::Atomic ? file.emplace(path).temp_path() : path;
-}
-
-}  // namespace
-
 void write_npy(const std::string& path, const Image& image, FileWrite how) {
-  std::optional<formats::AtomicFile> file;
+  formats::AtomicFile file(path, how);
   {
-    std::ofstream out(target(path, how, file), std::ios::binary);
+    std::ofstream out(file.temp_path(), std::ios::binary);
     if (!out) throw std::runtime_error(path + ": cannot open for writing");
     std::string shape = std::to_string(image.height) + ", " + std::to_string(image.width);
     if (image.channels > 1) shape += ", " + std::to_string(image.channels);
@@ -51,7 +40,7 @@ void write_npy(const std::string& path, const Image& image, FileWrite how) {
               std::streamsize(image.pixels.size() * sizeof(float)));
     if (!out) throw std::runtime_error(path + ": write failed");
   }
-  if (file) file->commit();
+  file.commit();
 }
 
 Image read_npy(const std::string& path) {
@@ -114,9 +103,9 @@ namespace {
 
 void write_rgb_png(const std::string& path, int w, int h, const std::vector<unsigned char>& rgb,
                    FileWrite how) {
-  std::optional<formats::AtomicFile> file;
+  formats::AtomicFile file(path, how);
   {
-    FILE* fp = std::fopen(target(path, how, file).c_str(), "wb");
+    FILE* fp = std::fopen(file.temp_path().c_str(), "wb");
     if (!fp) throw std::runtime_error(path + ": cannot open for writing");
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
     png_infop info = png_create_info_struct(png);
@@ -141,7 +130,7 @@ void write_rgb_png(const std::string& path, int w, int h, const std::vector<unsi
     png_destroy_write_struct(&png, &info);
     if (std::fclose(fp) != 0) throw std::runtime_error(path + ": write failed");
   }
-  if (file) file->commit();
+  file.commit();
 }
 
 unsigned char to_byte(double v) {

@@ -41,17 +41,22 @@ bool needs_coverage(const RenderSettings& r, const ViewParticles& p) {
          std::any_of(r.iso_values.begin(), r.iso_values.end(), [](double v) { return v <= 0.0; });
 }
 
-}  // namespace
-
-DepthRange fit_frame_depth(const ViewParticles& p, const ViewTransform& view,
-                           const RenderSettings& s) {
+// fit_frame_depth of either kind of particles.
+template <class Particles>
+DepthRange fit_depth_as_rendered(Particles& p, const ViewTransform& view, const RenderSettings& s) {
   const double kappa = 2.0 * view.tan_half_fov_y() / view.camera().height;
   return fit_depth_range(p, 1e-6, kappa, s.min_h_cells, s.mode != RenderMode::Column);
 }
 
+}  // namespace
+
+DepthRange fit_frame_depth(const ViewParticles& p, const ViewTransform& view,
+                           const RenderSettings& s) {
+  return fit_depth_as_rendered(p, view, s);
+}
+
 DepthRange fit_frame_depth(WorldParticles& w, const ViewTransform& view, const RenderSettings& s) {
-  const double kappa = 2.0 * view.tan_half_fov_y() / view.camera().height;
-  return fit_depth_range(w, 1e-6, kappa, s.min_h_cells, s.mode != RenderMode::Column);
+  return fit_depth_as_rendered(w, view, s);
 }
 
 RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,

@@ -293,14 +293,10 @@ TEST(Hdf5Reader, ReadsInBlocksExactly) {
     mass[i] = double(i % 1000) + 0.5;
     rho[i] = double(i + 1) * 0.125;
   }
-  auto chunked = [](H5Data d, std::size_t rows) {
-    d.chunk_rows = rows;
-    return d;
-  };
-  f.datasets = {chunked({"PartType0/Coordinates", H5T_IEEE_F64LE, 3, pos}, 40000),
+  f.datasets = {{"PartType0/Coordinates", H5T_IEEE_F64LE, 3, pos, 40000},
                 {"PartType0/SmoothingLength", H5T_IEEE_F32LE, 1, hsml},
-                chunked({"PartType0/Masses", H5T_IEEE_F32LE, 1, mass}, 1000),
-                chunked({"PartType0/Density", H5T_IEEE_F64LE, 1, rho}, 70000)};
+                {"PartType0/Masses", H5T_IEEE_F32LE, 1, mass, 1000},
+                {"PartType0/Density", H5T_IEEE_F64LE, 1, rho, 70000}};
   test::write_h5(dir.path("blocks.hdf5"), f);
   const auto reader = open_snapshot({dir.path("blocks.hdf5")}, {});
   for (const auto& [first, count] : {std::pair<std::size_t, std::size_t>{0, n}, {70001, 65537}}) {
