@@ -7,7 +7,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <memory>
 #include <numbers>
 
 #include "runtime/core/view_particles.h"
@@ -132,9 +131,25 @@ int max_level_for(const Camera& cam) {
   return l;
 }
 
-// The splats of the particles of `src` (a ViewParticleArrays or WorldParticles: world_particles.h).
+// src's chunks of at most max_size particles, cut to the particles [first, last) of the chunks'
+// numbering (ParticleChunk::first).
 template <class Source>
-ColumnSplats prepare(const Frame& frame, const Source& src) {
+std::vector<ParticleChunk> chunks_in(const Source& src, std::size_t max_size, std::size_t first,
+                                     std::size_t last) {
+  std::vector<ParticleChunk> out;
+  for (ParticleChunk c : src.chunks(max_size)) {
+    const std::size_t a = std::max(first, c.first), b = std::min(last, c.first + (c.end - c.begin));
+    if (a >= b) continue;
+    out.push_back({c.part, c.begin + (a - c.first), c.begin + (b - c.first), a});
+  }
+  return out;
+}
+
+// The splats of the particles [first, last) of `src` (a ViewParticleArrays or WorldParticles:
+// world_particles.h) into s, whose arrays are reused.
+template <class Source>
+void prepare(const Frame& frame, const Source& src, std::size_t first, std::size_t last,
+             ColumnSplats& s) {
   const Camera& cam = frame.view.camera();
   const double kappa = 2.0 * frame.view.tan_half_fov_y() / cam.height;
   const double min_h_cells = frame.settings.min_h_cells;
@@ -143,7 +158,9 @@ ColumnSplats prepare(const Frame& frame, const Source& src) {
   const FootprintFrame geometry(frame, src.clip());
   std::array<double, LevelRule::kMaxLevels + 1> level_scale;  // 2^−L, exact
   for (int l = 0; l <= LevelRule::kMaxLevels; ++l) level_scale[l] = std::ldexp(1.0, -l);
-  const std::size_t n = src.size();
+  last = std::min(last, src.size());
+  first = std::min(first, last);
+  const std::size_t n = last - first;
   // Stable counting sort by key, in parallel: each chunk of particles places its footprints and
   // counts its keys, a prefix over (key, chunk) gives every chunk its places, and each chunk fills
   // them in its own order — a serial pass's order. The key is the bucket (2·level + clipped) and,
@@ -153,11 +170,9 @@ ColumnSplats prepare(const Frame& frame, const Source& src) {
   // per-particle array is compact and left uninitialised: at 10⁶ particles zeroing and faulting
   // in a wider one cost more than the footprints' arithmetic. (Keeping only the keys and making
   // the boxes again in the second pass was slower: 0.185 -> 0.216 s at 4·10⁶.)
-  struct Placed {
-    float box[4];      // level pixels
-    std::int32_t key;  // −1: not visible
-  };
-  const std::unique_ptr<Placed[]> placed(new Placed[n]);
+  using Placed = ColumnSplats::Placed;
+  s.placed.resize(n);
+  Placed* const placed = s.placed.data();  // particle first + k at k
   const int buckets = 2 * (max_level + 1);
   std::vector<int> tiles_x(max_level + 1);
   std::vector<std::size_t> key_begin(buckets + 1, 0);  // bucket b's keys: [key_begin[b], ...[b+1])
@@ -170,7 +185,7 @@ ColumnSplats prepare(const Frame& frame, const Source& src) {
   const std::size_t keys = key_begin[buckets];
   // Enough chunks for the threads to share, few enough that the [chunk][key] table stays small.
   const std::size_t chunk_size = std::max<std::size_t>(16384, (n + 255) / 256);
-  const std::vector<ParticleChunk> chunk_list = src.chunks(chunk_size);
+  const std::vector<ParticleChunk> chunk_list = chunks_in(src, chunk_size, first, last);
   const std::size_t chunks = chunk_list.size();
   std::vector<std::size_t> place(chunks * keys, 0);  // [chunk][key]
   std::vector<std::uint64_t> pairs(chunks, 0);
@@ -178,7 +193,7 @@ ColumnSplats prepare(const Frame& frame, const Source& src) {
     const ParticleChunk& chunk = chunk_list[c];
     ViewParticle p;
     for (std::size_t i = chunk.begin; i < chunk.end; ++i) {
-      Placed& pl = placed[chunk.first + (i - chunk.begin)];
+      Placed& pl = placed[chunk.first - first + (i - chunk.begin)];
       pl.key = -1;
       if (!src.load(chunk, i, p)) continue;
       const double h = widened_h(p.h, p.z, kappa, min_h_cells);
@@ -210,7 +225,6 @@ ColumnSplats prepare(const Frame& frame, const Source& src) {
   int levels = 1;
   for (int b = 0; b < buckets; ++b)
     if (count[b + 1] > count[b]) levels = b / 2 + 1;
-  ColumnSplats s;
   s.bucket_begin.assign(count.begin(), count.begin() + 2 * levels + 1);
   s.order_first.assign(key_begin.begin(), key_begin.begin() + 2 * levels + 1);
   s.order_begin.resize(key_begin[2 * levels] + 1);
@@ -224,7 +238,7 @@ ColumnSplats prepare(const Frame& frame, const Source& src) {
     const ParticleChunk& chunk = chunk_list[c];
     std::size_t* next = &place[c * keys];
     for (std::size_t i = chunk.begin; i < chunk.end; ++i) {
-      const Placed& pl = placed[chunk.first + (i - chunk.begin)];
+      const Placed& pl = placed[chunk.first - first + (i - chunk.begin)];
       if (pl.key < 0) continue;
       const std::size_t k = next[pl.key]++;
       const ViewParticle p = src.at(chunk, i);  // in view: placed above
@@ -237,15 +251,28 @@ ColumnSplats prepare(const Frame& frame, const Source& src) {
       s.q[k] = float(p.q);
     }
   });
+  s.pairs = 0;
   for (const std::uint64_t k : pairs) s.pairs += k;
-  return s;
 }
 
 }  // namespace
 
+std::size_t column_particles(const Frame& frame) {
+  return frame.world ? frame.world->size() : frame.particles.size();
+}
+
+void prepare_column_splats(const Frame& frame, std::size_t first, std::size_t last,
+                           ColumnSplats& out) {
+  if (frame.world)
+    prepare(frame, *frame.world, first, last, out);
+  else
+    prepare(frame, ViewParticleArrays(frame.particles), first, last, out);
+}
+
 ColumnSplats prepare_column_splats(const Frame& frame) {
-  return frame.world ? prepare(frame, *frame.world)
-                     : prepare(frame, ViewParticleArrays(frame.particles));
+  ColumnSplats s;
+  prepare_column_splats(frame, 0, column_particles(frame), s);
+  return s;
 }
 
 ColumnSplats prepare_column_splats(const Frame& frame, RenderStats& stats) {

@@ -41,6 +41,13 @@ struct ColumnSplats {
   std::vector<std::size_t> order_first;  // per bucket, its first entry of order_begin
   std::vector<std::size_t> order_begin;
   std::uint64_t pairs = 0;  // (particle, pixel) pairs the boxes cover
+  // Scratch of the preparation, a particle's box and key before the splats are placed; kept
+  // here so that preparing a frame part by part reuses its memory.
+  struct Placed {
+    float box[4];      // level pixels
+    std::int32_t key;  // −1: not visible
+  };
+  UninitializedVector<Placed> placed;
   std::size_t size() const { return q.size(); }
   int levels() const { return int(bucket_begin.size() - 1) / 2; }
   // Whether level l holds any splat (clipped or not).
@@ -53,6 +60,15 @@ struct ColumnSplats {
   }
 };
 ColumnSplats prepare_column_splats(const Frame& frame);
+// Particles the preparation numbers, culled ones included: a world frame's all, a ViewParticles
+// frame's those in view (ParticleChunk::first, world_particles.h).
+std::size_t column_particles(const Frame& frame);
+// The splats of particles [first, last) of that numbering only, into `out`, whose arrays are
+// reused: the CPU renderer prepares and splats a large frame in parts (cpu_column.h) so that
+// each part's splats take the memory the last part's left, where one part's 56 bytes a particle
+// of fresh pages cost more than the arithmetic that fills them.
+void prepare_column_splats(const Frame& frame, std::size_t first, std::size_t last,
+                           ColumnSplats& out);
 // The same, recording what every column renderer reports: stage_seconds["prepare"],
 // particle_pixel_pairs, extra["splat_levels"] and extra["splats_clipped"] (supports cut by near,
 // far or the box, which take the partial integrals).

@@ -330,38 +330,69 @@ void add_upsampled(const Level& src, Level& dst) {
   });
 }
 
+// Level l of the camera's image, with its rays' slopes and no pixels yet.
+Level make_level(const Camera& cam, const ViewTransform& view, int l) {
+  const double ty = view.tan_half_fov_y(), tx = ty * view.aspect();
+  Level L;
+  L.w = level_extent(cam.width, l);
+  L.h = level_extent(cam.height, l);
+  L.tiles_x = (L.w + kColumnTile - 1) / kColumnTile;
+  L.tiles_y = (L.h + kColumnTile - 1) / kColumnTile;
+  const double scale = double(1 << l);
+  L.u.resize(L.w + kLanes);  // the columns right of the image for the padded chunks
+  L.v.resize(L.h);
+  for (int i = 0; i < L.w + kLanes; ++i)
+    L.u[i] = float((2.0 * (i + 0.5) * scale / cam.width - 1.0) * tx);
+  for (int j = 0; j < L.h; ++j) L.v[j] = float((1.0 - 2.0 * (j + 0.5) * scale / cam.height) * ty);
+  return L;
+}
+
+// Adds the splats of one part of the frame to the levels' pixels: bins them, then splats every
+// (level, tile) with any as one task; tiles own their pixels, so no two tasks write one float.
+// A tile's pixels are read into its accumulator and written back, so the parts add up in order.
+void splat_part(const ColumnSplats& splats, const Tables& tables, const Segment& segment,
+                std::vector<Level>& lv, RenderStats& stats) {
+  auto t0 = Clock::now();
+  const int levels = splats.levels();
+  tbb::parallel_for(0, levels, [&](int l) { bin_level(splats, l, lv[l]); });
+  stats.stage_seconds["bin"] += seconds_since(t0);
+
+  t0 = Clock::now();
+  std::vector<std::pair<int, int>> tasks;
+  for (int l = 0; l < levels; ++l)
+    for (int t = 0; t < lv[l].tiles_x * lv[l].tiles_y; ++t)
+      if (lv[l].extra_begin[2 * t + 2] > lv[l].extra_begin[2 * t] ||
+          lv[l].own_begin(splats, l, 0, t + 1) > lv[l].own_begin(splats, l, 0, t) ||
+          lv[l].own_begin(splats, l, 1, t + 1) > lv[l].own_begin(splats, l, 1, t))
+        tasks.emplace_back(l, t);
+  tbb::parallel_for(
+      std::size_t(0), tasks.size(),
+      [&](std::size_t n) {
+        const auto [l, t] = tasks[n];
+        Level& L = lv[l];
+        const int i0 = (t % L.tiles_x) * kColumnTile, j0 = (t / L.tiles_x) * kColumnTile;
+        const int w = std::min(kColumnTile, L.w - i0), j1 = std::min(j0 + kColumnTile, L.h);
+        std::array<float, kColumnTile * kAccStride> acc{};
+        for (int j = j0; j < j1; ++j)
+          std::copy_n(&L.pixels[std::size_t(j) * L.w + i0], w,
+                      &acc[std::size_t(j - j0) * kAccStride]);
+        splat_tile(splats, L, l, t, tables, segment, acc.data());
+        for (int j = j0; j < j1; ++j)
+          std::copy_n(&acc[std::size_t(j - j0) * kAccStride], w,
+                      &L.pixels[std::size_t(j) * L.w + i0]);
+      },
+      tbb::simple_partitioner());
+  stats.stage_seconds["splat"] += seconds_since(t0);
+}
+
 }  // namespace
 
-Image render_column(const Frame& frame, RenderStats& stats) {
+Image render_column(const Frame& frame, RenderStats& stats, std::size_t part_size) {
   const Camera& cam = frame.view.camera();
   Image image(cam.width, cam.height, 1);
   if (frame.depth.empty || frame.in_view() == 0) return image;
 
-  const ColumnSplats splats = prepare_column_splats(frame, stats);
-  if (splats.size() == 0) return image;
-
-  auto t0 = Clock::now();
-  const int levels = splats.levels();
-  const double ty = frame.view.tan_half_fov_y(), tx = ty * frame.view.aspect();
-  std::vector<Level> lv(levels);
-  for (int l = 0; l < levels; ++l) {
-    Level& L = lv[l];
-    L.w = level_extent(cam.width, l);
-    L.h = level_extent(cam.height, l);
-    L.tiles_x = (L.w + kColumnTile - 1) / kColumnTile;
-    L.tiles_y = (L.h + kColumnTile - 1) / kColumnTile;
-    const double scale = double(1 << l);
-    L.u.resize(L.w + kLanes);  // the columns right of the image for the padded chunks
-    L.v.resize(L.h);
-    for (int i = 0; i < L.w + kLanes; ++i)
-      L.u[i] = float((2.0 * (i + 0.5) * scale / cam.width - 1.0) * tx);
-    for (int j = 0; j < L.h; ++j) L.v[j] = float((1.0 - 2.0 * (j + 0.5) * scale / cam.height) * ty);
-  }
-  tbb::parallel_for(0, levels, [&](int l) { bin_level(splats, l, lv[l]); });
-  stats.stage_seconds["bin"] = seconds_since(t0);
-
-  t0 = Clock::now();
-  const Tables tables(LineIntegralTable::get(frame.settings.kernel), splats.clipped() > 0);
+  const LineIntegralTable& kernel = LineIntegralTable::get(frame.settings.kernel);
   Segment segment{float(frame.depth.z_near), float(frame.depth.z_far), nullptr, {}, {}};
   const ClipBox& box = frame.clip();
   if (box.enabled) {
@@ -372,37 +403,43 @@ Image render_column(const Frame& frame, RenderStats& stats) {
       segment.origin[a] = float(-glm::dot(box.origin, axis));
     }
   }
-  // Every (level, tile) is one task; tiles own their pixels, so no two tasks write one float.
-  std::vector<std::pair<int, int>> tasks;
-  for (int l = 0; l < levels; ++l) {
-    lv[l].pixels.assign(std::size_t(lv[l].w) * lv[l].h, 0.0f);
-    for (int t = 0; t < lv[l].tiles_x * lv[l].tiles_y; ++t)
-      if (lv[l].extra_begin[2 * t + 2] > lv[l].extra_begin[2 * t] ||
-          lv[l].own_begin(splats, l, 0, t + 1) > lv[l].own_begin(splats, l, 0, t) ||
-          lv[l].own_begin(splats, l, 1, t + 1) > lv[l].own_begin(splats, l, 1, t))
-        tasks.emplace_back(l, t);
+  for (const char* stage : {"prepare", "bin", "splat"}) stats.stage_seconds[stage] = 0.0;
+  std::vector<Level> lv;
+  std::vector<bool> used;  // per level: whether any part splatted into it
+  std::uint64_t pairs = 0;
+  std::size_t clipped = 0, parts = 0;
+  ColumnSplats splats;  // one part's, its memory reused by the next
+  const std::size_t n = column_particles(frame);
+  part_size = std::max<std::size_t>(part_size, 1);
+  for (std::size_t first = 0; first < n; first += part_size) {
+    const auto t0 = Clock::now();
+    prepare_column_splats(frame, first, std::min(n, first + part_size), splats);
+    stats.stage_seconds["prepare"] += seconds_since(t0);
+    ++parts;
+    pairs += splats.pairs;
+    if (splats.size() == 0) continue;
+    clipped += splats.clipped();
+    while (int(lv.size()) < splats.levels()) {
+      lv.push_back(make_level(cam, frame.view, int(lv.size())));
+      lv.back().pixels.assign(std::size_t(lv.back().w) * lv.back().h, 0.0f);
+      used.push_back(false);
+    }
+    for (int l = 0; l < splats.levels(); ++l) used[l] = used[l] || splats.level_used(l);
+    splat_part(splats, Tables(kernel, splats.clipped() > 0), segment, lv, stats);
   }
-  tbb::parallel_for(
-      std::size_t(0), tasks.size(),
-      [&](std::size_t n) {
-        const auto [l, t] = tasks[n];
-        Level& L = lv[l];
-        std::array<float, kColumnTile * kAccStride> acc{};
-        splat_tile(splats, L, l, t, tables, segment, acc.data());
-        const int i0 = (t % L.tiles_x) * kColumnTile, j0 = (t / L.tiles_x) * kColumnTile;
-        for (int j = j0; j < std::min(j0 + kColumnTile, L.h); ++j)
-          std::copy_n(&acc[std::size_t(j - j0) * kAccStride], std::min(kColumnTile, L.w - i0),
-                      &L.pixels[std::size_t(j) * L.w + i0]);
-      },
-      tbb::simple_partitioner());
-  stats.stage_seconds["splat"] = seconds_since(t0);
+  stats.particle_pixel_pairs = pairs;
+  stats.extra["splat_levels"] = lv.size();
+  stats.extra["splats_clipped"] = clipped;
+  stats.extra["prepare_parts"] = parts;
+  if (lv.empty()) return image;
+  const int levels = int(lv.size());
 
-  t0 = Clock::now();
+  const auto t0 = Clock::now();
   // From the coarsest level down, each level (with what the levels above it added) into the
   // next finer one; levels with nothing at or above them are skipped.
   bool above = false;
   for (int l = levels - 1; l >= 1; --l) {
-    above = above || splats.level_used(l);
+    above = above || used[l];
     if (above) add_upsampled(lv[l], lv[l - 1]);
   }
   // A column density is a sum of non-negative terms: what float rounding of the partial

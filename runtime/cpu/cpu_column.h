@@ -4,9 +4,11 @@
 // f(0), column_kernel.h; supports clipped by near, far or a box by the same partial-integral
 // table, interpolated bilinearly as GL samples it), summed per level in screen tiles
 // of kColumnTile × kColumnTile level pixels (one TBB task each, particles in a fixed order, so the
-// image does not depend on the thread count), then each coarser level added to level 0 by cubic
-// convolution, centre-aligned and clamped to the edge (splat_upsample.frag).
+// image does not depend on the thread count), then the levels summed from the coarsest down, each
+// upsampled by 2 into the next finer one (column_splats.h, splat_upsample.frag).
 #pragma once
+
+#include <cstddef>
 
 #include "runtime/core/column_splats.h"
 #include "runtime/core/image.h"
@@ -17,6 +19,15 @@ namespace sphstream::runtime::cpu {
 // The order prepare_column_splats gives each bucket's splats, so that a tile reads them in a run.
 inline constexpr int kColumnTile = kSplatOrderTile;
 
-Image render_column(const Frame& frame, RenderStats& stats);
+// Particles prepared and splatted at a time. A part's splats (56 bytes a particle with their
+// scratch, column_splats.h) are made in the memory the last part's left: at 4·10⁶ particles one
+// part of all of them faulted in 224 MB of fresh pages, as long as the splatting itself on these
+// machines, and more than that after another process had freed its memory
+// (bench/results/column_cpu.md). 2^18 particles take 14 MB, within a large L3; the parts cost
+// a binning and a tile pass each, a few milliseconds. A frame of one part gives the image a
+// single preparation gives; more parts change only the order of each pixel's float sums.
+inline constexpr std::size_t kColumnPart = std::size_t(1) << 18;
+
+Image render_column(const Frame& frame, RenderStats& stats, std::size_t part_size = kColumnPart);
 
 }  // namespace sphstream::runtime::cpu

@@ -6,11 +6,14 @@
 // periodic box, and on its tiled copies; and the world frame only where it applies.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <numeric>
 #include <string>
 
 #include "gl/gl_fixture.h"
+#include "runtime/cpu/cpu_column.h"
 #include "runtime/cpu/cpu_renderer.h"
 #include "runtime/stream/frame_pipeline.h"
 #include "runtime/stream/frame_source.h"
@@ -145,6 +148,67 @@ TEST(WorldFrame, DepthRangeEqualsTheCopys) {
   EXPECT_GT(b.z_uniform, 0.0);  // supports hold the eye
   EXPECT_EQ(a.z_uniform, b.z_uniform);
   EXPECT_EQ(runtime::fit_depth_range(world, 1e-6, kappa, 0.5, false).z_uniform, 0.0);
+}
+
+// The cpu column renderer prepares and splats a frame in parts of kColumnPart particles
+// (cpu_column.h). In parts the image is the one-part image up to the order of each pixel's float
+// sums: a pixel adds at most a few thousand terms of one sign, each rounded to 2^-24 relative, so
+// reordering moves it by well under 1e-5 of its value (measured: 1.7e-7 rel. L2 at 4·10⁶
+// particles in 16 parts). The integer figures do not depend on the parts at all. Parts cut
+// through chunks, parts and culled particles: a Plummer sphere partly in view (world frame and
+// copy, exact and LOD), and the periodic box's clipped supports.
+void expect_parts_add_up(const runtime::Frame& frame) {
+  const std::size_t n = runtime::column_particles(frame);
+  runtime::RenderStats one_stats;
+  const runtime::Image one = runtime::cpu::render_column(frame, one_stats, n);
+  ASSERT_EQ(one_stats.extra["prepare_parts"], 1);
+  ASSERT_GT(total(one), 0.0);
+  const float peak = *std::max_element(one.pixels.begin(), one.pixels.end());
+  for (const std::size_t part : {std::size_t(997), std::size_t(4096)}) {
+    runtime::RenderStats stats;
+    const runtime::Image parts = runtime::cpu::render_column(frame, stats, part);
+    EXPECT_EQ(stats.extra["prepare_parts"], (n + part - 1) / part);
+    EXPECT_EQ(stats.particle_pixel_pairs, one_stats.particle_pixel_pairs);
+    EXPECT_EQ(stats.extra["splat_levels"], one_stats.extra["splat_levels"]);
+    EXPECT_EQ(stats.extra["splats_clipped"], one_stats.extra["splats_clipped"]);
+    ASSERT_EQ(parts.pixels.size(), one.pixels.size());
+    double diff2 = 0.0, ref2 = 0.0;
+    for (std::size_t k = 0; k < one.pixels.size(); ++k) {
+      const double d = double(parts.pixels[k]) - one.pixels[k];
+      EXPECT_LE(std::abs(d), 1e-5 * std::abs(one.pixels[k]) + 1e-7 * peak) << "pixel " << k;
+      diff2 += d * d;
+      ref2 += double(one.pixels[k]) * one.pixels[k];
+    }
+    EXPECT_LT(std::sqrt(diff2 / ref2), 1e-6);
+    EXPECT_GT(diff2, 0.0);  // the sums were reordered: the parts were really made
+  }
+}
+
+TEST(CpuColumnParts, PartsAddUpToTheWholeFrame) {
+  const auto batch = std::make_shared<const formats::ParticleBatch>(plummer(20000));
+  FrameSource source(batch, formats::SnapshotInfo{}, SourceOptions{});
+  const runtime::Camera cam = make_camera(96, 64, {0.8, 0.3, 2.5}, {1.5, 0.0, 0.0}, 50.0);
+  for (const double lod : {0.0, 3.0}) {
+    const FrameRequest request{runtime::ViewTransform(cam), column_settings(lod), 0.0, 0.0, "p"};
+    for (const bool world : {true, false}) {
+      const PreparedFrame frame = runtime::prepare_frame(request, acquire(source, cam), world);
+      ASSERT_EQ(frame.world.has_value(), world);
+      expect_parts_add_up(frame.frame());
+    }
+  }
+}
+
+TEST(CpuColumnParts, ClippedSupportsAddUp) {
+  FrameSource source({kBox}, SourceOptions{});
+  const runtime::PeriodicBox& box = source.periodic_box();
+  const runtime::Camera cam = make_camera(80, 80, box.lo + glm::dvec3(1.3, 1.1, 1.6) * box.size,
+                                          box.lo + glm::dvec3(0.5) * box.size, 45.0);
+  const FrameRequest request{runtime::ViewTransform(cam), column_settings(4.0), 0.0, 0.0, "box"};
+  const PreparedFrame frame = runtime::prepare_frame(request, acquire(source, cam), true);
+  runtime::RenderStats stats;
+  runtime::cpu::render_column(frame.frame(), stats);
+  ASSERT_GT(stats.extra["splats_clipped"], 0);
+  expect_parts_add_up(frame.frame());
 }
 
 }  // namespace
