@@ -6,11 +6,10 @@
 # command's wall time (median of REPEAT runs: start-up, HDF5 read, view transform, render,
 # write), the projection alone (the renderer's stage total), peak RSS, the rel. L2 error against
 # the exact image and against the analytic column density (bench/plummer_error.cpp). Rows on the
-# Pareto front of (whole time, error vs exact) are marked '*'. Peers that are not Debian
-# packages (py-sphviewer2, pynbody, swiftsimio) cannot be run here: their figures, measured by
-# a session on this machine at 9e73d96 on the same particles, are quoted in issue #8 and in
-# bench/results/column_cpu.md beside these rows; SPLASH and yt are in column_vs_splash.sh and
-# column_vs_yt.sh.
+# Pareto front of (whole time, error vs exact) are marked '*'. The peers are measured beside it
+# by column_vs_sphviewer2.sh (py-sphviewer2, built from its source), column_vs_splash.sh and
+# column_vs_yt.sh; pynbody and swiftsimio, not Debian packages either, are quoted from issue #8
+# in bench/results/column_cpu.md.
 # Usage: bench/column_cpu.sh [N=1000000] [W=1024] [REPEAT=3]   (RADII overrides the R tried)
 set -euo pipefail
 cd "$(dirname "$0")/.."

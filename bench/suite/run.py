@@ -408,6 +408,30 @@ class Bench:
                           statistics.median(runs), pfm, exact, half)
         else:
             self.results["notes"].append("peers: yt missing (apt-get install python3-yt)")
+        # py-sphviewer2 is no Debian package: bench/column_vs_sphviewer2.sh builds it from its
+        # source into a virtual environment (--sphviewer2-venv, by default that script's).
+        venv = Path(self.args.sphviewer2_venv or ROOT / "out" / "venv-sphviewer2")
+        vpy = venv / "bin" / "python"
+        if vpy.exists() and subprocess.run([vpy, "-c", "import sphviewer2"],
+                                           capture_output=True).returncode == 0:
+            version = subprocess.run(
+                [vpy, "-c", "import importlib.metadata as m; print(m.version('py-sphviewer2'))"],
+                capture_output=True, text=True).stdout.strip() + " (from source)"
+            threads = os.cpu_count() or 1
+            for png in (False, True):
+                pfm = self.work / "sphviewer2.pfm"
+                cmd = [vpy, ROOT / "bench" / "sphviewer2_column.py", snap, pfm, "--half-width",
+                       half, "--cells-per-h", 4, "--threads", threads]
+                if png:
+                    cmd += ["--png", self.work / "sphviewer2.png"]
+                runs = [self.run(cmd, "peer-sphviewer2")[0] for _ in range(repeat)]
+                self.add_peer("py-sphviewer2", version,
+                              f"4 cells per h, {threads} threads, "
+                              + ("raw image and a matplotlib PNG" if png else "raw image"),
+                              statistics.median(runs), pfm, exact, half)
+        else:
+            self.results["notes"].append(
+                "peers: py-sphviewer2 missing (bench/column_vs_sphviewer2.sh builds it from source)")
 
     def run_in(self, cmd, tag, cwd):
         return self.run(cmd, tag, cwd=cwd)[0]
@@ -568,7 +592,9 @@ def main():
     p.add_argument("--quick", action="store_true", help="the 10-minute profile")
     p.add_argument("--sizes", type=lambda s: [parse_size(x) for x in s.split(",")],
                    help="particle counts of the stores, e.g. 1e6,1e7,1e8")
-    p.add_argument("--peers", action="store_true", help="also time SPLASH and yt")
+    p.add_argument("--peers", action="store_true", help="also time SPLASH, yt and py-sphviewer2")
+    p.add_argument("--sphviewer2-venv", help="virtual environment with py-sphviewer2 "
+                   "(default out/venv-sphviewer2, which bench/column_vs_sphviewer2.sh builds)")
     p.add_argument("--gpu", action="store_true", help="GL rows at full size (a hardware GPU)")
     p.add_argument("--no-gl", action="store_true", help="no GL rows at all")
     p.add_argument("--compare", metavar="OLD.json", help="print ratios against an earlier run")
