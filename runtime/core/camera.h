@@ -47,6 +47,9 @@ class ViewTransform {
 
   double tan_half_fov_y() const { return tan_half_y_; }
   double aspect() const { return double(camera_.width) / camera_.height; }
+  // κ, a pixel's angular size: its height per unit depth at the image centre, 2 tan(θ/2) / H.
+  // Level-of-detail and smoothing-length widening measure particles against it.
+  double pixel_angle() const { return 2.0 * tan_half_y_ / camera_.height; }
   // Unnormalised view-space ray direction with z = 1 through pixel centre (i, j), as above.
   glm::dvec3 pixel_ray(double i, double j) const;
   // Continuous pixel coordinates (i, j) at which a view-space point projects (z > 0); pixel

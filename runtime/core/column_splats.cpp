@@ -151,7 +151,7 @@ template <class Source>
 void prepare(const Frame& frame, const Source& src, std::size_t first, std::size_t last,
              ColumnSplats& s) {
   const Camera& cam = frame.view.camera();
-  const double kappa = 2.0 * frame.view.tan_half_fov_y() / cam.height;
+  const double kappa = frame.view.pixel_angle();
   const double min_h_cells = frame.settings.min_h_cells;
   const int max_level = max_level_for(cam);
   const LevelRule rule(frame.settings.splat_max_radius_px, max_level, kappa);

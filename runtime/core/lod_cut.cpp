@@ -46,7 +46,7 @@ std::vector<std::uint32_t> lod_cut(const std::vector<formats::NodeRecord>& nodes
   std::vector<std::uint32_t> selected;
   if (nodes.empty()) return selected;
   const double ty = view.tan_half_fov_y(), tx = ty * view.aspect();
-  const double kappa = 2.0 * ty / view.camera().height;
+  const double kappa = view.pixel_angle();
   std::vector<std::uint32_t> stack{0};
   while (!stack.empty()) {
     const std::uint32_t i = stack.back();

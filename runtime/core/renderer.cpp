@@ -44,7 +44,7 @@ bool needs_coverage(const RenderSettings& r, const ViewParticles& p) {
 // fit_frame_depth of either kind of particles.
 template <class Particles>
 DepthRange fit_depth_as_rendered(Particles& p, const ViewTransform& view, const RenderSettings& s) {
-  const double kappa = 2.0 * view.tan_half_fov_y() / view.camera().height;
+  const double kappa = view.pixel_angle();
   return fit_depth_range(p, 1e-6, kappa, s.min_h_cells, s.mode != RenderMode::Column);
 }
 

@@ -27,8 +27,7 @@ RenderResult render_column_reference(const Frame& frame) {
   RenderResult result;
   result.image = Image(width, height, 1);
 
-  // κ: pixel size per unit depth.
-  const double kappa = 2.0 * view.tan_half_fov_y() / height;
+  const double kappa = view.pixel_angle();
   const std::vector<double> h = widened_smoothing(p, kappa, s.min_h_cells);
   const ScreenRays rays{width, height, view.tan_half_fov_y() * view.aspect(),
                         view.tan_half_fov_y()};

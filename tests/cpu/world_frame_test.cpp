@@ -139,7 +139,7 @@ TEST(WorldFrame, DepthRangeEqualsTheCopys) {
   const formats::ParticleBatch* parts[] = {&batch};
   runtime::WorldParticles world(parts, view);
   const runtime::ViewParticles copy = runtime::make_view_particles(batch, view, {}, "p");
-  const double kappa = 2.0 * view.tan_half_fov_y() / 64;
+  const double kappa = view.pixel_angle();
   const runtime::DepthRange a = runtime::fit_depth_range(world, 1e-6, kappa, 0.5);
   const runtime::DepthRange b = runtime::fit_depth_range(copy, 1e-6, kappa, 0.5);
   EXPECT_EQ(world.in_view, copy.size());

@@ -26,7 +26,7 @@ InsideFrame inside(bool uniform_zone) {
   f.settings.log_scale = true;
   f.settings.resample_max_radius_cells = 0.0;  // exact resampling: only the grid differs
   f.particles = runtime::make_view_particles(plummer(20000, 5, 4.0), f.view, f.settings.field, "p");
-  const double kappa = 2.0 * f.view.tan_half_fov_y() / f.view.camera().height;
+  const double kappa = f.view.pixel_angle();
   f.depth = runtime::fit_depth_range(f.particles, 1e-6, uniform_zone ? kappa : 0.0);
   f.settings = runtime::resolve_settings(f.settings, f.particles, f.depth);
   return f;
