@@ -183,8 +183,10 @@ void prepare(const Frame& frame, const Source& src, std::size_t first, std::size
     key_begin[b + 1] = key_begin[b] + std::size_t(tiles_x[l]) * tiles_y;
   }
   const std::size_t keys = key_begin[buckets];
-  // Enough chunks for the threads to share, few enough that the [chunk][key] table stays small.
-  const std::size_t chunk_size = std::max<std::size_t>(16384, (n + 255) / 256);
+  // Enough chunks for the threads to share, few enough that the [chunk][key] table stays small:
+  // the cpu renderer's parts of 2^18 particles (cpu_column.h) make 64, for up to a few dozen
+  // threads.
+  const std::size_t chunk_size = std::max<std::size_t>(4096, (n + 255) / 256);
   const std::vector<ParticleChunk> chunk_list = chunks_in(src, chunk_size, first, last);
   const std::size_t chunks = chunk_list.size();
   std::vector<std::size_t> place(chunks * keys, 0);  // [chunk][key]
