@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <numbers>
 
+#include "runtime/core/column_lod_error.h"
 #include "runtime/core/view_particles.h"
 #include "runtime/core/world_particles.h"
 
@@ -21,6 +22,8 @@ struct Footprint {
   bool clipped = false;  // support reaches outside [near, far] or outside the periodic box
   int level = 0;
   double x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // base pixels, clipped to the image
+  double radius = 0;                      // the box's radius in base pixels, for the level
+  bool at_border = false;                 // the box reaches past the image's edge
 };
 
 // The level of a footprint of radius r pixels: L = ceil(log2(r / r_max) − 1e-12), at most
@@ -110,6 +113,8 @@ struct FootprintFrame {
     fp.x0 = 0.0, fp.y0 = 0.0, fp.x1 = W, fp.y1 = H;
     r_box = 0.5 * std::max(W, H);
   }
+  fp.radius = r_box;
+  fp.at_border = fp.x0 < 0.0 || fp.y0 < 0.0 || fp.x1 > W || fp.y1 > H;
   if (rule.r_max > 0.0 && !box_cut)  // without a bounded angle (eye inside), the box's alone
     fp.level = dist2 > rho2 ? std::min(rule.of_radius(r_box), rule.of_ratio(rho2, dist2))
                             : rule.of_radius(r_box);
@@ -191,12 +196,15 @@ void prepare(const Frame& frame, const Source& src, std::size_t first, std::size
   const std::size_t chunks = chunk_list.size();
   std::vector<std::size_t> place(chunks * keys, 0);  // [chunk][key]
   std::vector<std::uint64_t> pairs(chunks, 0);
+  const ColumnLodError lod_error(frame.settings.kernel, frame.settings.splat_max_radius_px);
+  std::vector<double> lod_error2(chunks, 0.0);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
     const ParticleChunk& chunk = chunk_list[c];
     // The chunk's counts in locals, stored once: neighbouring chunks' pairs[c] share a cache
     // line, and other threads' chunks write them (false sharing was 14 % of this pass's time).
     std::size_t* const counts = &place[c * keys];
     std::uint64_t chunk_pairs = 0;
+    double chunk_error2 = 0.0;
     ViewParticle p;
     for (std::size_t i = chunk.begin; i < chunk.end; ++i) {
       Placed& pl = placed[chunk.first - first + (i - chunk.begin)];
@@ -214,8 +222,16 @@ void prepare(const Frame& frame, const Source& src, std::size_t first, std::size
       pl.key = std::int32_t(std::min(key, key_begin[bucket + 1] - 1));
       chunk_pairs += centres_in(b[0], b[2]) * centres_in(b[1], b[3]);
       ++counts[pl.key];
+      if (fp.level > 0) {
+        // column_lod_error.h: ε(s)² q²/(h² d²), s the footprint's radius in level pixels (the
+        // smaller of the box's and the angular one, as the level rule takes them).
+        const double dist2 = p.x * p.x + p.y * p.y + p.z * p.z;
+        const double r = std::min(fp.radius, 2.0 * h / (kappa * std::sqrt(dist2)));
+        chunk_error2 += lod_error.eps2(r * inv, fp.at_border) * (p.q * p.q) / (h * h * dist2);
+      }
     }
     pairs[c] = chunk_pairs;
+    lod_error2[c] = chunk_error2;
   });
   std::vector<std::size_t> count(buckets + 1, 0);
   std::size_t at = 0;
@@ -260,6 +276,8 @@ void prepare(const Frame& frame, const Source& src, std::size_t first, std::size
   });
   s.pairs = 0;
   for (const std::uint64_t k : pairs) s.pairs += k;
+  s.lod_error2 = 0.0;
+  for (const double e : lod_error2) s.lod_error2 += e;
 }
 
 }  // namespace

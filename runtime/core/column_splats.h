@@ -41,6 +41,8 @@ struct ColumnSplats {
   std::vector<std::size_t> order_first;  // per bucket, its first entry of order_begin
   std::vector<std::size_t> order_begin;
   std::uint64_t pairs = 0;  // (particle, pixel) pairs the boxes cover
+  // Σ ε(s)² q²/(h² d²) over the splats on coarse levels: column_lod_error_estimate's weight.
+  double lod_error2 = 0.0;
   // Scratch of the preparation, a particle's box and key before the splats are placed; kept
   // here so that preparing a frame part by part reuses its memory.
   struct Placed {

@@ -13,6 +13,7 @@
 #include <mutex>
 #include <vector>
 
+#include "runtime/core/column_lod_error.h"
 #include "runtime/core/column_splats.h"
 #include "runtime/core/line_integral.h"
 #include "runtime/core/stage_timer.h"
@@ -407,6 +408,7 @@ Image render_column(const Frame& frame, RenderStats& stats, std::size_t part_siz
   std::vector<Level> lv;
   std::vector<bool> used;  // per level: whether any part splatted into it
   std::uint64_t pairs = 0;
+  double lod_error2 = 0.0;
   std::size_t clipped = 0, parts = 0;
   ColumnSplats splats;  // one part's, its memory reused by the next
   const std::size_t n = column_particles(frame);
@@ -417,6 +419,7 @@ Image render_column(const Frame& frame, RenderStats& stats, std::size_t part_siz
     stats.stage_seconds["prepare"] += seconds_since(t0);
     ++parts;
     pairs += splats.pairs;
+    lod_error2 += splats.lod_error2;
     if (splats.size() == 0) continue;
     clipped += splats.clipped();
     while (int(lv.size()) < splats.levels()) {
@@ -447,6 +450,7 @@ Image render_column(const Frame& frame, RenderStats& stats, std::size_t part_siz
   for (std::size_t k = 0; k < image.pixels.size(); ++k)
     image.pixels[k] = std::max(lv[0].pixels[k], 0.0f);
   stats.stage_seconds["upsample"] = seconds_since(t0);
+  stats.extra["lod_error_estimate"] = column_lod_error_estimate(lod_error2, frame, image);
   return image;
 }
 

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "runtime/core/column_lod_error.h"
 #include "runtime/core/column_splats.h"
 #include "runtime/core/line_integral.h"
 #include "runtime/core/stage_timer.h"
@@ -127,6 +128,7 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   // leaves below 0 (-1e-11 against a peak of 2e-4) is 0. NaN stays NaN, for the caller to refuse.
   for (float& v : image.pixels) v = v < 0.0f ? 0.0f : v;
   stats.stage_seconds["readback"] = seconds_since(t0);
+  stats.extra["lod_error_estimate"] = column_lod_error_estimate(splats.lod_error2, frame, image);
   return image;
 }
 

@@ -143,5 +143,46 @@ TEST(CpuColumn, RefusesTheVolumeModes) {
   EXPECT_THROW(runtime::cpu::CpuRenderer().render(f->frame()), std::invalid_argument);
 }
 
+// The level-of-detail error estimate (column_lod_error.h) against the true error, the cpu image
+// against the exact reference, for both kernels and r_max = 3 and 6. Its tables come from
+// isolated footprints, not from these scenes. With the sphere in view it lay within 0.95-1.10 of
+// the truth (measured, 5·10⁴ particles at 160²) and on bench/column_cpu.sh's spheres within
+// 0.47-1.01. From close up, where coarse footprints cut by the border carry more of the error
+// and add up more coherently than the model assumes, it was as low as 0.26-0.67 of it (r_max =
+// 6-8), and at most 1.11 anywhere: the bounds are [0.85, 1.25] in view and [0.2, 1.25] close.
+TEST(CpuColumn, LodErrorEstimateFollowsTheError) {
+  struct Scene {
+    runtime::Camera cam;
+    double low;
+  };
+  const Scene scenes[] = {{make_camera(160, 160, {0.0, 0.0, 14.0}), 0.85},
+                          {make_camera(160, 120, {0.3, 0.2, 5.0}, {0.4, 0.0, 0.0}, 50.0), 0.2},
+                          {make_camera(160, 160, {0.0, 0.0, 2.5}, {0.0, 0.0, 0.0}, 60.0), 0.2}};
+  const formats::ParticleBatch& sphere = plummer(30000);
+  for (const Scene& scene : scenes)
+    for (const auto kernel :
+         {runtime::KernelType::CubicSplineM4, runtime::KernelType::WendlandC2}) {
+      runtime::RenderSettings exact = column_settings(0.0);
+      exact.kernel = kernel;
+      const auto ref =
+          runtime::ReferenceRenderer().render(prepare(sphere, scene.cam, exact)->frame());
+      for (const double r_max : {3.0, 6.0}) {
+        runtime::RenderSettings s = exact;
+        s.splat_max_radius_px = r_max;
+        const auto cpu = runtime::cpu::CpuRenderer().render(prepare(sphere, scene.cam, s)->frame());
+        const double measured = compare(cpu.image, ref.image).rel_l2;
+        const double estimate = cpu.stats.extra["lod_error_estimate"];
+        ASSERT_GT(measured, 1e-5);  // the levels were used: the error is the LOD's, not float's
+        EXPECT_GE(estimate, scene.low * measured) << runtime::kernel_name(kernel) << " " << r_max;
+        EXPECT_LE(estimate, 1.25 * measured) << runtime::kernel_name(kernel) << " " << r_max;
+      }
+      // Without coarse levels there is nothing to estimate.
+      EXPECT_EQ(runtime::cpu::CpuRenderer()
+                    .render(prepare(sphere, scene.cam, exact)->frame())
+                    .stats.extra["lod_error_estimate"],
+                0.0);
+    }
+}
+
 }  // namespace
 }  // namespace sphstream::test

@@ -29,6 +29,11 @@ TEST(CpuBackend, ColumnMatchesGlAtEqualSettings) {
     const auto cpu = runtime::cpu::CpuRenderer().render(f->frame());
     EXPECT_EQ(gl.stats.particle_pixel_pairs, cpu.stats.particle_pixel_pairs);
     EXPECT_EQ(gl.stats.extra["splat_levels"], cpu.stats.extra["splat_levels"]);
+    // The same preparation's LOD error estimate, over images equal to 1e-5.
+    const double gl_estimate = gl.stats.extra["lod_error_estimate"];
+    const double cpu_estimate = cpu.stats.extra["lod_error_estimate"];
+    EXPECT_NEAR(gl_estimate, cpu_estimate, 1e-4 * cpu_estimate) << c.lod;
+    EXPECT_EQ(cpu_estimate > 0.0, c.lod > 0.0) << c.lod;
     const ImageDiff d = compare(cpu.image, gl.image);
     std::printf("cpu vs gl, eye z %.1f, LOD %g: rel. L2 %.3g\n", c.eye.z, c.lod, d.rel_l2);
     EXPECT_LT(d.rel_l2, 1e-5) << c.lod;
