@@ -96,13 +96,9 @@ for tag in "${tags[@]}"; do
       read -r exact lod < <($py - "$tmp/$tag.pfm" "$out/ref-ortho.npy" "$tmp/sphviewer2-full.pfm" <<'PY'
 import sys
 import numpy as np
-def pfm(path):
-    with open(path, "rb") as f:
-        assert f.readline().strip() == b"Pf"
-        w, h = map(int, f.readline().split())
-        f.readline()
-        return np.frombuffer(f.read(), dtype="<f4").reshape(h, w).astype(np.float64)
-img, full = pfm(sys.argv[1]), pfm(sys.argv[3])
+sys.path.insert(0, "bench")
+from pfm_image import read_pfm
+img, full = read_pfm(sys.argv[1]), read_pfm(sys.argv[3])
 ref = np.load(sys.argv[2]).astype(np.float64)[::-1]  # .npy row 0 is the top; PFM's the bottom
 l2 = lambda a, b: np.sqrt(((a - b) ** 2).sum() / (b ** 2).sum())
 print("%.3g %.3g" % (l2(img, ref), l2(img, full)))

@@ -31,20 +31,14 @@ import time
 
 import numpy as np
 
+from pfm_image import write_pfm  # bench/, this script's folder
+
 try:
     import h5py
     import sphviewer2
 except ImportError as e:
     sys.exit(f"sphviewer2_column.py: {e}; run it with the virtual environment that "
              "bench/column_vs_sphviewer2.sh builds")
-
-
-def write_pfm(path, img):
-    """Grey PFM: header, then float32 rows from the bottom (y_min) up; negative scale = little endian."""
-    h, w = img.shape
-    with open(path, "wb") as f:
-        f.write(b"Pf\n%d %d\n-1.0\n" % (w, h))
-        f.write(np.ascontiguousarray(img, dtype="<f4").tobytes())
 
 
 def main():

@@ -30,19 +30,13 @@ import time
 
 import numpy as np
 
+from pfm_image import write_pfm  # bench/, this script's folder
+
 try:
     import yt
 except ImportError:
     sys.exit("yt_column.py: python3 cannot import yt; install it with: apt-get install -y python3-yt")
 import h5py  # a dependency of yt's GADGET HDF5 frontend, so present whenever yt is
-
-
-def write_pfm(path, img):
-    """Grey PFM: header, then float32 rows from the bottom (y_min) up; negative scale = little endian."""
-    h, w = img.shape
-    with open(path, "wb") as f:
-        f.write(b"Pf\n%d %d\n-1.0\n" % (w, h))
-        f.write(np.ascontiguousarray(img, dtype="<f4").tobytes())
 
 
 def main():

@@ -31,6 +31,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import report  # noqa: E402  (bench/suite/report.py: plots, REPORT.md, --compare)
+sys.path.insert(0, str(ROOT / "bench"))
+from pfm_image import read_pfm  # noqa: E402  (bench/pfm_image.py, shared with the peers' scripts)
 
 SCHEMA_VERSION = 1
 # Bytes on disk per particle: the generated HDF5 snapshot (positions, h, mass, density and
@@ -571,18 +573,6 @@ def first_line(cmd):
         if line.strip():
             return line.strip()
     return ""
-
-
-def read_pfm(path):
-    import numpy as np
-    with open(path, "rb") as f:
-        kind = f.readline().strip()
-        w, h = map(int, f.readline().split())
-        scale = float(f.readline())
-        data = np.frombuffer(f.read(), dtype="<f4" if scale < 0 else ">f4")
-    channels = 3 if kind == b"PF" else 1
-    img = data[: w * h * channels].reshape(h, w, channels)
-    return img[:, :, 0].astype(np.float64)
 
 
 def main():
