@@ -61,15 +61,26 @@ ColumnLodError::ColumnLodError(KernelType kernel, double r_max_px) {
     eps2_[0][k] = e * e;
     eps2_[1][k] = b * b;
   }
-  // F2 = ∫_0^2 f(b)² 2π b db by the trapezoidal rule over the table's samples b_i = 2i/(n − 1).
-  const std::vector<float>& f = LineIntegralTable::get(kernel).full_samples();
-  const double db = 2.0 / double(f.size() - 1);
-  double sum = 0.0;
-  for (std::size_t i = 0; i < f.size(); ++i) {
-    const double b = db * double(i), v = double(f[i]) * f[i] * b;
-    sum += (i == 0 || i + 1 == f.size()) ? 0.5 * v : v;
-  }
-  f2_ = 2.0 * std::numbers::pi * sum * db;
+}
+
+double column_profile_f2(KernelType kernel) {
+  // F2 = ∫_0^2 f(b)² 2π b db by the trapezoidal rule over the table's samples b_i = 2i/(n − 1),
+  // once per kernel.
+  static const std::array<double, 2> f2 = [] {
+    std::array<double, 2> out{};
+    for (const KernelType k : {KernelType::CubicSplineM4, KernelType::WendlandC2}) {
+      const std::vector<float>& f = LineIntegralTable::get(k).full_samples();
+      const double db = 2.0 / double(f.size() - 1);
+      double sum = 0.0;
+      for (std::size_t i = 0; i < f.size(); ++i) {
+        const double b = db * double(i), v = double(f[i]) * f[i] * b;
+        sum += (i == 0 || i + 1 == f.size()) ? 0.5 * v : v;
+      }
+      out[int(k)] = 2.0 * std::numbers::pi * sum * db;
+    }
+    return out;
+  }();
+  return f2[int(kernel)];
 }
 
 double column_lod_error_estimate(double weight, const Frame& frame, const Image& image) {
@@ -77,9 +88,8 @@ double column_lod_error_estimate(double weight, const Frame& frame, const Image&
   double norm2 = 0.0;
   for (const float v : image.pixels) norm2 += double(v) * v;
   if (!(norm2 > 0.0)) return 0.0;
-  const ColumnLodError model(frame.settings.kernel, frame.settings.splat_max_radius_px);
   const double kappa = frame.view.pixel_angle();
-  return std::sqrt(weight * model.f2() / (kappa * kappa) / norm2);
+  return std::sqrt(weight * column_profile_f2(frame.settings.kernel) / (kappa * kappa) / norm2);
 }
 
 }  // namespace sphstream::runtime

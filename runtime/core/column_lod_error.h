@@ -14,8 +14,8 @@
 // phases, so the estimate is sqrt(Σ ε(s_i)² ‖fp_i‖²) / ‖image‖₂.
 //
 // Against the true error on bench/column_cpu.sh's Plummer spheres (1024², 10⁶ and 4·10⁶
-// particles), the tables made from isolated footprints only: 0.94-1.01 of it for r_max = 4-6
-// (8.17e-4 against 8.07e-4 at 4·10⁶, r_max = 5), 0.67-0.85 at 8 and 0.47-0.62 at 16, where the
+// particles), the tables made from isolated footprints only: 0.95-1.01 of it for r_max = 4-6
+// (8.18e-4 against 8.07e-4 at 4·10⁶, r_max = 5), 0.68-0.86 at 8 and 0.50-0.65 at 16, where the
 // border's errors dominate and add more coherently than the model assumes.
 #pragma once
 
@@ -41,14 +41,16 @@ class ColumnLodError {
     const auto& e = eps2_[border ? 1 : 0];
     return e[i] + t * (e[i + 1] - e[i]);
   }
-  // F2 of the kernel: ∫ f(β)² d²β of its normalised column profile.
-  double f2() const { return f2_; }
 
  private:
   static constexpr int kSamples = 257;                  // over s ∈ [0, r_max]
   std::array<std::array<double, kSamples>, 2> eps2_{};  // inside, at the border
-  double inv_step_ = 0.0, f2_ = 0.0;
+  double inv_step_ = 0.0;
 };
+
+// F2 of a kernel: ∫ f(β)² d²β of its normalised column profile (0.252 for M4, 0.285 for
+// Wendland C2).
+double column_profile_f2(KernelType kernel);
 
 // The estimate for a frame whose coarse-level splats summed `weight` = Σ ε(s)² q²/(h² d²)
 // (ColumnSplats::lod_error2) into `image`: 0 without coarse splats or without any image.
