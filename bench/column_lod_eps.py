@@ -9,7 +9,10 @@ s level pixels per radius, and with --splat-max-radius 0 (full resolution). eps(
 over random sub-pixel positions near the centre of |LOD - full| / |full| (L2 over the pixels).
 With --border the centres lie uniformly within one footprint radius of the image's right edge,
 and the error is taken relative to the whole footprint's norm, |fp|^2 = F2 / (h^2 kappa^2 d^2)
-(column_lod_error.h), since only part of it is in the image.
+(column_lod_error.h), since only part of it is in the image. Since the coarse levels reach past
+the image (column_splats.h's level_margin) this is no larger than the interior eps (M4: 0.126 at
+s = 2, 3.7e-3 at 4, 2.1e-4 at 8, 6.6e-6 at 16; it had been 3.0e-3 at 16 with the levels clamped
+at the edge), so the estimate takes the interior table for every footprint.
 
 Usage: bench/column_lod_eps.py [--kernel m4|wendland2] [--border] [--level 1] [--positions 6]
 Needs build/sphstream (BUILD=dir picks another build folder) and python3-h5py.

@@ -8,6 +8,7 @@
 // (u_box), outside the box: the segment is then [near, far] ∩ the ray's part inside the box.
 
 uniform float u_scale;     // 2^level: base pixels per level pixel
+uniform float u_margin;    // the level's margin in level pixels (column_splats.h's level_margin)
 uniform vec2 u_base_size;  // W, H of the final image
 uniform vec2 u_tan;        // tan_x, tan_y
 uniform vec2 u_depth;      // z_near, z_far
@@ -42,9 +43,9 @@ float partial_integral(float b, float u) {
 }
 
 void main() {
-  // gl_FragCoord.xy = level pixel centre (I + 1/2, J + 1/2); in base pixels that is (I+1/2)·2^L,
-  // the "i + 1/2" of Camera::pixel_ray.
-  const vec2 c = gl_FragCoord.xy * u_scale;
+  // gl_FragCoord.xy = level pixel centre (I + 1/2, J + 1/2); in base pixels that is
+  // (I − m + 1/2)·2^L, m the margin: the "i + 1/2" of Camera::pixel_ray.
+  const vec2 c = (gl_FragCoord.xy - u_margin) * u_scale;
   const vec3 d = vec3((2.0 * c.x / u_base_size.x - 1.0) * u_tan.x,
                       (1.0 - 2.0 * c.y / u_base_size.y) * u_tan.y, 1.0);
   const float len = length(d);

@@ -1,11 +1,13 @@
 #version 450
 // Adds a column-density level (holding the levels above it already) to the next finer one,
 // upsampled by 2 as runtime/core/column_splats.h's upsample_weights describe: finer pixel i (centre
-// i + 1/2) sits at continuous level coordinate x = (i + 1/2)/2 − 1/2 and takes the 8 × 8 level
-// pixels floor(x) − 3 … floor(x) + 4, clamped to the edge, weighted by Lagrange interpolation of
-// degree 7 in each direction (the cpu renderer sums the same taps rows first).
+// i + 1/2) sits at continuous level coordinate x = (i + 1/2)/2 − 1/2 + o, o the levels' margins'
+// offset (upsample_offset), and takes the 8 × 8 level pixels floor(x) − 3 … floor(x) + 4 (inside
+// the level, margins included; clamped for safety), weighted by Lagrange interpolation of degree
+// 7 in each direction (the cpu renderer sums the same taps rows first).
 uniform sampler2D u_level;
-uniform vec2 u_level_size;  // W_L, H_L
+uniform vec2 u_level_size;  // the level's pixels, margins included
+uniform float u_offset;     // upsample_offset
 layout(location = 0) out float o_column;
 
 const int kTaps = 8;
@@ -21,7 +23,7 @@ void lagrange(float t, out float w[kTaps]) {
 }
 
 void main() {
-  const vec2 x = gl_FragCoord.xy * 0.5 - 0.5;  // the level is twice as coarse as the target
+  const vec2 x = gl_FragCoord.xy * 0.5 - 0.5 + u_offset;  // the level is twice as coarse
   const vec2 fl = floor(x);
   float wx[kTaps], wy[kTaps];
   lagrange(x.x - fl.x, wx);

@@ -23,21 +23,10 @@ constexpr std::array<double, kMeasured> kEpsWendland2 = {7.658e-1, 4.290e-1, 2.1
                                                          5.577e-2, 2.217e-2, 1.198e-2,  3.911e-3,
                                                          1.591e-3, 3.664e-4, 4.946e-05, 1.325e-5};
 
-// The same for footprints cut by the image's border, relative to the whole footprint's norm:
-// centres uniform within the footprint's radius of the border, 8 positions each, rms
-// (bench/column_lod_eps.py --border). The levels are clamped at the edge when upsampled, so
-// these are 3-200 times the interior ε.
-constexpr int kMeasuredBorder = 7;
-constexpr std::array<double, kMeasuredBorder> kSBorder = {2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0};
-constexpr std::array<double, kMeasuredBorder> kEpsBorderM4 = {
-    1.154e-1, 6.245e-2, 3.886e-2, 1.752e-2, 8.263e-3, 7.040e-3, 3.037e-3};
-constexpr std::array<double, kMeasuredBorder> kEpsBorderWendland2 = {
-    1.426e-1, 7.625e-2, 4.018e-2, 1.873e-2, 8.668e-3, 7.401e-3, 3.348e-3};
-
 // ε(s) interpolated in log-log between the measured points, flat outside them: below s = 1 a
 // footprint is hardly sampled at all (ε ~ 1), above 16 the levels are not used in practice.
-template <std::size_t N>
-double eps_at(const std::array<double, N>& s_at, const std::array<double, N>& eps, double s) {
+double eps_at(const std::array<double, kMeasured>& eps, double s) {
+  const auto& s_at = kS;
   if (s <= s_at.front()) return eps.front();
   if (s >= s_at.back()) return eps.back();
   std::size_t i = 0;
@@ -51,15 +40,12 @@ double eps_at(const std::array<double, N>& s_at, const std::array<double, N>& ep
 ColumnLodError::ColumnLodError(KernelType kernel, double r_max_px) {
   const bool wendland = kernel == KernelType::WendlandC2;
   const auto& eps = wendland ? kEpsWendland2 : kEpsM4;
-  const auto& eps_border = wendland ? kEpsBorderWendland2 : kEpsBorderM4;
   const double r_max = r_max_px > 0.0 ? r_max_px : 1.0;
   inv_step_ = double(kSamples - 1) / r_max;
   for (int k = 0; k < kSamples; ++k) {
     const double s = r_max * k / (kSamples - 1);
-    const double e = eps_at(kS, eps, s);
-    const double b = std::max(e, eps_at(kSBorder, eps_border, s));
-    eps2_[0][k] = e * e;
-    eps2_[1][k] = b * b;
+    const double e = eps_at(eps, s);
+    eps2_[k] = e * e;
   }
 }
 

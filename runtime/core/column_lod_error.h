@@ -8,15 +8,15 @@
 // ‖fp‖² = q² F2 / (h² κ² d²) (column density q/h² f(b/h), F2 = ∫ f(β)² d²β, κ the pixel angle,
 // d its distance). ε(s) was measured once per kernel on isolated footprints (rms over sub-pixel
 // offsets, bench/column_lod_eps.py); it depends on s and hardly on L (L = 1 and L = 2 agree to
-// 2 %). A footprint cut by the image's border on a coarse level takes a larger ε_b(s), measured
-// the same way at the border: the levels are clamped at the edge when upsampled (at s = 16,
-// 3.0e-3 of the footprint against 1.6e-5 inside). Overlapping particles' errors add with random
-// phases, so the estimate is sqrt(Σ ε(s_i)² ‖fp_i‖²) / ‖image‖₂.
+// 2 %). A footprint cut by the image's border takes the same ε(s): the coarse levels reach past
+// the image (level_margin, column_splats.h), so the upsampling reads its values there too (when
+// the levels were clamped at the edge, such footprints were off by 3-200 times as much).
+// Overlapping particles' errors add with random phases, so the estimate is sqrt(Σ ε(s_i)² ‖fp_i‖²)
+// / ‖image‖₂.
 //
 // Against the true error on bench/column_cpu.sh's Plummer spheres (1024², 10⁶ and 4·10⁶
-// particles), the tables made from isolated footprints only: 0.95-1.01 of it for r_max = 4-6
-// (8.18e-4 against 8.07e-4 at 4·10⁶, r_max = 5), 0.68-0.86 at 8 and 0.50-0.65 at 16, where the
-// border's errors dominate and add more coherently than the model assumes.
+// particles), the tables made from isolated footprints only: 0.91-1.03 of it for r_max = 4-16
+// (8.11e-4 against 7.88e-4 at 4·10⁶, r_max = 5; 3.42e-6 against 3.32e-6 at 10⁶, r_max = 16).
 #pragma once
 
 #include <algorithm>
@@ -32,19 +32,17 @@ struct Frame;
 class ColumnLodError {
  public:
   ColumnLodError(KernelType kernel, double r_max_px);
-  // ε(s)² for a footprint of s level pixels per support radius, inside the image or cut by
-  // its border.
-  double eps2(double s, bool border) const {
+  // ε(s)² for a footprint of s level pixels per support radius.
+  double eps2(double s) const {
     const double x = s * inv_step_;
     const int i = x < double(kSamples - 1) ? int(x) : kSamples - 2;
     const double t = std::min(x - double(i), 1.0);
-    const auto& e = eps2_[border ? 1 : 0];
-    return e[i] + t * (e[i + 1] - e[i]);
+    return eps2_[i] + t * (eps2_[i + 1] - eps2_[i]);
   }
 
  private:
-  static constexpr int kSamples = 257;                  // over s ∈ [0, r_max]
-  std::array<std::array<double, kSamples>, 2> eps2_{};  // inside, at the border
+  static constexpr int kSamples = 257;  // over s ∈ [0, r_max]
+  std::array<double, kSamples> eps2_{};
   double inv_step_ = 0.0;
 };
 

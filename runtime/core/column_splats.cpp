@@ -21,9 +21,8 @@ struct Footprint {
   bool visible = false;
   bool clipped = false;  // support reaches outside [near, far] or outside the periodic box
   int level = 0;
-  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // base pixels, clipped to the image
+  double x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // base pixels, not clipped (visible: it meets the image)
   double radius = 0;                      // the box's radius in base pixels, for the level
-  bool at_border = false;                 // the box reaches past the image's edge
 };
 
 // The level of a footprint of radius r pixels: L = ceil(log2(r / r_max) − 1e-12), at most
@@ -110,17 +109,18 @@ struct FootprintFrame {
     // level of its angular radius (all of the image's when the eye is inside): a huge particle
     // of a Plummer sphere's outskirts beside the camera would otherwise cost a partial integral
     // at every pixel of level 0.
-    fp.x0 = 0.0, fp.y0 = 0.0, fp.x1 = W, fp.y1 = H;
+    constexpr double kAll = 1e30;  // the level's margins too, once clipped to them
+    fp.x0 = -kAll, fp.y0 = -kAll, fp.x1 = kAll, fp.y1 = kAll;
     r_box = 0.5 * std::max(W, H);
   }
   fp.radius = r_box;
-  fp.at_border = fp.x0 < 0.0 || fp.y0 < 0.0 || fp.x1 > W || fp.y1 > H;
   if (rule.r_max > 0.0 && !box_cut)  // without a bounded angle (eye inside), the box's alone
     fp.level = dist2 > rho2 ? std::min(rule.of_radius(r_box), rule.of_ratio(rho2, dist2))
                             : rule.of_radius(r_box);
-  fp.x0 = std::max(fp.x0, 0.0), fp.y0 = std::max(fp.y0, 0.0);
-  fp.x1 = std::min(fp.x1, W), fp.y1 = std::min(fp.y1, H);
-  fp.visible = fp.x1 > fp.x0 && fp.y1 > fp.y0;
+  // Only supports meeting the image count: one outside it adds nothing to it, where upsampled
+  // from a margin it would add that level's interpolation error alone.
+  fp.visible =
+      std::min(fp.x1, W) > std::max(fp.x0, 0.0) && std::min(fp.y1, H) > std::max(fp.y0, 0.0);
   return fp;
 }
 
@@ -180,11 +180,16 @@ void prepare(const Frame& frame, const Source& src, std::size_t first, std::size
   Placed* const placed = s.placed.data();  // particle first + k at k
   const int buckets = 2 * (max_level + 1);
   std::vector<int> tiles_x(max_level + 1);
+  // Per level: its margin and size in level pixels, to which its boxes are clipped.
+  std::vector<double> margin(max_level + 1), size_x(max_level + 1), size_y(max_level + 1);
   std::vector<std::size_t> key_begin(buckets + 1, 0);  // bucket b's keys: [key_begin[b], ...[b+1])
   for (int b = 0; b < buckets; ++b) {
     const int l = b / 2;
-    tiles_x[l] = (level_extent(cam.width, l) + kSplatOrderTile - 1) / kSplatOrderTile;
-    const int tiles_y = (level_extent(cam.height, l) + kSplatOrderTile - 1) / kSplatOrderTile;
+    margin[l] = level_margin(l);
+    size_x[l] = level_size(cam.width, l);
+    size_y[l] = level_size(cam.height, l);
+    tiles_x[l] = (level_size(cam.width, l) + kSplatOrderTile - 1) / kSplatOrderTile;
+    const int tiles_y = (level_size(cam.height, l) + kSplatOrderTile - 1) / kSplatOrderTile;
     key_begin[b + 1] = key_begin[b] + std::size_t(tiles_x[l]) * tiles_y;
   }
   const std::size_t keys = key_begin[buckets];
@@ -214,8 +219,10 @@ void prepare(const Frame& frame, const Source& src, std::size_t first, std::size
       const Footprint fp = footprint(p.x, p.y, p.z, 2.0 * h, geometry, rule);
       if (!fp.visible) continue;
       const int bucket = 2 * fp.level + (fp.clipped ? 1 : 0);
-      const double inv = level_scale[fp.level];
-      const double b[4] = {fp.x0 * inv, fp.y0 * inv, fp.x1 * inv, fp.y1 * inv};
+      const double inv = level_scale[fp.level], m = margin[fp.level];
+      const double sx = size_x[fp.level], sy = size_y[fp.level];
+      const double b[4] = {std::max(fp.x0 * inv + m, 0.0), std::max(fp.y0 * inv + m, 0.0),
+                           std::min(fp.x1 * inv + m, sx), std::min(fp.y1 * inv + m, sy)};
       for (int e = 0; e < 4; ++e) pl.box[e] = float(b[e]);
       const int tx = int(b[0]) / kSplatOrderTile, ty = int(b[1]) / kSplatOrderTile;
       const std::size_t key = key_begin[bucket] + std::size_t(ty) * tiles_x[fp.level] + tx;
@@ -227,7 +234,7 @@ void prepare(const Frame& frame, const Source& src, std::size_t first, std::size
         // smaller of the box's and the angular one, as the level rule takes them).
         const double dist2 = p.x * p.x + p.y * p.y + p.z * p.z;
         const double r = std::min(fp.radius, 2.0 * h / (kappa * std::sqrt(dist2)));
-        chunk_error2 += lod_error.eps2(r * inv, fp.at_border) * (p.q * p.q) / (h * h * dist2);
+        chunk_error2 += lod_error.eps2(r * inv) * (p.q * p.q) / (h * h * dist2);
       }
     }
     pairs[c] = chunk_pairs;

@@ -29,7 +29,8 @@ inline constexpr int kSplatOrderTile = 64;
 struct ColumnSplats {
   // Filled in parallel, each once: not zeroed first (uninitialized.h).
   UninitializedVector<float> pos_h;  // 4 per splat: view x, y, z, h_eff
-  UninitializedVector<float> box;    // 4 per splat: x0, y0, x1, y1 in level pixels (y = image row)
+  UninitializedVector<float> box;    // 4 per splat: x0, y0, x1, y1 in level pixels (y = image row),
+                                     // margin included (level_margin)
   UninitializedVector<float> q;      // 1 per splat
   // Splats are grouped by bucket b = 2·level + clipped, where `clipped` marks supports that reach
   // outside [near, far] or outside the periodic box (they take the partial integrals; the others
@@ -79,8 +80,9 @@ ColumnSplats prepare_column_splats(const Frame& frame, RenderStats& stats);
 // Levels are summed from the coarsest down, each upsampled by 2 into the next finer one (a
 // level's pixel i of the finer level sits at continuous coordinate x = i/2 − 1/4 of the coarser),
 // by Lagrange interpolation of degree 7 through the kUpsampleTaps level pixels floor(x) − 3 …
-// floor(x) + 4, clamped to the edge, rows and columns separately. Against the cubic convolution
-// (Catmull–Rom, 4 taps, third order) the levels had before, it halves the level-of-detail error
+// floor(x) + 4, rows and columns separately (level_margin, below, keeps them inside the level).
+// Against the cubic convolution (Catmull–Rom, 4 taps, third order) the levels had before, it
+// halves the level-of-detail error
 // at r_max = 6-8 px (1.3e-3 -> 5.2e-4 and 4.7e-4 -> 1.7e-4 rel. L2 on a 10⁶-particle Plummer
 // sphere at 1024²), so a smaller r_max reaches a given error; the footprints' limited smoothness
 // (f ~ (2 − b)^3.5 at the support's edge) bounds what more taps would gain. Summing level by
@@ -99,7 +101,36 @@ inline std::array<float, kUpsampleTaps> upsample_weights(float t) {
   return w;
 }
 
-// Size of level L of a W × H image: ceil(W / 2^L) × ceil(H / 2^L).
+// The image's extent on level L of a W × H image: ceil(W / 2^L) × ceil(H / 2^L).
 inline int level_extent(int base, int level) { return (base + (1 << level) - 1) >> level; }
+
+// Coarse levels reach past the image by a margin on every side, and footprints cut by the
+// image's border are splatted there too: the taps that upsample a level near the image's edge
+// then read the level's own values, where clamping to the edge had read the edge's (a footprint
+// cut by the border was off by 3-200 times an interior one's error, most of the error at
+// r_max = 16: 5.1e-5 -> 3.3e-6 rel. L2 on a 10⁶-particle Plummer sphere at 1024²). Upsampling
+// level L into L − 1 reaches kUpsampleTaps/2 of L's pixels past L − 1's extent, margin included,
+// so m_L is the least even number >= kUpsampleTaps/2 + m_{L−1}/2: 0 (level 0 is the image),
+// 4, 6, 8, 8, ... (even, so that the levels' pixel centres stay aligned: upsample_offset). The
+// margins cost work where the image is small: footprints cut by the border cover them.
+// Level pixel I of level L is centred on base pixel coordinate (I − m_L + 1/2) 2^L
+// (Camera::pixel_ray's i + 1/2).
+constexpr int level_margin(int level) {
+  int m = 0;
+  for (int l = 1; l <= level; ++l) {
+    m = kUpsampleTaps / 2 + m / 2;
+    m += m % 2;
+  }
+  return m;
+}
+static_assert(level_margin(1) == 4 && level_margin(2) == 6 && level_margin(3) == 8 &&
+              level_margin(30) == 8);
+// Level L's pixels, its margins included.
+inline int level_size(int base, int level) {
+  return level_extent(base, level) + 2 * level_margin(level);
+}
+// Where level L − 1's pixel i (centre i + 1/2) sits on level L: x = i/2 − 1/4 + offset, in L's
+// pixel indices, offset = m_L − m_{L−1}/2 (an integer: the margins are even).
+inline int upsample_offset(int level) { return level_margin(level) - level_margin(level - 1) / 2; }
 
 }  // namespace sphstream::runtime

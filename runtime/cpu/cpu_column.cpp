@@ -84,9 +84,10 @@ struct Tables {
   }
 };
 
-// One level's image and the ray slopes through its pixel centres: level pixel (I, J) is seen
-// along (u_I, v_J, 1), u_I = (2 (I + 1/2) 2^L / W − 1) tan_x, v_J = (1 − 2 (J + 1/2) 2^L / H) tan_y
-// (Camera::pixel_ray at base pixel (I + 1/2) 2^L − 1/2).
+// One level's image, its margins included (level_size), and the ray slopes through its pixel
+// centres: level pixel (I, J) is seen along (u_I, v_J, 1), u_I = (2 (I − m + 1/2) 2^L / W − 1)
+// tan_x, v_J = (1 − 2 (J − m + 1/2) 2^L / H) tan_y, m its margin (Camera::pixel_ray at base pixel
+// (I − m + 1/2) 2^L − 1/2).
 struct Level {
   int w = 0, h = 0, tiles_x = 0, tiles_y = 0;
   std::vector<float> u, v, pixels;
@@ -292,14 +293,16 @@ void bin_level(const ColumnSplats& s, int l, Level& lv) {
 }
 
 // Adds level l (src, holding the levels above it already) to level l − 1 (dst), upsampled by 2
-// as column_splats.h describes: dst pixel i sits at src coordinate x = i/2 − 1/4, so even i take
-// the weights at t = 3/4 around floor(x) = i/2 − 1 and odd i those at t = 1/4 around (i − 1)/2;
-// rows first into a scratch image (src's rows at dst's width), then columns into dst, each a
-// kUpsampleTaps-tap sum, clamped to the edge (as splat_upsample.frag, which takes the 2D taps).
-void add_upsampled(const Level& src, Level& dst) {
+// as column_splats.h describes: dst pixel i sits at src coordinate x = i/2 − 1/4 + o
+// (o = upsample_offset(l)), so even i take the weights at t = 3/4 around floor(x) = i/2 − 1 + o
+// and odd i those at t = 1/4 around (i − 1)/2 + o; rows first into a scratch image (src's rows at
+// dst's width), then columns into dst, each a kUpsampleTaps-tap sum (as splat_upsample.frag,
+// which takes the 2D taps). The margins keep the taps inside src; the clamp is for safety.
+void add_upsampled(const Level& src, Level& dst, int l) {
   constexpr int kTaps = kUpsampleTaps, kBefore = kTaps / 2 - 1;
   const std::array<float, kTaps> weights[2] = {upsample_weights(0.75f), upsample_weights(0.25f)};
-  auto first_tap = [](int i) { return ((i & 1) ? i >> 1 : (i >> 1) - 1) - kBefore; };
+  const int offset = upsample_offset(l);
+  auto first_tap = [offset](int i) { return ((i & 1) ? i >> 1 : (i >> 1) - 1) - kBefore + offset; };
   std::vector<float> rows(std::size_t(src.h) * dst.w);
   tbb::parallel_for(0, src.h, [&](int r) {
     const float* in = &src.pixels[std::size_t(r) * src.w];
@@ -335,16 +338,17 @@ void add_upsampled(const Level& src, Level& dst) {
 Level make_level(const Camera& cam, const ViewTransform& view, int l) {
   const double ty = view.tan_half_fov_y(), tx = ty * view.aspect();
   Level L;
-  L.w = level_extent(cam.width, l);
-  L.h = level_extent(cam.height, l);
+  L.w = level_size(cam.width, l);
+  L.h = level_size(cam.height, l);
   L.tiles_x = (L.w + kColumnTile - 1) / kColumnTile;
   L.tiles_y = (L.h + kColumnTile - 1) / kColumnTile;
-  const double scale = double(1 << l);
-  L.u.resize(L.w + kLanes);  // the columns right of the image for the padded chunks
+  const double scale = double(1 << l), m = level_margin(l);
+  L.u.resize(L.w + kLanes);  // the columns right of the level for the padded chunks
   L.v.resize(L.h);
   for (int i = 0; i < L.w + kLanes; ++i)
-    L.u[i] = float((2.0 * (i + 0.5) * scale / cam.width - 1.0) * tx);
-  for (int j = 0; j < L.h; ++j) L.v[j] = float((1.0 - 2.0 * (j + 0.5) * scale / cam.height) * ty);
+    L.u[i] = float((2.0 * (i - m + 0.5) * scale / cam.width - 1.0) * tx);
+  for (int j = 0; j < L.h; ++j)
+    L.v[j] = float((1.0 - 2.0 * (j - m + 0.5) * scale / cam.height) * ty);
   return L;
 }
 
@@ -443,7 +447,7 @@ Image render_column(const Frame& frame, RenderStats& stats, std::size_t part_siz
   bool above = false;
   for (int l = levels - 1; l >= 1; --l) {
     above = above || used[l];
-    if (above) add_upsampled(lv[l], lv[l - 1]);
+    if (above) add_upsampled(lv[l], lv[l - 1], l);
   }
   // A column density is a sum of non-negative terms: what float rounding of the partial
   // integrals' differences leaves below 0 is 0 (as the GL renderer does).

@@ -30,8 +30,8 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   std::vector<Framebuffer> fbo(levels);
   std::vector<int> lw(levels), lh(levels);
   for (int l = 0; l < levels; ++l) {
-    lw[l] = level_extent(cam.width, l);
-    lh[l] = level_extent(cam.height, l);
+    lw[l] = level_size(cam.width, l);
+    lh[l] = level_size(cam.height, l);
     level_tex[l] = make_texture_2d(GL_R32F, lw[l], lh[l], GL_RED, nullptr, &rc.tally(), 4);
     GLuint id = 0;
     glCreateFramebuffers(1, &id);
@@ -92,6 +92,7 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       glUniform1i(prog.uniform("u_first"), GLint(offset + (a - c)));
       glUniform2f(prog.uniform("u_level_size"), float(lw[l]), float(lh[l]));
       glUniform1f(prog.uniform("u_scale"), float(1 << l));
+      glUniform1f(prog.uniform("u_margin"), float(level_margin(l)));
       glDrawArrays(GL_TRIANGLES, 0, GLsizei(6 * (b - a)));
     }
   }
@@ -110,6 +111,7 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       glViewport(0, 0, lw[l - 1], lh[l - 1]);
       glBindTextureUnit(0, level_tex[l].id());
       glUniform2f(up.uniform("u_level_size"), float(lw[l]), float(lh[l]));
+      glUniform1f(up.uniform("u_offset"), float(upsample_offset(l)));
       glDrawArrays(GL_TRIANGLES, 0, 3);
     }
   }

@@ -37,13 +37,14 @@ TEST(CpuColumn, ExactSplattingMatchesReference) {
   }
 }
 
-// LOD on (default 16 px): the GL renderer's scheme and bound (tests/gl/column_test.cpp derives
-// it for bilinear upsampling: <= 1.2% of an isolated particle's peak at radius 8 level pixels,
-// averaged down by overlap; the degree-7 Lagrange upsampling of column_splats.h errs less,
-// 1.9e-4 for an isolated footprint at radius 9, ExtremeCases). Measured on this close-up
-// 2.0e-4 / 4.3e-4 (16 px) and 7.1e-4 / 1.4e-3 (8 px, footprints half as wide); the cubic
-// convolution before gave 2.0e-4 / 4.4e-4 and 9.3e-4 / 1.5e-3, bilinear 3.4e-4 and 2.9e-3.
-// Bounds 1e-3 / 2e-3 and 2e-3 / 4e-3.
+// LOD on (default 16 px): the GL renderer's scheme and bound (tests/gl/column_test.cpp). An
+// isolated footprint of s level pixels per radius errs by ε(s) (column_lod_error.cpp: 2.9e-4
+// at s = 8, 1.6e-5 at 16; 1.9e-3 at 5, 9.3e-4 at 6), overlapping ones of different levels and
+// phases less. Measured on this close-up (rel. L2 / max of peak): 1.8e-6 / 2.0e-6 (16 px) and
+// 1.1e-4 / 1.5e-4 (8 px, footprints half as wide); before the levels had margins
+// (column_splats.h's level_margin), the border's clamped upsampling made it 2.0e-4 / 4.3e-4 and
+// 7.1e-4 / 1.4e-3. Bounds 2e-5 / 4e-5 (about 10 times the measure, below ε(8), far below the
+// clamped levels') and 5e-4 / 1e-3 (below ε(6), the error of footprints with s ∈ (4, 8]).
 TEST(CpuColumn, LevelOfDetailWithinStatedBound) {
   auto exact = prepare(plummer(20000), make_camera(128, 128, {0, 0, 5}), column_settings(0.0));
   const auto cpu_exact = runtime::cpu::CpuRenderer().render(exact->frame());
@@ -57,11 +58,13 @@ TEST(CpuColumn, LevelOfDetailWithinStatedBound) {
         "cpu column, LOD %g px: rel. L2 %.3g, max of peak %.3g, pairs %.3g of exact\n", lod,
         d.rel_l2, d.max_rel_peak,
         double(cpu.stats.particle_pixel_pairs) / double(cpu_exact.stats.particle_pixel_pairs));
-    EXPECT_LT(d.rel_l2, lod == 16.0 ? 1e-3 : 2e-3) << lod;
-    EXPECT_LT(d.max_rel_peak, lod == 16.0 ? 2e-3 : 4e-3) << lod;
-    // The level of detail must actually save (particle, pixel) pairs.
+    EXPECT_LT(d.rel_l2, lod == 16.0 ? 2e-5 : 5e-4) << lod;
+    EXPECT_LT(d.max_rel_peak, lod == 16.0 ? 4e-5 : 1e-3) << lod;
+    // The level of detail must actually save (particle, pixel) pairs: 0.597 and 0.253 of them
+    // here (0.564 and 0.229 before the levels' margins, which take a large share of a 128²
+    // image's coarse levels).
     EXPECT_LT(double(cpu.stats.particle_pixel_pairs),
-              (lod == 16.0 ? 0.6 : 0.3) * double(cpu_exact.stats.particle_pixel_pairs));
+              (lod == 16.0 ? 0.65 : 0.3) * double(cpu_exact.stats.particle_pixel_pairs));
   }
 }
 
@@ -145,40 +148,38 @@ TEST(CpuColumn, RefusesTheVolumeModes) {
 
 // The level-of-detail error estimate (column_lod_error.h) against the true error, the cpu image
 // against the exact reference, for both kernels and r_max = 3 and 6. Its tables come from
-// isolated footprints, not from these scenes. With the sphere in view it lay within 0.95-1.10 of
-// the truth (measured, 5·10⁴ particles at 160²) and on bench/column_cpu.sh's spheres within
-// 0.47-1.01. From close up, where coarse footprints cut by the border carry more of the error
-// and add up more coherently than the model assumes, it was as low as 0.26-0.67 of it (r_max =
-// 6-8), and at most 1.11 anywhere: the bounds are [0.85, 1.25] in view and [0.2, 1.25] close.
+// isolated footprints, not from these scenes. Measured: 0.94-1.09 of the truth with the sphere
+// in view, 1.00-1.23 from close up (Wendland C2 at r_max = 6 highest); on bench/column_cpu.sh's
+// spheres 0.98-1.03 (r_max = 5-16). Before the levels had margins (column_splats.h), footprints
+// cut by the border had erred more, and more coherently, than the model held: 0.42-0.83 close up
+// at r_max = 6, where the true error was 1.4-2.7 times what it is with them.
+// Bounds [0.85, 1.35] everywhere.
 TEST(CpuColumn, LodErrorEstimateFollowsTheError) {
-  struct Scene {
-    runtime::Camera cam;
-    double low;
-  };
-  const Scene scenes[] = {{make_camera(160, 160, {0.0, 0.0, 14.0}), 0.85},
-                          {make_camera(160, 120, {0.3, 0.2, 5.0}, {0.4, 0.0, 0.0}, 50.0), 0.2},
-                          {make_camera(160, 160, {0.0, 0.0, 2.5}, {0.0, 0.0, 0.0}, 60.0), 0.2}};
+  const runtime::Camera scenes[] = {make_camera(160, 160, {0.0, 0.0, 14.0}),
+                                    make_camera(160, 120, {0.3, 0.2, 5.0}, {0.4, 0.0, 0.0}, 50.0),
+                                    make_camera(160, 160, {0.0, 0.0, 2.5}, {0.0, 0.0, 0.0}, 60.0)};
   const formats::ParticleBatch& sphere = plummer(30000);
-  for (const Scene& scene : scenes)
+  for (const runtime::Camera& cam : scenes)
     for (const auto kernel :
          {runtime::KernelType::CubicSplineM4, runtime::KernelType::WendlandC2}) {
       runtime::RenderSettings exact = column_settings(0.0);
       exact.kernel = kernel;
-      const auto ref =
-          runtime::ReferenceRenderer().render(prepare(sphere, scene.cam, exact)->frame());
+      const auto ref = runtime::ReferenceRenderer().render(prepare(sphere, cam, exact)->frame());
       for (const double r_max : {3.0, 6.0}) {
         runtime::RenderSettings s = exact;
         s.splat_max_radius_px = r_max;
-        const auto cpu = runtime::cpu::CpuRenderer().render(prepare(sphere, scene.cam, s)->frame());
+        const auto cpu = runtime::cpu::CpuRenderer().render(prepare(sphere, cam, s)->frame());
         const double measured = compare(cpu.image, ref.image).rel_l2;
         const double estimate = cpu.stats.extra["lod_error_estimate"];
         ASSERT_GT(measured, 1e-5);  // the levels were used: the error is the LOD's, not float's
-        EXPECT_GE(estimate, scene.low * measured) << runtime::kernel_name(kernel) << " " << r_max;
-        EXPECT_LE(estimate, 1.25 * measured) << runtime::kernel_name(kernel) << " " << r_max;
+        std::printf("scene %d %s r_max %g: rel. L2 %.3g, estimate %.3g of it\n", int(&cam - scenes),
+                    runtime::kernel_name(kernel), r_max, measured, estimate / measured);
+        EXPECT_GE(estimate, 0.85 * measured) << runtime::kernel_name(kernel) << " " << r_max;
+        EXPECT_LE(estimate, 1.35 * measured) << runtime::kernel_name(kernel) << " " << r_max;
       }
       // Without coarse levels there is nothing to estimate.
       EXPECT_EQ(runtime::cpu::CpuRenderer()
-                    .render(prepare(sphere, scene.cam, exact)->frame())
+                    .render(prepare(sphere, cam, exact)->frame())
                     .stats.extra["lod_error_estimate"],
                 0.0);
     }

@@ -38,22 +38,25 @@ TEST(Column, ExactSplattingMatchesReference) {
 // (ExtremeCases; 1.9e-3 with the cubic convolution before it); overlapping particles of
 // different levels and phases average this down. Measured on this close-up (2e4 particles,
 // 128², eye at 5a, most of the column in LOD particles) with bilinear upsampling 6.3e-4 /
-// 9.1e-4 (rel. L2 / max of peak), with cubic 2.0e-4 / 4.4e-4, with Lagrange 2.0e-4 / 4.3e-4
-// (at 16 px the small image's few coarse level pixels, clamped at its edges, not the
-// interpolation, set the error). Stated bound for the default: 1e-3 in L2, 2e-3 of the peak.
+// 9.1e-4 (rel. L2 / max of peak), with cubic 2.0e-4 / 4.4e-4, with Lagrange 2.0e-4 / 4.3e-4:
+// the small image's few coarse level pixels, clamped at its edges, not the interpolation, set
+// the error. With the levels' margins (column_splats.h's level_margin) that reach past the
+// edges, 1.8e-6 / 2.0e-6, as the cpu renderer's. Bound 2e-5 in L2, 4e-5 of the peak: about 10
+// times the measure, below ε(8) = 2.9e-4 of an isolated footprint at the level's narrowest.
 TEST(Column, LevelOfDetailWithinStatedBound) {
   auto f = prepare(plummer(20000), make_camera(128, 128, {0, 0, 5}), column_settings(16.0));
   const auto gl = gl_renderer().render(f->frame());
   const auto ref = runtime::ReferenceRenderer().render(f->frame());
   ASSERT_GT(gl.stats.extra["splat_levels"].get<int>(), 2);  // coarse levels are in use
   const ImageDiff d = compare(gl.image, ref.image);
-  EXPECT_LT(d.rel_l2, 1e-3);
-  EXPECT_LT(d.max_rel_peak, 2e-3);
-  // The level of detail must actually save (particle, pixel) pairs.
+  EXPECT_LT(d.rel_l2, 2e-5);
+  EXPECT_LT(d.max_rel_peak, 4e-5);
+  // The level of detail must actually save (particle, pixel) pairs: 0.597 of them here (0.564
+  // before the levels' margins, which take a large share of a 128² image's coarse levels).
   auto exact = prepare(plummer(20000), make_camera(128, 128, {0, 0, 5}), column_settings(0.0));
   const auto gl_exact = gl_renderer().render(exact->frame());
   EXPECT_LT(double(gl.stats.particle_pixel_pairs),
-            0.6 * double(gl_exact.stats.particle_pixel_pairs));
+            0.65 * double(gl_exact.stats.particle_pixel_pairs));
 }
 
 // A column density is a sum of non-negative terms, so no pixel may be below 0: the blended
