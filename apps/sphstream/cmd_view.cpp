@@ -213,6 +213,13 @@ class RenderThread {
     }
     add("memory: host %.0f MB, GPU %.0f MB", preprocess::current_rss_bytes() / 1e6,
         out.render.stats.gpu_bytes / 1e6);
+    // The column frames' own estimate of their 2D level-of-detail error (column_lod_error.h);
+    // the volume modes have none yet.
+    const auto& extra = out.render.stats.extra;
+    if (const auto e = extra.find("lod_error_estimate"); e != extra.end() && e->is_number())
+      add("LOD error %.2g rel. L2 (estimate)", e->get<double>());
+    else
+      add("LOD error: no estimate for %s", runtime::mode_name(r.settings.mode));
     return lines;
   }
   static std::string fmt(double v) {

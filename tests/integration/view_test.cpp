@@ -208,9 +208,10 @@ TEST(View, HudKeyShowsAPanelOverTheFrame) {
       text += b.at(x, y, 0) == 235.0f;
       backdrop += b.at(x, y, 0) == 40.0f;
     }
-  // A snapshot's six lines of 12-pixel text and 4-pixel margins from the top-left corner (scale
-  // 1 in a window narrower than 640); the rest of the frame untouched.
-  EXPECT_EQ(bottom, 6 * 12 + 2 * 4);
+  // A snapshot's seven lines of 12-pixel text (the last the column frame's LOD error estimate)
+  // and 4-pixel margins from the top-left corner (scale 1 in a window narrower than 640); the
+  // rest of the frame untouched.
+  EXPECT_EQ(bottom, 7 * 12 + 2 * 4);
   EXPECT_GT(right, 100);
   EXPECT_GT(text, 500);
   EXPECT_GT(backdrop, text);
