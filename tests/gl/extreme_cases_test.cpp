@@ -63,6 +63,44 @@ TEST(ExtremeCases, CoincidentParticlesAddUpToOne) {
   }
 }
 
+// The same particle cut by the image's border, its centre just inside the right edge and near
+// the top-right corner: with the default 16 px it lies on level 1, whose margin beyond the image
+// (column_splats.h's level_margin) holds the rest of its footprint, so the upsampling near the
+// edge reads its true samples. Measured (rel. L2 against the in-image line integral): gl and
+// cpu 1.75e-4 at the edge, 1.4e-4 at the corner, as inside (1.9e-4); with the level clamped at
+// the edge they were 1.2e-2 and 1.9e-2. Bound 5e-4, the interior one's.
+TEST(ExtremeCases, FootprintCutByTheBorderErrsAsInside) {
+  const double h = 0.25, total = 2.0;
+  const runtime::Camera cam = make_camera(96, 96, {0, 0, 5}, {0, 0, 0}, 30.0);
+  const auto& table = runtime::LineIntegralTable::get(runtime::KernelType::CubicSplineM4);
+  // The image's half-width at z = 0 is 5 tan 15° = 1.34: the support (radius 0.5) crosses it.
+  for (const glm::dvec3 at : {glm::dvec3(1.25, -0.05, 0.0), glm::dvec3(1.2, 1.25, 0.0)}) {
+    formats::ParticleBatch b;
+    add(b, at.x, at.y, at.z, h, total);
+    runtime::RenderSettings s = column_settings(16.0);
+    s.min_h_cells = 0.0;
+    auto f = prepare(b, cam, s);
+    runtime::Image expected(cam.width, cam.height, 1);
+    const glm::dvec3 c = f->view.to_view(at);
+    for (int j = 0; j < cam.height; ++j)
+      for (int i = 0; i < cam.width; ++i) {
+        const glm::dvec3 d = glm::normalize(f->view.pixel_ray(i, j));
+        const double R = glm::length(c - glm::dot(c, d) * d);
+        expected.at(i, j) = float(total * table.full(R / h) / (h * h));
+      }
+    const runtime::RenderResult results[] = {gl_renderer().render(f->frame()),
+                                             runtime::cpu::CpuRenderer().render(f->frame())};
+    for (const runtime::RenderResult& r : results) {
+      const char* name = r.stats.backend.c_str();
+      ASSERT_EQ(r.stats.extra["splat_levels"].get<int>(), 2) << name;  // on level 1
+      const ImageDiff d = compare(r.image, expected);
+      std::printf("cut by the border at (%g, %g), %s: rel. L2 %.3g vs the line integral\n", at.x,
+                  at.y, name, d.rel_l2);
+      EXPECT_LT(d.rel_l2, 5e-4) << name << " at " << at.x << ", " << at.y;
+    }
+  }
+}
+
 // A Plummer sphere moved 10⁹ away from the origin, the camera with it: view space is made in
 // double, so every renderer must draw the same image as without the offset (positions keep
 // 1e9·2^-52 ≈ 2e-7 absolute, 1e-6 of the smallest h here). Bound 1e-5 rel. L2.
