@@ -301,21 +301,33 @@ void prepare_column_splats(const Frame& frame, std::size_t first, std::size_t la
     prepare(frame, ViewParticleArrays(frame.particles), first, last, out);
 }
 
-ColumnSplats prepare_column_splats(const Frame& frame) {
-  ColumnSplats s;
-  prepare_column_splats(frame, 0, column_particles(frame), s);
-  return s;
-}
-
-ColumnSplats prepare_column_splats(const Frame& frame, RenderStats& stats) {
-  const auto t0 = std::chrono::steady_clock::now();
-  ColumnSplats splats = prepare_column_splats(frame);
-  stats.stage_seconds["prepare"] =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  stats.particle_pixel_pairs = splats.pairs;
-  stats.extra["splat_levels"] = splats.levels();
-  stats.extra["splats_clipped"] = splats.clipped();
-  return splats;
+ColumnPartTotals prepare_column_parts(const Frame& frame, std::size_t part_size, RenderStats& stats,
+                                      const std::function<void(const ColumnSplats&)>& splat) {
+  ColumnPartTotals totals;
+  ColumnSplats splats;  // one part's, its memory reused by the next
+  double seconds = 0.0;
+  const std::size_t n = column_particles(frame);
+  part_size = std::max<std::size_t>(part_size, 1);
+  for (std::size_t first = 0; first < n; first += part_size) {
+    const auto t0 = std::chrono::steady_clock::now();
+    prepare_column_splats(frame, first, std::min(n, first + part_size), splats);
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++totals.parts;
+    totals.pairs += splats.pairs;
+    totals.lod_error2 += splats.lod_error2;
+    if (splats.size() == 0) continue;
+    totals.clipped += splats.clipped();
+    if (totals.levels() < splats.levels()) totals.level_used.resize(splats.levels(), false);
+    for (int l = 0; l < splats.levels(); ++l)
+      totals.level_used[l] = totals.level_used[l] || splats.level_used(l);
+    splat(splats);
+  }
+  stats.stage_seconds["prepare"] += seconds;
+  stats.particle_pixel_pairs = totals.pairs;
+  stats.extra["splat_levels"] = totals.levels();
+  stats.extra["splats_clipped"] = totals.clipped;
+  stats.extra["prepare_parts"] = totals.parts;
+  return totals;
 }
 
 }  // namespace sphstream::runtime

@@ -15,6 +15,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "runtime/core/renderer.h"
@@ -62,20 +63,45 @@ struct ColumnSplats {
     return n;
   }
 };
-ColumnSplats prepare_column_splats(const Frame& frame);
 // Particles the preparation numbers, culled ones included: a world frame's all, a ViewParticles
 // frame's those in view (ParticleChunk::first, world_particles.h).
 std::size_t column_particles(const Frame& frame);
 // The splats of particles [first, last) of that numbering only, into `out`, whose arrays are
-// reused: the CPU renderer prepares and splats a large frame in parts (cpu_column.h) so that
-// each part's splats take the memory the last part's left, where one part's 56 bytes a particle
-// of fresh pages cost more than the arithmetic that fills them.
+// reused (prepare_column_parts, below).
 void prepare_column_splats(const Frame& frame, std::size_t first, std::size_t last,
                            ColumnSplats& out);
-// The same, recording what every column renderer reports: stage_seconds["prepare"],
-// particle_pixel_pairs, extra["splat_levels"] and extra["splats_clipped"] (supports cut by near,
-// far or the box, which take the partial integrals).
-ColumnSplats prepare_column_splats(const Frame& frame, RenderStats& stats);
+
+// Particles prepared and splatted at a time by both column renderers. A part's splats (56 bytes
+// a particle with their scratch) are made in the memory the last part's left: at 4·10⁶
+// particles one part of all of them faulted in 224 MB of fresh pages, as long as the cpu
+// renderer's splatting itself on these machines, and more than that after another process had
+// freed its memory (bench/results/column_cpu.md). 2^18 particles take 14 MB, within a large
+// L3; the parts cost a binning and a tile pass each on the cpu, a few milliseconds, and a
+// window's upload on GL. A frame of one part gives the image a single preparation gives; more
+// parts change only the order of each pixel's float sums.
+inline constexpr std::size_t kColumnPart = std::size_t(1) << 18;
+
+// What a frame's parts add up to.
+struct ColumnPartTotals {
+  std::uint64_t pairs = 0;  // (particle, pixel) pairs
+  double lod_error2 = 0.0;  // ColumnSplats::lod_error2, summed
+  std::size_t clipped = 0, parts = 0;
+  std::vector<bool> level_used;  // per level reached by any part: whether a part splatted there
+  int levels() const { return int(level_used.size()); }
+  // Whether level l or a coarser one holds any splat: the levels to upsample from.
+  bool used_from(int l) const {
+    for (int k = l; k < levels(); ++k)
+      if (level_used[k]) return true;
+    return false;
+  }
+};
+// Prepares the frame's particles in parts of part_size into one ColumnSplats, whose memory each
+// part reuses, and calls splat(part) for each part with any splats; adds the preparations' time
+// to stats.stage_seconds["prepare"] and records what every column renderer reports:
+// particle_pixel_pairs, extra["splat_levels"], extra["splats_clipped"] (supports cut by near, far
+// or the box, which take the partial integrals) and extra["prepare_parts"].
+ColumnPartTotals prepare_column_parts(const Frame& frame, std::size_t part_size, RenderStats& stats,
+                                      const std::function<void(const ColumnSplats&)>& splat);
 
 // Levels are summed from the coarsest down, each upsampled by 2 into the next finer one (a
 // level's pixel i of the finer level sits at continuous coordinate x = i/2 − 1/4 of the coarser),

@@ -410,51 +410,28 @@ Image render_column(const Frame& frame, RenderStats& stats, std::size_t part_siz
   }
   for (const char* stage : {"prepare", "bin", "splat"}) stats.stage_seconds[stage] = 0.0;
   std::vector<Level> lv;
-  std::vector<bool> used;  // per level: whether any part splatted into it
-  std::uint64_t pairs = 0;
-  double lod_error2 = 0.0;
-  std::size_t clipped = 0, parts = 0;
-  ColumnSplats splats;  // one part's, its memory reused by the next
-  const std::size_t n = column_particles(frame);
-  part_size = std::max<std::size_t>(part_size, 1);
-  for (std::size_t first = 0; first < n; first += part_size) {
-    const auto t0 = Clock::now();
-    prepare_column_splats(frame, first, std::min(n, first + part_size), splats);
-    stats.stage_seconds["prepare"] += seconds_since(t0);
-    ++parts;
-    pairs += splats.pairs;
-    lod_error2 += splats.lod_error2;
-    if (splats.size() == 0) continue;
-    clipped += splats.clipped();
-    while (int(lv.size()) < splats.levels()) {
-      lv.push_back(make_level(cam, frame.view, int(lv.size())));
-      lv.back().pixels.assign(std::size_t(lv.back().w) * lv.back().h, 0.0f);
-      used.push_back(false);
-    }
-    for (int l = 0; l < splats.levels(); ++l) used[l] = used[l] || splats.level_used(l);
-    splat_part(splats, Tables(kernel, splats.clipped() > 0), segment, lv, stats);
-  }
-  stats.particle_pixel_pairs = pairs;
-  stats.extra["splat_levels"] = lv.size();
-  stats.extra["splats_clipped"] = clipped;
-  stats.extra["prepare_parts"] = parts;
+  const ColumnPartTotals totals =
+      prepare_column_parts(frame, part_size, stats, [&](const ColumnSplats& splats) {
+        while (int(lv.size()) < splats.levels()) {
+          lv.push_back(make_level(cam, frame.view, int(lv.size())));
+          lv.back().pixels.assign(std::size_t(lv.back().w) * lv.back().h, 0.0f);
+        }
+        splat_part(splats, Tables(kernel, splats.clipped() > 0), segment, lv, stats);
+      });
   if (lv.empty()) return image;
   const int levels = int(lv.size());
 
   const auto t0 = Clock::now();
   // From the coarsest level down, each level (with what the levels above it added) into the
   // next finer one; levels with nothing at or above them are skipped.
-  bool above = false;
-  for (int l = levels - 1; l >= 1; --l) {
-    above = above || used[l];
-    if (above) add_upsampled(lv[l], lv[l - 1], l);
-  }
+  for (int l = levels - 1; l >= 1; --l)
+    if (totals.used_from(l)) add_upsampled(lv[l], lv[l - 1], l);
   // A column density is a sum of non-negative terms: what float rounding of the partial
   // integrals' differences leaves below 0 is 0 (as the GL renderer does).
   for (std::size_t k = 0; k < image.pixels.size(); ++k)
     image.pixels[k] = std::max(lv[0].pixels[k], 0.0f);
   stats.stage_seconds["upsample"] = seconds_since(t0);
-  stats.extra["lod_error_estimate"] = column_lod_error_estimate(lod_error2, frame, image);
+  stats.extra["lod_error_estimate"] = column_lod_error_estimate(totals.lod_error2, frame, image);
   return image;
 }
 

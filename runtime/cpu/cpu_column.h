@@ -19,15 +19,8 @@ namespace sphstream::runtime::cpu {
 // The order prepare_column_splats gives each bucket's splats, so that a tile reads them in a run.
 inline constexpr int kColumnTile = kSplatOrderTile;
 
-// Particles prepared and splatted at a time. A part's splats (56 bytes a particle with their
-// scratch, column_splats.h) are made in the memory the last part's left: at 4·10⁶ particles one
-// part of all of them faulted in 224 MB of fresh pages, as long as the splatting itself on these
-// machines, and more than that after another process had freed its memory
-// (bench/results/column_cpu.md). 2^18 particles take 14 MB, within a large L3; the parts cost
-// a binning and a tile pass each, a few milliseconds. A frame of one part gives the image a
-// single preparation gives; more parts change only the order of each pixel's float sums.
-inline constexpr std::size_t kColumnPart = std::size_t(1) << 18;
-
+// The frame prepared and splatted in parts of part_size particles (column_splats.h's
+// kColumnPart).
 Image render_column(const Frame& frame, RenderStats& stats, std::size_t part_size = kColumnPart);
 
 }  // namespace sphstream::runtime::cpu

@@ -15,35 +15,13 @@
 
 namespace sphstream::runtime::gl {
 
-Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
+Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats,
+                    std::size_t part_size) {
   const Camera& cam = frame.view.camera();
   Image image(cam.width, cam.height, 1);
   if (frame.depth.empty || frame.in_view() == 0) return image;
 
-  const ColumnSplats splats = prepare_column_splats(frame, stats);
-  if (splats.size() == 0) return image;
-
-  auto t0 = Clock::now();
   const LineIntegralTextures& tables = rc.line_integral(frame.settings.kernel);
-  const int levels = splats.levels();
-  std::vector<Texture> level_tex(levels);
-  std::vector<Framebuffer> fbo(levels);
-  std::vector<int> lw(levels), lh(levels);
-  for (int l = 0; l < levels; ++l) {
-    lw[l] = level_size(cam.width, l);
-    lh[l] = level_size(cam.height, l);
-    level_tex[l] = make_texture_2d(GL_R32F, lw[l], lh[l], GL_RED, nullptr, &rc.tally(), 4);
-    GLuint id = 0;
-    glCreateFramebuffers(1, &id);
-    fbo[l].adopt(id, 0, nullptr);
-    glNamedFramebufferTexture(id, GL_COLOR_ATTACHMENT0, level_tex[l].id(), 0);
-    const float zero = 0.0f;
-    glClearNamedFramebufferfv(id, GL_COLOR, 0, &zero);
-  }
-  ParticleWindow window(
-      {{0, 4, splats.pos_h.data()}, {1, 4, splats.box.data()}, {2, 1, splats.q.data()}},
-      splats.size(), &rc.tally());
-
   const Program* programs[2] = {
       &rc.programs().get({"splat_column.vert", "splat_column.frag"}, "#define CLIPPED 0\n"),
       &rc.programs().get({"splat_column.vert", "splat_column.frag"}, "#define CLIPPED 1\n")};
@@ -68,34 +46,69 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     glUniformMatrix3fv(prog->uniform("u_box_axes"), 1, GL_FALSE, axes);
     glUniform1f(prog->uniform("u_box_size"), float(box.size));
   }
-  glBindTextureUnit(0, tables.full.id());
-  glBindTextureUnit(1, tables.partial.id());
-  glBindVertexArray(rc.empty_vao());
-  glDisable(GL_DEPTH_TEST);
-  glDisable(GL_CULL_FACE);
-  glEnable(GL_BLEND);
-  glBlendEquation(GL_FUNC_ADD);
-  glBlendFunc(GL_ONE, GL_ONE);
 
-  for (std::size_t c = 0; c < splats.size(); c += window.capacity()) {
-    const std::size_t e = std::min(splats.size(), c + window.capacity());
-    const std::size_t offset = window.bind(c, e);
-    for (int bk = 0; bk < 2 * levels; ++bk) {
-      const std::size_t a = std::max(c, splats.bucket_begin[bk]);
-      const std::size_t b = std::min(e, splats.bucket_begin[bk + 1]);
-      if (a >= b) continue;
-      const int l = bk / 2;
-      const Program& prog = *programs[bk % 2];
-      prog.use();
-      glBindFramebuffer(GL_FRAMEBUFFER, fbo[l].id());
-      glViewport(0, 0, lw[l], lh[l]);
-      glUniform1i(prog.uniform("u_first"), GLint(offset + (a - c)));
-      glUniform2f(prog.uniform("u_level_size"), float(lw[l]), float(lh[l]));
-      glUniform1f(prog.uniform("u_scale"), float(1 << l));
-      glUniform1f(prog.uniform("u_margin"), float(level_margin(l)));
-      glDrawArrays(GL_TRIANGLES, 0, GLsizei(6 * (b - a)));
+  // Level l's image, made when a part first reaches it.
+  std::vector<Texture> level_tex;
+  std::vector<Framebuffer> fbo;
+  std::vector<int> lw, lh;
+  auto add_level = [&] {
+    const int l = int(level_tex.size());
+    lw.push_back(level_size(cam.width, l));
+    lh.push_back(level_size(cam.height, l));
+    level_tex.push_back(make_texture_2d(GL_R32F, lw[l], lh[l], GL_RED, nullptr, &rc.tally(), 4));
+    GLuint id = 0;
+    glCreateFramebuffers(1, &id);
+    fbo.emplace_back();
+    fbo.back().adopt(id, 0, nullptr);
+    glNamedFramebufferTexture(id, GL_COLOR_ATTACHMENT0, level_tex[l].id(), 0);
+    const float zero = 0.0f;
+    glClearNamedFramebufferfv(id, GL_COLOR, 0, &zero);
+  };
+  double upload = 0.0, splat = 0.0;
+  // Draws one part's splats, bucket by bucket, through a window of their arrays.
+  auto draw_part = [&](const ColumnSplats& splats) {
+    const auto t0 = Clock::now();
+    while (int(level_tex.size()) < splats.levels()) add_level();
+    glBindTextureUnit(0, tables.full.id());
+    glBindTextureUnit(1, tables.partial.id());
+    glBindVertexArray(rc.empty_vao());
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glEnable(GL_BLEND);
+    glBlendEquation(GL_FUNC_ADD);
+    glBlendFunc(GL_ONE, GL_ONE);
+    ParticleWindow window(
+        {{0, 4, splats.pos_h.data()}, {1, 4, splats.box.data()}, {2, 1, splats.q.data()}},
+        splats.size(), &rc.tally());
+    for (std::size_t c = 0; c < splats.size(); c += window.capacity()) {
+      const std::size_t e = std::min(splats.size(), c + window.capacity());
+      const std::size_t offset = window.bind(c, e);
+      for (int bk = 0; bk < 2 * splats.levels(); ++bk) {
+        const std::size_t a = std::max(c, splats.bucket_begin[bk]);
+        const std::size_t b = std::min(e, splats.bucket_begin[bk + 1]);
+        if (a >= b) continue;
+        const int l = bk / 2;
+        const Program& prog = *programs[bk % 2];
+        prog.use();
+        glBindFramebuffer(GL_FRAMEBUFFER, fbo[l].id());
+        glViewport(0, 0, lw[l], lh[l]);
+        glUniform1i(prog.uniform("u_first"), GLint(offset + (a - c)));
+        glUniform2f(prog.uniform("u_level_size"), float(lw[l]), float(lh[l]));
+        glUniform1f(prog.uniform("u_scale"), float(1 << l));
+        glUniform1f(prog.uniform("u_margin"), float(level_margin(l)));
+        glDrawArrays(GL_TRIANGLES, 0, GLsizei(6 * (b - a)));
+      }
     }
-  }
+    // The window's buffers are freed with it: the draws that read them must be queued first
+    // (GL keeps a deleted buffer alive for the commands already issued).
+    upload += window.upload_seconds();
+    splat += seconds_since(t0) - window.upload_seconds();
+  };
+  const ColumnPartTotals totals = prepare_column_parts(frame, part_size, stats, draw_part);
+  if (level_tex.empty()) return image;
+
+  auto t0 = Clock::now();
+  const int levels = int(level_tex.size());
   if (levels > 1) {
     // From the coarsest level down, each level (with what the levels above it added) blended
     // into the next finer one (column_splats.h); levels with nothing at or above them skipped.
@@ -103,10 +116,8 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     const Program& up = rc.programs().get({"splat_upsample.vert", "splat_upsample.frag"});
     up.use();
     glUniform1i(up.uniform("u_level"), 0);
-    bool above = false;
     for (int l = levels - 1; l >= 1; --l) {
-      above = above || splats.level_used(l);
-      if (!above) continue;
+      if (!totals.used_from(l)) continue;
       glBindFramebuffer(GL_FRAMEBUFFER, fbo[l - 1].id());
       glViewport(0, 0, lw[l - 1], lh[l - 1]);
       glBindTextureUnit(0, level_tex[l].id());
@@ -119,8 +130,8 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   glFinish();
   rc.egl().check("column splatting");
-  stats.stage_seconds["upload"] = window.upload_seconds();
-  stats.stage_seconds["splat"] = seconds_since(t0) - window.upload_seconds();
+  stats.stage_seconds["upload"] = upload;
+  stats.stage_seconds["splat"] = splat + seconds_since(t0);
 
   t0 = Clock::now();
   glGetTextureImage(level_tex[0].id(), 0, GL_RED, GL_FLOAT,
@@ -130,7 +141,7 @@ Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   // leaves below 0 (-1e-11 against a peak of 2e-4) is 0. NaN stays NaN, for the caller to refuse.
   for (float& v : image.pixels) v = v < 0.0f ? 0.0f : v;
   stats.stage_seconds["readback"] = seconds_since(t0);
-  stats.extra["lod_error_estimate"] = column_lod_error_estimate(splats.lod_error2, frame, image);
+  stats.extra["lod_error_estimate"] = column_lod_error_estimate(totals.lod_error2, frame, image);
   return image;
 }
 

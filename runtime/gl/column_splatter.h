@@ -4,6 +4,8 @@
 // The 2D level of detail and the footprints are column_splats.h's, shared with the CPU renderer.
 #pragma once
 
+#include <cstddef>
+
 #include "runtime/core/column_splats.h"
 #include "runtime/core/image.h"
 #include "runtime/core/renderer.h"
@@ -11,6 +13,10 @@
 
 namespace sphstream::runtime::gl {
 
-Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats);
+// The frame prepared and drawn in parts of part_size particles (column_splats.h's kColumnPart):
+// each part's splats go up through a window of their own and are drawn before the next part is
+// prepared into the same host memory, so neither the host nor the GPU holds more than a part's.
+Image render_column(RenderContext& rc, const Frame& frame, RenderStats& stats,
+                    std::size_t part_size = kColumnPart);
 
 }  // namespace sphstream::runtime::gl

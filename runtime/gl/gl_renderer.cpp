@@ -28,7 +28,7 @@ RenderResult GlRenderer::render(const Frame& frame) {
   if (frame.settings.mode == RenderMode::Column) {
     stats.grid_columns = frame.view.camera().width;
     stats.grid_rows = frame.view.camera().height;
-    result.image = render_column(*rc_, frame, stats);
+    result.image = render_column(*rc_, frame, stats, column_part_);
   } else if (frame.settings.grid == GridKind::Adaptive) {
     result.image = render_bricks(*rc_, frame, stats);
   } else {

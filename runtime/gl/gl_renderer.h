@@ -10,8 +10,10 @@
 // up to float precision (tests/gl).
 #pragma once
 
+#include <cstddef>
 #include <memory>
 
+#include "runtime/core/column_splats.h"
 #include "runtime/core/grid_samples.h"
 #include "runtime/core/perspective_grid.h"
 #include "runtime/core/renderer.h"
@@ -36,12 +38,17 @@ class GlRenderer : public Renderer {
   // [k0, k1) of `grid`, for comparison with reference_resample.
   GridSamples resample(const Frame& frame, const PerspectiveGrid& grid, int k0, int k1);
 
+  // Particles a column frame prepares and draws at a time (column_splatter.h; tests and
+  // benchmarks change it).
+  void set_column_part(std::size_t particles) { column_part_ = particles; }
+
   EglContext& context() { return *egl_; }
   const std::string& device() const { return egl_->device(); }
 
  private:
   std::shared_ptr<EglContext> egl_;
   std::unique_ptr<RenderContext> rc_;
+  std::size_t column_part_ = kColumnPart;
 };
 
 }  // namespace sphstream::runtime::gl

@@ -2,10 +2,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstddef>
 #include <string>
 
 #include "formats/snapshot_reader.h"
 #include "gl/gl_fixture.h"
+#include "runtime/core/column_splats.h"
 #include "runtime/reference/reference_renderer.h"
 
 namespace sphstream::test {
@@ -112,6 +115,45 @@ TEST(Column, EmptyFrustumGivesBlackImageFast) {
   const auto gl = gl_renderer().render(f->frame());
   for (float v : gl.image.pixels) ASSERT_EQ(v, 0.0f);
   EXPECT_LT(gl.stats.stage_seconds.at("total"), 0.05);
+}
+
+// The GL renderer prepares and draws a column frame in parts too (column_splatter.h): parts of
+// 997 and 4096 particles against one part of all of them. Blending adds each pixel's terms in
+// draw order, so only that order changes: the cpu renderer's bounds (tests/cpu/
+// world_frame_test.cpp: each pixel within 1e-5 of its value, 1e-6 rel. L2), the integer figures
+// exactly. A Plummer sphere partly in view, exact and with levels.
+TEST(Column, PartsAddUpToTheWholeFrame) {
+  const runtime::Camera cam = make_camera(96, 64, {0.8, 0.3, 2.5}, {1.5, 0.0, 0.0}, 50.0);
+  for (const double lod : {0.0, 3.0}) {
+    auto f = prepare(plummer(20000), cam, column_settings(lod));
+    const std::size_t n = runtime::column_particles(f->frame());
+    gl_renderer().set_column_part(n);
+    const auto one = gl_renderer().render(f->frame());
+    ASSERT_EQ(one.stats.extra["prepare_parts"], 1);
+    const float peak = *std::max_element(one.image.pixels.begin(), one.image.pixels.end());
+    ASSERT_GT(peak, 0.0f);
+    for (const std::size_t part : {std::size_t(997), std::size_t(4096)}) {
+      gl_renderer().set_column_part(part);
+      const auto parts = gl_renderer().render(f->frame());
+      EXPECT_EQ(parts.stats.extra["prepare_parts"], (n + part - 1) / part);
+      EXPECT_EQ(parts.stats.particle_pixel_pairs, one.stats.particle_pixel_pairs);
+      EXPECT_EQ(parts.stats.extra["splat_levels"], one.stats.extra["splat_levels"]);
+      EXPECT_EQ(parts.stats.extra["splats_clipped"], one.stats.extra["splats_clipped"]);
+      const double estimate = one.stats.extra["lod_error_estimate"];  // over the image's norm
+      EXPECT_NEAR(parts.stats.extra["lod_error_estimate"].get<double>(), estimate, 1e-6 * estimate);
+      ASSERT_EQ(parts.image.pixels.size(), one.image.pixels.size());
+      double diff2 = 0.0, ref2 = 0.0;
+      for (std::size_t k = 0; k < one.image.pixels.size(); ++k) {
+        const double a = one.image.pixels[k], d = double(parts.image.pixels[k]) - a;
+        EXPECT_LE(std::abs(d), 1e-5 * std::abs(a) + 1e-7 * peak) << "pixel " << k;
+        diff2 += d * d;
+        ref2 += a * a;
+      }
+      EXPECT_LT(std::sqrt(diff2 / ref2), 1e-6) << "LOD " << lod << ", parts of " << part;
+      EXPECT_GT(diff2, 0.0) << "LOD " << lod;  // the sums were reordered: the parts were made
+    }
+  }
+  gl_renderer().set_column_part(runtime::kColumnPart);
 }
 
 }  // namespace
