@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "formats/input_error.h"
+#include "formats/particle_columns.h"
 
 namespace sphstream::formats {
 
@@ -30,13 +31,7 @@ std::size_t first_where(std::size_t n, Bad bad) {
       [](std::size_t a, std::size_t b) { return std::min(a, b); });
 }
 
-// Index of the first value in v[0, n) failing `ok`, or n.
-template <typename Ok>
-std::size_t first_bad(const double* v, std::size_t n, Ok ok) {
-  return first_where(n, [&](std::size_t i) { return !ok(v[i]); });
-}
-
-// Lambdas, not functions: first_bad's loop then inlines them.
+// Lambdas, not functions: first_where's loop then inlines them.
 constexpr auto finite = [](double v) { return std::isfinite(v); };
 constexpr auto finite_positive = [](double v) { return std::isfinite(v) && v > 0.0; };
 
@@ -46,14 +41,35 @@ constexpr auto finite_positive = [](double v) { return std::isfinite(v) && v > 0
                    fmt::format("{} (value {})", what, value));
 }
 
-void check_column(const std::vector<double>& column, std::size_t begin, std::size_t count,
-                  const std::string& file, std::uint64_t first_index, const std::string& label,
-                  bool positive) {
-  const double* v = column.data() + begin;
+// Throws at the first of the count values v(i) that is not finite (or, `positive`, not > 0).
+template <typename Column>
+void check_column(const Column& v, std::size_t count, const std::string& file,
+                  std::uint64_t first_index, const std::string& label, bool positive) {
   const std::size_t i =
-      positive ? first_bad(v, count, finite_positive) : first_bad(v, count, finite);
+      positive ? first_where(count, [&](std::size_t k) { return !finite_positive(v(k)); })
+               : first_where(count, [&](std::size_t k) { return !finite(v(k)); });
   if (i == count) return;
-  fail(file, label, first_index + i, std::isfinite(v[i]) ? "not > 0" : "not finite", v[i]);
+  fail(file, label, first_index + i, std::isfinite(v(i)) ? "not > 0" : "not finite", v(i));
+}
+
+// The same for the positions x(i), y(i), z(i), naming the axis.
+template <typename Column>
+void check_positions(const Column& x, const Column& y, const Column& z, std::size_t count,
+                     const std::string& file, std::uint64_t first_index,
+                     const ColumnLabels& labels) {
+  const std::size_t i = first_where(count, [&](std::size_t k) {
+    return !(std::isfinite(x(k)) && std::isfinite(y(k)) && std::isfinite(z(k)));
+  });
+  if (i == count) return;
+  const double bad = !std::isfinite(x(i)) ? x(i) : !std::isfinite(y(i)) ? y(i) : z(i);
+  const int axis = !std::isfinite(x(i)) ? 0 : !std::isfinite(y(i)) ? 1 : 2;
+  const std::string& label = labels.axes[axis].empty() ? labels.position : labels.axes[axis];
+  fail(file, label, first_index + i, fmt::format("position {} not finite", "xyz"[axis]), bad);
+}
+
+// Element k of v[begin, ...).
+auto from(const std::vector<double>& v, std::size_t begin) {
+  return [p = v.data() + begin](std::size_t k) { return p[k]; };
 }
 
 std::string file_name_of(const std::string& path) {
@@ -66,28 +82,25 @@ void validate_particles(const ParticleBatch& batch, std::size_t begin, std::size
                         const std::string& file, std::uint64_t first_index,
                         const ColumnLabels& labels) {
   if (count == 0) return;
-  {
-    const double *x = batch.x.data() + begin, *y = batch.y.data() + begin,
-                 *z = batch.z.data() + begin;
-    const std::size_t i = first_where(count, [&](std::size_t k) {
-      return !(std::isfinite(x[k]) && std::isfinite(y[k]) && std::isfinite(z[k]));
-    });
-    if (i < count) {
-      const double bad = !std::isfinite(x[i]) ? x[i] : !std::isfinite(y[i]) ? y[i] : z[i];
-      const int axis = !std::isfinite(x[i]) ? 0 : !std::isfinite(y[i]) ? 1 : 2;
-      const std::string& label = labels.axes[axis].empty() ? labels.position : labels.axes[axis];
-      fail(file, label, first_index + i, fmt::format("position {} not finite", "xyz"[axis]), bad);
-    }
-  }
-  check_column(batch.h, begin, count, file, first_index, labels.h, true);
-  check_column(batch.mass, begin, count, file, first_index, labels.mass, true);
+  check_positions(from(batch.x, begin), from(batch.y, begin), from(batch.z, begin), count, file,
+                  first_index, labels);
+  check_column(from(batch.h, begin), count, file, first_index, labels.h, true);
+  check_column(from(batch.mass, begin), count, file, first_index, labels.mass, true);
   if (batch.has_density())
-    check_column(batch.density, begin, count, file, first_index, labels.density, true);
+    check_column(from(batch.density, begin), count, file, first_index, labels.density, true);
   for (const auto& [name, column] : batch.fields) {
     const auto it = labels.fields.find(name);
-    check_column(column, begin, count, file, first_index,
+    check_column(from(column, begin), count, file, first_index,
                  it == labels.fields.end() ? name : it->second, false);
   }
+}
+
+void validate_columns(const ParticleColumns& c, const std::string& file,
+                      const ColumnLabels& labels) {
+  auto of = [](const ColumnView& v) { return [&v](std::size_t k) { return v[k]; }; };
+  check_positions(of(c.x), of(c.y), of(c.z), c.count, file, 0, labels);
+  check_column(of(c.h), c.count, file, 0, labels.h, true);
+  check_column(of(c.mass), c.count, file, 0, labels.mass, true);
 }
 
 void check_box_size(const std::string& file, const std::string& label, double box_size) {

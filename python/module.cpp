@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -19,6 +20,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,6 +28,7 @@
 #include "formats/huge_pages.h"
 #include "formats/input_error.h"
 #include "formats/output_guard.h"
+#include "formats/particle_columns.h"
 #include "formats/snapshot_reader.h"
 #include "formats/validate.h"
 #include "preprocess/builder.h"
@@ -115,52 +118,101 @@ py::tuple render_source(
 }
 
 // A column of `n` doubles from a 1-D array of any float type (converted once, as the readers
-// convert a float32 file).
+// convert a float32 file), times `scale`.
 std::vector<double> column(const py::array_t<double, py::array::forcecast>& a, std::size_t n,
-                           const char* name) {
+                           const char* name, double scale = 1.0) {
   if (a.ndim() != 1 || std::size_t(a.shape(0)) != n)
     throw std::invalid_argument(std::string(name) + ": expected shape (" + std::to_string(n) +
                                 ",), the positions' length");
   const auto v = a.unchecked<1>();
   std::vector<double> out;
   formats::resize_on_huge_pages(out, n);
-  for (std::size_t i = 0; i < n; ++i) out[i] = v(i);
+  for (std::size_t i = 0; i < n; ++i) out[i] = scale * v(i);
   return out;
 }
 
-py::tuple render_arrays(const py::array_t<double, py::array::forcecast>& positions,
-                        const py::array_t<double, py::array::forcecast>& h,
-                        const py::array_t<double, py::array::forcecast>& masses,
-                        const py::object& values, const py::object& densities,
-                        const py::dict& camera, Look look, double z_near, double z_far,
-                        double box_size, const std::string& periodic) {
+// `a` as float64 values, converted when it holds another type.
+py::array_t<double, py::array::forcecast> as_doubles(const py::handle& a, const char* name) {
+  auto d = py::array_t<double, py::array::forcecast>::ensure(a);
+  if (!d) {
+    PyErr_Clear();
+    throw std::invalid_argument(std::string(name) + ": not an array of numbers");
+  }
+  return d;
+}
+
+// Whether `a` holds float32 or float64 values in this machine's byte order: what ColumnView reads
+// where it lies.
+// (By kind and size: dtype objects equal to float32 need not be NumPy's own, h5py's are not.)
+bool borrowable(const py::array& a) {
+  const py::dtype d = a.dtype();
+  const char order = d.attr("byteorder").cast<std::string>().front();
+  return d.kind() == 'f' && (d.itemsize() == 4 || d.itemsize() == 8) &&
+         (order == '=' || order == '|' ||
+          order == (std::endian::native == std::endian::little ? '<' : '>'));
+}
+
+// Component `component` of each row of a (n, k) array, or the values of a 1-D array of n
+// (component < 0), as a column read where it lies; `a` must be borrowable.
+formats::ColumnView view_of(const py::array& a, int component, double scale) {
+  const auto* base = static_cast<const unsigned char*>(a.data());
+  const std::size_t stride = std::size_t(a.strides(0));
+  if (component > 0) base += std::size_t(component) * std::size_t(a.strides(1));
+  if (a.dtype().itemsize() == 4)
+    return formats::ColumnView::of(reinterpret_cast<const float*>(base), stride, scale);
+  return formats::ColumnView::of(reinterpret_cast<const double*>(base), stride, scale);
+}
+
+// The arrays' particles read where they lie (no copy): when every array is float32 or float64
+// in native byte order with non-negative strides, and nothing but positions, h and masses is
+// needed (no values, no densities) and no periodic box wraps them.
+std::optional<formats::ParticleColumns> borrow(const py::array& positions, const py::array& h,
+                                               double h_scale, const py::object& masses,
+                                               double mass) {
+  const py::array* arrays[] = {&positions, &h};
+  for (const py::array* a : arrays)
+    if (!borrowable(*a)) return std::nullopt;
+  for (int d = 0; d < positions.ndim(); ++d)
+    if (positions.strides(d) < 0) return std::nullopt;
+  if (h.strides(0) < 0) return std::nullopt;
+  formats::ParticleColumns c;
+  c.count = std::size_t(positions.shape(0));
+  c.x = view_of(positions, 0, 1.0);
+  c.y = view_of(positions, 1, 1.0);
+  c.z = view_of(positions, 2, 1.0);
+  c.h = view_of(h, -1, h_scale);
+  if (masses.is_none()) {
+    c.mass = formats::ColumnView::constant(mass);
+  } else {
+    const py::array m = masses.cast<py::array>();
+    if (!borrowable(m) || m.strides(0) < 0) return std::nullopt;
+    c.mass = view_of(m, -1, 1.0);
+  }
+  return c;
+}
+
+void check_length(const py::array& a, std::size_t n, const char* name) {
+  if (a.ndim() != 1 || std::size_t(a.shape(0)) != n)
+    throw std::invalid_argument(std::string(name) + ": expected shape (" + std::to_string(n) +
+                                ",), the positions' length");
+}
+
+// `masses` None: every particle has the mass `mass` (one number given, GADGET's MassTable).
+py::tuple render_arrays(const py::array& positions, const py::array& h, double h_scale,
+                        const py::object& masses, double mass, const py::object& values,
+                        const py::object& densities, const py::dict& camera, Look look,
+                        double z_near, double z_far, double box_size, const std::string& periodic) {
   if (positions.ndim() != 2 || positions.shape(1) != 3)
     throw std::invalid_argument("positions: expected shape (N, 3)");
   const std::size_t n = positions.shape(0);
-  auto batch = std::make_shared<formats::ParticleBatch>();
-  const auto p = positions.unchecked<2>();
-  for (std::vector<double>* c : {&batch->x, &batch->y, &batch->z})
-    formats::resize_on_huge_pages(*c, n);
-  for (std::size_t i = 0; i < n; ++i)
-    batch->x[i] = p(i, 0), batch->y[i] = p(i, 1), batch->z[i] = p(i, 2);
-  batch->h = column(h, n, "smoothing_lengths");
-  batch->mass = column(masses, n, "masses");
-  if (!densities.is_none())
-    batch->density =
-        column(densities.cast<py::array_t<double, py::array::forcecast>>(), n, "densities");
+  check_length(h, n, "smoothing_lengths");
+  if (!masses.is_none()) check_length(masses.cast<py::array>(), n, "masses");
   formats::ColumnLabels labels;
   labels.position = "positions";
   labels.h = "smoothing_lengths";
   labels.mass = "masses";
   labels.density = "densities";
-  if (!values.is_none()) {
-    batch->fields["values"] =
-        column(values.cast<py::array_t<double, py::array::forcecast>>(), n, "values");
-    labels.fields["values"] = "values";
-    look.names.field = "values";
-  }
   const std::string name = "arrays";
-  formats::validate_particles(*batch, 0, n, name, 0, labels);
   // The arrays as a snapshot whose BoxSize is box_size: FrameSource locates the box as it does
   // a file's (runtime/core/periodic.h) and wraps the supports crossing a face, or tiles space
   // with the box's copies.
@@ -176,10 +228,50 @@ py::tuple render_arrays(const py::array_t<double, py::array::forcecast>& positio
   info.count = n;
   info.box_size = box_size;
   runtime::SourceOptions options;
-  options.field = look.names.field;
+  options.field = values.is_none() ? look.names.field : "values";
   options.periodic = periodic != "off";
   options.tile = periodic == "tile";
   options.tile_far = z_far;
+  if (!values.is_none()) look.names.field = "values";
+
+  // Read where they lie when they can be: a column frame of them then takes no copy at all.
+  const bool wrapped = options.tile || (options.periodic && box_size > 0.0);
+  if (values.is_none() && densities.is_none() && !wrapped)
+    if (const auto columns = borrow(positions, h, h_scale, masses, mass)) {
+      std::unique_ptr<runtime::FrameSource> source;
+      {
+        py::gil_scoped_release release;
+        formats::validate_columns(*columns, name, labels);
+        source = std::make_unique<runtime::FrameSource>(*columns, nullptr, info, options);
+      }
+      return render_source(
+          [&](const runtime::ViewTransform& view) {
+            return source->acquire(view, runtime::Fidelity::Exact);
+          },
+          name, camera, look, z_near, z_far);
+    }
+
+  auto batch = std::make_shared<formats::ParticleBatch>();
+  const auto positions_d = as_doubles(positions, "positions");  // alive while p reads it
+  const auto p = positions_d.unchecked<2>();
+  for (std::vector<double>* c : {&batch->x, &batch->y, &batch->z})
+    formats::resize_on_huge_pages(*c, n);
+  for (std::size_t i = 0; i < n; ++i)
+    batch->x[i] = p(i, 0), batch->y[i] = p(i, 1), batch->z[i] = p(i, 2);
+  batch->h = column(as_doubles(h, "smoothing_lengths"), n, "smoothing_lengths", h_scale);
+  if (masses.is_none()) {
+    formats::resize_on_huge_pages(batch->mass, n);
+    std::fill(batch->mass.begin(), batch->mass.end(), mass);
+  } else {
+    batch->mass = column(as_doubles(masses, "masses"), n, "masses");
+  }
+  if (!densities.is_none())
+    batch->density = column(as_doubles(densities, "densities"), n, "densities");
+  if (!values.is_none()) {
+    batch->fields["values"] = column(as_doubles(values, "values"), n, "values");
+    labels.fields["values"] = "values";
+  }
+  formats::validate_particles(*batch, 0, n, name, 0, labels);
   // A box that does not hold the positions: named with their span (found only then).
   auto outside_the_box = [&] {
     glm::dvec3 lo(batch->x[0], batch->y[0], batch->z[0]), hi = lo;
@@ -392,9 +484,9 @@ PYBIND11_MODULE(_sphstream, m) {
     return names;
   });
   m.def("render_arrays", &render_arrays, py::arg("positions"), py::arg("smoothing_lengths"),
-        py::arg("masses"), py::arg("values"), py::arg("densities"), py::arg("camera"),
-        py::arg("look"), py::arg("near"), py::arg("far"), py::arg("box_size") = 0.0,
-        py::arg("periodic") = "auto");
+        py::arg("h_scale"), py::arg("masses"), py::arg("mass"), py::arg("values"),
+        py::arg("densities"), py::arg("camera"), py::arg("look"), py::arg("near"), py::arg("far"),
+        py::arg("box_size") = 0.0, py::arg("periodic") = "auto");
 
   py::class_<runtime::SourceOptions>(m, "SourceOptions")
       .def(py::init<>())

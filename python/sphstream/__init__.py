@@ -18,7 +18,7 @@ from typing import Callable, Iterable, Optional, Sequence
 import numpy as np
 
 from . import _sphstream
-from .conventions import HSML_CONVENTIONS, to_h
+from .conventions import HSML_CONVENTIONS, h_factor, to_h
 
 __all__ = ["Camera", "TransferFunction", "render", "open", "preprocess", "Source",
            "HSML_CONVENTIONS", "to_h", "settings", "save_png"]
@@ -139,15 +139,19 @@ def render(positions, smoothing_lengths, masses, values=None, *, densities=None,
     (the ``--stats`` figures of the frame). Bad input raises ValueError naming the array and the
     first bad index. The GIL is released while rendering."""
     camera = camera or Camera()
+    # Arrays go down as they are: float32 and float64 ones are read where they lie for column
+    # frames of the density (no copy, h's convention a factor applied as they are read).
     positions = np.asarray(positions)
-    h = to_h(smoothing_lengths, hsml)
+    h_scale = h_factor(hsml)
     masses = np.asarray(masses)
+    mass = 0.0
     if masses.ndim == 0:  # one mass for all (GADGET's MassTable)
-        masses = np.full(len(positions), float(masses))
+        masses, mass = None, float(masses)
     look = _look(mode, kernel, backend, tf, settings)
-    image, st = _sphstream.render_arrays(positions, h, masses, values,
-                                         densities, camera._dict(width, height), look,
-                                         float(near), float(far), float(box_size), periodic)
+    image, st = _sphstream.render_arrays(positions, np.asarray(smoothing_lengths), h_scale,
+                                         masses, mass, values, densities,
+                                         camera._dict(width, height), look, float(near),
+                                         float(far), float(box_size), periodic)
     return (image, st) if stats else image
 
 

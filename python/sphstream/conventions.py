@@ -28,9 +28,10 @@ HSML_CONVENTIONS = {
 }
 
 
-def to_h(smoothing_lengths, convention: str = "h", gamma: float | None = None) -> np.ndarray:
-    """sphstream's h from a tool's smoothing lengths. For "swift"/"swiftsimio", ``gamma`` is the
-    snapshot's /HydroScheme "Kernel gamma" when it is not the cubic spline's."""
+def h_factor(convention: str = "h", gamma: float | None = None) -> float:
+    """The factor f with sphstream's h = f * (a tool's smoothing length). For "swift" and
+    "swiftsimio", ``gamma`` is the snapshot's /HydroScheme "Kernel gamma" when it is not the
+    cubic spline's."""
     try:
         factor, _ = HSML_CONVENTIONS[convention]
     except KeyError:
@@ -40,5 +41,11 @@ def to_h(smoothing_lengths, convention: str = "h", gamma: float | None = None) -
         if convention not in ("swift", "swiftsimio"):
             raise ValueError("hsml: gamma applies to the swift and swiftsimio conventions")
         factor = gamma / 2
+    return factor
+
+
+def to_h(smoothing_lengths, convention: str = "h", gamma: float | None = None) -> np.ndarray:
+    """sphstream's h from a tool's smoothing lengths (h_factor's conversion)."""
+    factor = h_factor(convention, gamma)
     a = np.asarray(smoothing_lengths)
     return a if factor == 1.0 else a * factor

@@ -18,25 +18,40 @@ void split(std::size_t part, std::size_t n, std::size_t first, std::size_t max_s
 
 }  // namespace
 
+namespace {
+std::vector<formats::ParticleColumns> columns_of(
+    std::span<const formats::ParticleBatch* const> parts) {
+  std::vector<formats::ParticleColumns> out;
+  for (const formats::ParticleBatch* b : parts) out.push_back(formats::columns_of(*b));
+  return out;
+}
+}  // namespace
+
 WorldParticles::WorldParticles(std::span<const formats::ParticleBatch* const> parts,
                                const ViewTransform& view, const ClipBox& clip,
                                std::span<const glm::dvec3> shifts)
-    : parts_(parts.begin(), parts.end()),
-      shifts_(shifts.begin(), shifts.end()),
-      view_(view),
-      frustum_(view),
-      clip_(clip) {
-  if (!shifts_.empty() && shifts_.size() != parts_.size())
+    : WorldParticles(columns_of(parts), view, clip, shifts) {}
+
+WorldParticles::WorldParticles(std::vector<formats::ParticleColumns> parts,
+                               const ViewTransform& view, const ClipBox& clip,
+                               std::span<const glm::dvec3> shifts)
+    : shifts_(shifts.begin(), shifts.end()), view_(view), frustum_(view), clip_(clip) {
+  if (!shifts_.empty() && shifts_.size() != parts.size())
     throw std::invalid_argument("WorldParticles: one shift per part");
-  for (const formats::ParticleBatch* b : parts_) size_ += b->size();
+  for (const formats::ParticleColumns& c : parts) {
+    Part& p = parts_.emplace_back(Part{c, std::nullopt});
+    const Dense d{c.x.doubles(), c.y.doubles(), c.z.doubles(), c.h.doubles(), c.mass.doubles()};
+    if (d.x && d.y && d.z && d.h && d.mass) p.dense = d;
+    size_ += c.size();
+  }
 }
 
 std::vector<ParticleChunk> WorldParticles::chunks(std::size_t max_size) const {
   std::vector<ParticleChunk> out;
   std::size_t first = 0;
   for (std::size_t k = 0; k < parts_.size(); ++k) {
-    split(k, parts_[k]->size(), first, max_size, out);
-    first += parts_[k]->size();
+    split(k, parts_[k].columns.size(), first, max_size, out);
+    first += parts_[k].columns.size();
   }
   return out;
 }

@@ -13,12 +13,14 @@
 
 #include <cmath>
 #include <cstddef>
+#include <optional>
 #include <span>
 #include <vector>
 
 #include <glm/glm.hpp>
 
 #include "formats/particle_batch.h"
+#include "formats/particle_columns.h"
 #include "runtime/core/camera.h"
 #include "runtime/core/periodic.h"
 #include "runtime/core/view_particles.h"
@@ -67,13 +69,22 @@ class WorldParticles {
   // `shifts`: empty, or one world-space vector per part (the tiling's box copies).
   WorldParticles(std::span<const formats::ParticleBatch* const> parts, const ViewTransform& view,
                  const ClipBox& clip = {}, std::span<const glm::dvec3> shifts = {});
+  // Parts read where they lie (particle_columns.h), which must outlive this.
+  WorldParticles(std::vector<formats::ParticleColumns> parts, const ViewTransform& view,
+                 const ClipBox& clip = {}, std::span<const glm::dvec3> shifts = {});
 
   // The parts' particles in chunks of at most max_size, in the parts' order.
   std::vector<ParticleChunk> chunks(std::size_t max_size) const;
   std::size_t size() const { return size_; }  // all the parts' particles, culled or not
   // Particle i of chunk c in view space, as make_view_particles makes it.
   ViewParticle at(const ParticleChunk& c, std::size_t i) const {
-    const formats::ParticleBatch& b = *parts_[c.part];
+    const Part& part = parts_[c.part];
+    if (part.dense) {  // a batch's columns: plain loads (the typed ones cost prepare 8 %)
+      const Dense& d = *part.dense;
+      const glm::dvec3 pv = view_.to_view(glm::dvec3(d.x[i], d.y[i], d.z[i]) + shift(c.part));
+      return {pv.x, pv.y, pv.z, d.h[i], d.mass[i]};
+    }
+    const formats::ParticleColumns& b = part.columns;
     const glm::dvec3 pv = view_.to_view(glm::dvec3(b.x[i], b.y[i], b.z[i]) + shift(c.part));
     return {pv.x, pv.y, pv.z, b.h[i], b.mass[i]};
   }
@@ -92,7 +103,14 @@ class WorldParticles {
   glm::dvec3 shift(std::size_t part) const {
     return shifts_.empty() ? glm::dvec3(0.0) : shifts_[part];
   }
-  std::vector<const formats::ParticleBatch*> parts_;
+  struct Dense {
+    const double *x, *y, *z, *h, *mass;
+  };
+  struct Part {
+    formats::ParticleColumns columns;
+    std::optional<Dense> dense;  // set when every column is a plain double array
+  };
+  std::vector<Part> parts_;
   std::vector<glm::dvec3> shifts_;
   ViewTransform view_;
   FrustumTest frustum_;

@@ -86,14 +86,17 @@ PreparedFrame finish(const FrameRequest& r, ViewParticles particles,
 // its passes for every particle of the batches, so at least half of those must be in view (a
 // tiled box's distant copies are mostly culled), and the parts must be few (each is split into
 // chunks of its own).
+// Borrowed columns (SourceFrame::columns) are read so whatever is in view: the copy it saves
+// costs more than the culled particles' slots.
 std::optional<PreparedFrame> world_frame(const FrameRequest& r, const SourceFrame& source,
-                                         std::span<const formats::ParticleBatch* const> parts) {
+                                         std::vector<formats::ParticleColumns> parts,
+                                         bool borrowed) {
   constexpr std::size_t kMaxParts = 256;
   if (!WorldParticles::applies(r.settings.field) || parts.size() > kMaxParts) return std::nullopt;
   const auto t0 = std::chrono::steady_clock::now();
-  WorldParticles world(parts, r.view, clip_box(source.box, r.view), source.shifts);
+  WorldParticles world(std::move(parts), r.view, clip_box(source.box, r.view), source.shifts);
   const DepthRange depth = fit_frame_depth(world, r.view, r.settings);
-  if (2 * world.in_view < world.size()) return std::nullopt;
+  if (!borrowed && 2 * world.in_view < world.size()) return std::nullopt;
   ViewParticles none;  // only its figures: the clip box, no value range (the column mode's)
   none.clip = world.clip();
   none.value_min = none.value_max = std::numeric_limits<double>::quiet_NaN();
@@ -123,10 +126,18 @@ PreparedFrame prepare_frame(const FrameRequest& request, const formats::Particle
 }
 
 PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& source, bool world) {
+  const bool borrowed = !source.columns.empty();
+  std::vector<formats::ParticleColumns> columns = source.columns;
+  for (const auto& b : source.batches) columns.push_back(formats::columns_of(*b));
+  if (world)
+    if (std::optional<PreparedFrame> f = world_frame(request, source, columns, borrowed))
+      return *std::move(f);
   std::vector<const formats::ParticleBatch*> parts;
   for (const auto& b : source.batches) parts.push_back(b.get());
-  if (world)
-    if (std::optional<PreparedFrame> f = world_frame(request, source, parts)) return *std::move(f);
+  // Borrowed columns for a frame that reads ViewParticles: copied for it, as a batch.
+  std::vector<formats::ParticleBatch> copies;
+  for (const formats::ParticleColumns& c : source.columns) copies.push_back(formats::to_batch(c));
+  for (const formats::ParticleBatch& b : copies) parts.push_back(&b);
   return prepare_frame(request, parts, source.box, source.shifts);
 }
 

@@ -66,25 +66,44 @@ FrameSource::FrameSource(NodeBatch particles, formats::SnapshotInfo info,
   adopt_snapshot(std::move(particles));
 }
 
-void FrameSource::adopt_snapshot(NodeBatch particles) {
-  snapshot_ = std::move(particles);
-  const SourceOptions& o = options_;
+FrameSource::FrameSource(formats::ParticleColumns particles, std::shared_ptr<const void> keep_alive,
+                         formats::SnapshotInfo info, const SourceOptions& options)
+    : options_(options), info_(std::move(info)), keep_alive_(std::move(keep_alive)) {
+  if (options_.tile || (options_.periodic && info_.box_size > 0.0))
+    throw std::invalid_argument(
+        "FrameSource: borrowed particles are not wrapped into a periodic box; copy them");
+  borrowed_ = particles;
+  glm::dvec3 lo, hi;
+  bounds(particles, lo, hi);
+}
+
+namespace {
+// Particle i of a batch or of borrowed columns.
+glm::dvec3 position(const formats::ParticleBatch& b, std::size_t i) {
+  return {b.x[i], b.y[i], b.z[i]};
+}
+glm::dvec3 position(const formats::ParticleColumns& c, std::size_t i) {
+  return {c.x[i], c.y[i], c.z[i]};
+}
+}  // namespace
+
+template <class Particles>
+void FrameSource::bounds(const Particles& b, glm::dvec3& lo, glm::dvec3& hi) {
   // One pass: the positions' bounds (to locate a periodic box), the supports' (camera fitting)
   // and the largest support radius (tiling).
-  const formats::ParticleBatch& b = *snapshot_;
   struct Bounds {
     glm::dvec3 lo, hi, support_lo, support_hi;
     double reach = 0.0;
   };
-  glm::dvec3 lo(0.0), hi(0.0);
+  lo = hi = glm::dvec3(0.0);
   if (b.size() > 0) {
-    const glm::dvec3 p0(b.x[0], b.y[0], b.z[0]);
+    const glm::dvec3 p0 = position(b, 0);
     const Bounds first{p0, p0, p0, p0, 0.0};
     const Bounds all = tbb::parallel_reduce(
         tbb::blocked_range<std::size_t>(0, b.size(), 65536), first,
         [&](const tbb::blocked_range<std::size_t>& r, Bounds acc) {
           for (std::size_t i = r.begin(); i < r.end(); ++i) {
-            const glm::dvec3 p(b.x[i], b.y[i], b.z[i]);
+            const glm::dvec3 p = position(b, i);
             acc.lo = glm::min(acc.lo, p);
             acc.hi = glm::max(acc.hi, p);
             acc.support_lo = glm::min(acc.support_lo, p - 2.0 * b.h[i]);
@@ -105,6 +124,14 @@ void FrameSource::adopt_snapshot(NodeBatch particles) {
     support_lo_ = all.support_lo, support_hi_ = all.support_hi;
     reach_ = all.reach;
   }
+}
+
+void FrameSource::adopt_snapshot(NodeBatch particles) {
+  snapshot_ = std::move(particles);
+  const SourceOptions& o = options_;
+  const formats::ParticleBatch& b = *snapshot_;
+  glm::dvec3 lo, hi;
+  bounds(b, lo, hi);
   if (o.periodic && info_.box_size > 0.0 && b.size() > 0) {
     box_ = locate_periodic_box(info_.box_size, lo, hi);
     const formats::ParticleBatch* one = &b;
@@ -245,6 +272,12 @@ SourceFrame FrameSource::acquire(const ViewTransform& view, Fidelity fidelity) {
   const auto t0 = Clock::now();
   SourceFrame f;
   f.box = box_;
+  if (borrowed_) {
+    f.columns = {*borrowed_};
+    f.particles = borrowed_->size();
+    f.seconds = seconds_since(t0);
+    return f;
+  }
   if (!store_) {
     f.batches = {snapshot_};
     if (snapshot_images_) {

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "formats/particle_columns.h"
 #include "formats/snapshot_reader.h"
 #include "formats/store_reader.h"
 #include "runtime/core/camera.h"
@@ -61,6 +62,10 @@ struct LodFrameStats {
 
 struct SourceFrame {
   std::vector<NodeBatch> batches;
+  // Particles read where they lie (a FrameSource over ParticleColumns), in place of batches:
+  // column frames of the density field read them as they are, other frames from a copy
+  // (prepare_frame).
+  std::vector<formats::ParticleColumns> columns;
   std::uint64_t particles = 0;
   double quality = 0.0;              // the λ used (stores); quality asked if it fit
   std::optional<LodFrameStats> lod;  // stores only
@@ -78,6 +83,11 @@ class FrameSource {
   // Particles already in memory (the Python module's arrays), served as a snapshot is: its
   // periodic box (info.box_size) located, wrapped or tiled as `options` say.
   FrameSource(NodeBatch particles, formats::SnapshotInfo info, const SourceOptions& options);
+  // Particles borrowed, not copied (the Python module's float32 or float64 arrays as they lie),
+  // validated by the caller; `keep_alive` holds what they point into. Without a periodic box:
+  // std::invalid_argument when options would wrap or tile (the caller copies instead).
+  FrameSource(formats::ParticleColumns particles, std::shared_ptr<const void> keep_alive,
+              formats::SnapshotInfo info, const SourceOptions& options);
   ~FrameSource();
 
   bool is_store() const { return store_ != nullptr; }
@@ -107,6 +117,9 @@ class FrameSource {
   std::vector<std::uint32_t> cut(const ViewTransform& view, LodFrameStats& lod) const;
   SourceFrame acquire_tiled(const ViewTransform& view, Fidelity fidelity);
   void adopt_snapshot(NodeBatch particles);
+  // Sets support_lo_, support_hi_ and reach_, and lo, hi to the positions' bounds.
+  template <class Particles>
+  void bounds(const Particles& particles, glm::dvec3& lo, glm::dvec3& hi);
   void check_tiling() const;
   std::vector<glm::dvec3> box_copies(const ViewTransform& view) const;
   static std::vector<ViewTransform> copy_views(const ViewTransform& view,
@@ -116,8 +129,10 @@ class FrameSource {
   SourceOptions options_;
   std::uint64_t particle_budget_ = 0;
   formats::SnapshotInfo info_;
-  NodeBatch snapshot_;         // snapshot input
-  NodeBatch snapshot_images_;  // its periodic images, made once
+  NodeBatch snapshot_;                                // snapshot input
+  std::optional<formats::ParticleColumns> borrowed_;  // or the borrowed particles
+  std::shared_ptr<const void> keep_alive_;            // what they point into
+  NodeBatch snapshot_images_;                         // its periodic images, made once
   PeriodicBox box_;
   double reach_ = 0.0;  // the largest support radius 2h (tiling culls copies grown by it)
   glm::dvec3 support_lo_{0.0}, support_hi_{0.0};  // bounds of the kernel supports

@@ -103,6 +103,79 @@ def test_float32_and_float64_arrays_give_one_image(plummer):
     assert a.sum() > 0 and np.array_equal(a, b)
 
 
+def test_arrays_read_where_they_lie_give_the_copied_image(plummer):
+    """float32 and float64 arrays, contiguous or strided views, are read where they lie for
+    column frames of the density (no periodic box); arrays the module must convert (big-endian
+    here) are copied. Both give one image, bit for bit, and so do the volume modes, which take a
+    copy of borrowed arrays."""
+    _, p = plummer
+    args = dict(hsml="gadget", camera=sphstream.Camera(**CAMERA), width=48, height=32,
+                backend="cpu", splat_max_radius=6)
+    pos, h, m = p["Coordinates"], p["SmoothingLength"], p["Masses"]
+    big = lambda a: a.astype(a.dtype.newbyteorder(">"))  # the same values, to be converted
+    wide = np.zeros((len(pos), 5), np.float32)
+    wide[:, 1:4] = pos  # positions as a strided view, 20 bytes a row
+    for positions in (pos, pos.astype(np.float32), wide[:, 1:4]):
+        copied = sphstream.render(big(positions), big(h), big(m), **args)
+        assert copied.sum() > 0
+        for masses in (m, m.astype(np.float64)):
+            image = sphstream.render(positions, h, masses, **args)
+            assert np.array_equal(image, copied), (positions.dtype, positions.strides)
+    # One mass for all, as GADGET's MassTable gives it: a constant column.
+    one = sphstream.render(pos, h, 1e-4, **args)
+    assert np.array_equal(one, sphstream.render(pos.astype(">f8"), h, np.full(len(pos), 1e-4),
+                                                **args))
+    dvr = dict(args, mode="dvr", width=24, height=16, splat_max_radius=0)
+    dvr.pop("splat_max_radius")
+    assert np.array_equal(sphstream.render(pos, h, m, **dvr),
+                          sphstream.render(pos.astype(">f8"), h, m, **dvr))
+
+
+def test_borrowed_arrays_take_no_copy(plummer, tmp_path):
+    """A column render of 2·10⁶ float32 particles read where they lie adds far less than the 80
+    MB that their double copy takes (positions, h and masses at 40 bytes a particle): peak RSS in
+    a fresh process (VmHWM), after a warm-up render, against the same render of big-endian arrays, which
+    are copied. Measured +21 MB (the splats of one part, the image) against +111 MB."""
+    script = tmp_path / "rss.py"
+    script.write_text("""
+import sys
+import h5py
+import numpy as np
+import sphstream
+n = 2_000_000
+rng = np.random.default_rng(1)
+with h5py.File(sys.argv[2], "w") as f:
+    f["pos"] = rng.standard_normal(size=(n, 3), dtype=np.float32)
+    f["h"] = np.full(n, 0.05, np.float32)
+    f["m"] = np.full(n, 1.0 / n, np.float32)
+# Read back as h5py hands them over (its dtype objects are not NumPy's own float32), straight
+# into the arrays, so that no larger temporary raises the peak before the call.
+pos, h, m = [], [], []
+with h5py.File(sys.argv[2]) as f:
+    for name, out in (("pos", pos), ("h", h), ("m", m)):
+        d = f[name]
+        a = np.empty(d.shape, d.dtype if sys.argv[1] == "borrowed" else ">f4")
+        d.read_direct(a)
+        out.append(a)
+(pos,), (h,), (m,) = pos, h, m
+cam = sphstream.Camera(eye=(0, 0, 8), look_at=(0, 0, 0), fov=40)
+sphstream.render(pos[:1000], h[:1000], m[:1000], camera=cam, width=64, height=64, backend="cpu")
+def peak():  # VmHWM: this process's own peak (ru_maxrss keeps the forking parent's)
+    return next(int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmHWM"))
+before = peak()
+sphstream.render(pos, h, m, camera=cam, width=256, height=256, backend="cpu")
+print((peak() - before) / 1024)
+""")
+    env = dict(os.environ)
+    grown = {}
+    for how in ("borrowed", "copied"):
+        out = subprocess.run([sys.executable, str(script), how, str(tmp_path / "p.hdf5")],
+                             check=True, capture_output=True, text=True, env=env).stdout
+        grown[how] = float(out.split()[-1])
+    assert grown["copied"] > 70, grown  # the double copy is there to be seen
+    assert grown["borrowed"] < 40, grown
+
+
 def test_bad_input_raises_naming_the_array_and_index(plummer):
     _, p = plummer
     h = p["SmoothingLength"].copy()
@@ -113,6 +186,10 @@ def test_bad_input_raises_naming_the_array_and_index(plummer):
     pos[11, 2] = np.inf
     with pytest.raises(ValueError, match=r"positions\[11\]"):
         sphstream.render(pos, p["SmoothingLength"], p["Masses"], width=16, height=16)
+    h32 = p["SmoothingLength"].astype(np.float32)  # read where it lies: validated there
+    h32[9] = -1.0
+    with pytest.raises(ValueError, match=r"arrays: smoothing_lengths\[9\].*not > 0"):
+        sphstream.render(p["Coordinates"], h32, p["Masses"], width=16, height=16, backend="cpu")
     with pytest.raises(ValueError, match=r"masses: expected shape"):
         sphstream.render(p["Coordinates"], p["SmoothingLength"], p["Masses"][:5])
     with pytest.raises(ValueError, match="--min-h-cells"):

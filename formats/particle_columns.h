@@ -1,0 +1,98 @@
+// ParticleColumns: particles read where they already lie, as typed strided columns, instead of
+// the double arrays of a ParticleBatch (particle_batch.h): a NumPy array of float32 positions
+// handed in by the Python module, or a batch's own columns. Positions, h and masses only, with
+// the batch's conventions (h: support radius 2h; `scale` converts a stored convention).
+//
+// Why: a copy into double costs 40 bytes a particle of fresh memory and a pass over it; at 10⁸
+// particles from a notebook that is 4 GB beside the user's 1.6 GB of float32 arrays. The column
+// mode of the density field reads nothing else (runtime/core/world_particles.h).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <string>
+
+#include "formats/particle_batch.h"
+#include "formats/validate.h"
+
+namespace sphstream::formats {
+
+// Element i of a column of float32 or float64 values `stride` bytes apart, times `scale`; or a
+// constant (no data).
+class ColumnView {
+ public:
+  enum class Type : std::uint8_t { Float32, Float64, Constant };
+  ColumnView() = default;
+  static ColumnView of(const double* data, std::size_t stride_bytes = sizeof(double),
+                       double scale = 1.0) {
+    return ColumnView(data, stride_bytes, Type::Float64, scale);
+  }
+  static ColumnView of(const float* data, std::size_t stride_bytes = sizeof(float),
+                       double scale = 1.0) {
+    return ColumnView(data, stride_bytes, Type::Float32, scale);
+  }
+  static ColumnView constant(double value) {
+    ColumnView c;
+    c.scale_ = value;
+    return c;
+  }
+  // One branch a value, the same for every element: predicted, and far cheaper than the
+  // arithmetic its readers do per particle.
+  double operator[](std::size_t i) const {
+    switch (type_) {
+      case Type::Float32: {
+        float v;
+        std::memcpy(&v, data_ + i * stride_, sizeof v);  // strides need not keep alignment
+        return scale_ * double(v);
+      }
+      case Type::Float64: {
+        double v;
+        std::memcpy(&v, data_ + i * stride_, sizeof v);
+        return scale_ * v;
+      }
+      case Type::Constant:
+        break;
+    }
+    return scale_;
+  }
+  Type type() const { return type_; }
+  // The values as a plain array when they are one (float64, contiguous, scale 1), else nullptr:
+  // for readers that take that common case without a branch per value.
+  const double* doubles() const {
+    return type_ == Type::Float64 && stride_ == sizeof(double) && scale_ == 1.0
+               ? reinterpret_cast<const double*>(data_)
+               : nullptr;
+  }
+
+ private:
+  ColumnView(const void* data, std::size_t stride, Type type, double scale)
+      : data_(static_cast<const unsigned char*>(data)),
+        stride_(stride),
+        type_(type),
+        scale_(scale) {}
+  const unsigned char* data_ = nullptr;
+  std::size_t stride_ = 0;
+  Type type_ = Type::Constant;
+  double scale_ = 0.0;  // the constant's value for Type::Constant
+};
+
+struct ParticleColumns {
+  std::size_t count = 0;
+  ColumnView x, y, z;  // position, input length unit
+  ColumnView h;        // smoothing length; support radius 2h
+  ColumnView mass;
+  std::size_t size() const { return count; }
+};
+
+// A batch's columns, borrowed: valid while the batch lives and is not resized.
+ParticleColumns columns_of(const ParticleBatch& batch);
+// The columns copied into a batch (positions, h, masses; no density).
+ParticleBatch to_batch(const ParticleColumns& columns);
+
+// validate_particles (validate.h) for columns: finite positions, h > 0 and m > 0, all finite;
+// InputError naming `file`, the column's label and the first bad index.
+void validate_columns(const ParticleColumns& columns, const std::string& file,
+                      const ColumnLabels& labels);
+
+}  // namespace sphstream::formats
