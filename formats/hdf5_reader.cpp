@@ -14,8 +14,10 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <optional>
 
+#include "formats/file_mapping.h"
 #include "formats/hdf5_util.h"
 #include "formats/huge_pages.h"
 #include "formats/input_error.h"
@@ -101,8 +103,17 @@ class Hdf5Reader final : public SnapshotReader {
   Hdf5Reader(const std::vector<std::string>& paths, const ReadOptions& options);
   const SnapshotInfo& info() const override { return info_; }
   ParticleBatch read(std::uint64_t first, std::uint64_t n) override;
+  std::optional<Mapped> map() override;
 
  private:
+  // Rows [0, count) of `dataset` in part `part`, `components` values a row, as mapped columns
+  // (one per component) times `scale`, or nullopt where the file does not store them so.
+  struct MappedDataset {
+    std::shared_ptr<const FileMapping> mapping;
+    std::array<ColumnView, 3> columns;
+  };
+  std::optional<MappedDataset> map_dataset(std::size_t part, const std::string& dataset,
+                                           int components, double scale);
   void open_parts(const std::vector<std::string>& paths);
   void decide_layout(hid_t file0, const Part& ref);
   void select_fields(const Part& ref, const ReadOptions& options);
@@ -475,6 +486,81 @@ ParticleBatch Hdf5Reader::read(std::uint64_t first, std::uint64_t n) {
     validate_particles(b, s.out_offset, s.count, parts_[s.part].path, s.first, labels_);
   }
   return b;
+}
+
+// A dataset can be read where it lies when HDF5 stores it as one contiguous run of native
+// float32 or float64 values (no chunks, filters or external files; the dataset's raw data
+// allocated). The mapped first and last rows are checked against HDF5's own read of them, so
+// that a layout this code does not know (a user block shifting the addresses) falls back to
+// reading instead of reading wrong values.
+std::optional<Hdf5Reader::MappedDataset> Hdf5Reader::map_dataset(std::size_t part,
+                                                                 const std::string& dataset,
+                                                                 int components, double scale) {
+  const hid_t file = part_file(part);
+  const std::string path = layout_.group + "/" + dataset;
+  const std::uint64_t count = parts_[part].count;
+  QuietErrors quiet;
+  Hid d(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!d.valid()) return std::nullopt;
+  Hid dcpl(H5Dget_create_plist(d.get()), H5Pclose);
+  Hid type(H5Dget_type(d.get()), H5Tclose);
+  if (!dcpl.valid() || !type.valid() || H5Pget_layout(dcpl.get()) != H5D_CONTIGUOUS ||
+      H5Pget_nfilters(dcpl.get()) != 0 || H5Pget_external_count(dcpl.get()) != 0)
+    return std::nullopt;
+  const bool f32 = H5Tequal(type.get(), H5T_NATIVE_FLOAT) > 0;
+  const bool f64 = H5Tequal(type.get(), H5T_NATIVE_DOUBLE) > 0;
+  if (!f32 && !f64) return std::nullopt;
+  const haddr_t offset = H5Dget_offset(d.get());
+  if (offset == HADDR_UNDEF) return std::nullopt;
+  const std::size_t value = f32 ? 4 : 8, row = value * std::size_t(components);
+  MappedDataset out;
+  out.mapping = std::make_shared<const FileMapping>(parts_[part].path, offset, count * row);
+  for (int c = 0; c < components; ++c) {
+    const unsigned char* at = out.mapping->data() + value * std::size_t(c);
+    out.columns[c] = f32 ? ColumnView::of(reinterpret_cast<const float*>(at), row, scale)
+                         : ColumnView::of(reinterpret_cast<const double*>(at), row, scale);
+  }
+  Hid fspace(H5Dget_space(d.get()), H5Sclose);
+  for (const std::uint64_t r : {std::uint64_t(0), count - 1}) {
+    double got[3] = {};
+    const hsize_t start[2] = {r, 0}, rows[2] = {1, hsize_t(components)};
+    const hsize_t n = hsize_t(components);
+    Hid mspace(H5Screate_simple(1, &n, nullptr), H5Sclose);
+    if (H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start, nullptr, rows, nullptr) < 0 ||
+        H5Dread(d.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT, got) < 0)
+      return std::nullopt;
+    for (int c = 0; c < components; ++c) {
+      const double mapped = out.columns[c][r], read = scale * got[c];
+      if (!(mapped == read || (std::isnan(mapped) && std::isnan(read)))) return std::nullopt;
+    }
+  }
+  return out;
+}
+
+std::optional<SnapshotReader::Mapped> Hdf5Reader::map() {
+  Mapped out;
+  auto mappings = std::make_shared<std::vector<std::shared_ptr<const FileMapping>>>();
+  for (std::size_t p = 0; p < parts_.size(); ++p) {
+    const CrashGuard guard(parts_[p].path);
+    ParticleColumns c;
+    c.count = parts_[p].count;
+    if (c.count > 0) {
+      const auto pos = map_dataset(p, "Coordinates", 3, 1.0);
+      const auto h = pos ? map_dataset(p, layout_.hsml, 1, layout_.h_factor) : std::nullopt;
+      const auto m =
+          h && !layout_.mass.empty() ? map_dataset(p, layout_.mass, 1, 1.0) : std::nullopt;
+      if (!pos || !h || (!layout_.mass.empty() && !m)) return std::nullopt;
+      c.x = pos->columns[0], c.y = pos->columns[1], c.z = pos->columns[2];
+      c.h = h->columns[0];
+      c.mass = m ? m->columns[0] : ColumnView::constant(parts_[p].mass_table);
+      for (const auto* d : {&*pos, &*h}) mappings->push_back(d->mapping);
+      if (m) mappings->push_back(m->mapping);
+      validate_columns(c, parts_[p].path, labels_);
+    }
+    out.parts.push_back(c);
+  }
+  out.mapping = std::move(mappings);
+  return out;
 }
 
 }  // namespace

@@ -8,10 +8,12 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "formats/particle_batch.h"
+#include "formats/particle_columns.h"
 
 namespace sphstream::formats {
 
@@ -45,6 +47,15 @@ class SnapshotReader {
   // InputError naming file, field and first bad index for NaN/Inf positions, h <= 0, m <= 0,
   // rho <= 0 or a non-finite value.
   virtual ParticleBatch read(std::uint64_t first, std::uint64_t n) = 0;
+  // Positions, h and masses of every particle read where they lie in the files (mapped into
+  // memory), validated as read() validates them: where the format and the file allow it (HDF5
+  // datasets stored contiguous, unfiltered, as native float32 or float64), else nullopt and the
+  // caller reads. One ParticleColumns per part file; `mapping` keeps them valid.
+  struct Mapped {
+    std::vector<ParticleColumns> parts;
+    std::shared_ptr<const void> mapping;
+  };
+  virtual std::optional<Mapped> map() { return std::nullopt; }
 };
 
 std::unique_ptr<SnapshotReader> open_snapshot(const std::vector<std::string>& paths,

@@ -138,6 +138,10 @@ runtime::SourceOptions source_options(const RenderOptions& o) {
   so.periodic = o.periodic != "off";
   so.tile = o.periodic == "tile";
   so.tile_far = o.z_far;
+  // Column frames of the density read a snapshot's columns where they lie, but on the reference
+  // renderer, which takes ViewParticles (it would copy them each frame).
+  so.map =
+      o.settings.mode == runtime::RenderMode::Column && !so.density && o.backend != "reference";
   return so;
 }
 

@@ -21,8 +21,10 @@ namespace {
 // is the likely cause of a non-finite image. Empty for stores (their node batches have no input
 // index) and when no value is that large.
 std::string overflow_culprit(const SourceFrame& source, const ViewTransform& view) {
-  if (source.lod || source.batches.empty()) return "";
-  const formats::ParticleBatch& b = *source.batches.front();  // the snapshot, in input order
+  if (source.lod || (source.batches.empty() && source.columns.empty())) return "";
+  // The snapshot's particles in input order: its mapped parts one after the other, or its batch.
+  std::vector<formats::ParticleColumns> parts = source.columns;
+  if (parts.empty()) parts.push_back(formats::columns_of(*source.batches.front()));
   const double limit = std::sqrt(double(std::numeric_limits<float>::max()));
   const glm::dvec3 eye = view.camera().eye;
   auto named = [&](const char* field, std::size_t i, double value) {
@@ -33,14 +35,22 @@ std::string overflow_culprit(const SourceFrame& source, const ViewTransform& vie
   };
   // Smoothing lengths and masses first: a huge h also moves a fitted camera far away, so that
   // every position is then huge from the eye.
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    if (std::fabs(b.h[i]) > limit) return named("SmoothingLength (h)", i, b.h[i]);
-    if (std::fabs(b.mass[i]) > limit) return named("Masses", i, b.mass[i]);
+  std::size_t first = 0;
+  for (const formats::ParticleColumns& b : parts) {
+    for (std::size_t i = 0; i < b.size(); ++i) {
+      if (std::fabs(b.h[i]) > limit) return named("SmoothingLength (h)", first + i, b.h[i]);
+      if (std::fabs(b.mass[i]) > limit) return named("Masses", first + i, b.mass[i]);
+    }
+    first += b.size();
   }
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    const double rel[3] = {b.x[i] - eye.x, b.y[i] - eye.y, b.z[i] - eye.z};
-    for (const double r : rel)
-      if (std::fabs(r) > limit) return named("Coordinates (from the eye)", i, r);
+  first = 0;
+  for (const formats::ParticleColumns& b : parts) {
+    for (std::size_t i = 0; i < b.size(); ++i) {
+      const double rel[3] = {b.x[i] - eye.x, b.y[i] - eye.y, b.z[i] - eye.z};
+      for (const double r : rel)
+        if (std::fabs(r) > limit) return named("Coordinates (from the eye)", first + i, r);
+    }
+    first += b.size();
   }
   return "";
 }

@@ -55,6 +55,18 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
   read_options.particle_type = o.particle_type;
   read_options.density = o.density;
   if (!FieldSpec{o.field}.is_density()) read_options.fields = {o.field};
+  if (o.map && !o.density && FieldSpec{o.field}.is_density() && !o.tile) {
+    const std::unique_ptr<formats::SnapshotReader> reader =
+        formats::open_snapshot(inputs, read_options);
+    info_ = reader->info();
+    if (!(o.periodic && info_.box_size > 0.0))
+      if (std::optional<formats::SnapshotReader::Mapped> m = reader->map()) {
+        borrowed_ = std::move(m->parts);
+        keep_alive_ = std::move(m->mapping);
+        borrowed_bounds();
+        return;
+      }
+  }
   auto batch = std::make_shared<const formats::ParticleBatch>(
       formats::read_snapshot(inputs, read_options, &info_));
   adopt_snapshot(std::move(batch));
@@ -72,9 +84,24 @@ FrameSource::FrameSource(formats::ParticleColumns particles, std::shared_ptr<con
   if (options_.tile || (options_.periodic && info_.box_size > 0.0))
     throw std::invalid_argument(
         "FrameSource: borrowed particles are not wrapped into a periodic box; copy them");
-  borrowed_ = particles;
-  glm::dvec3 lo, hi;
-  bounds(particles, lo, hi);
+  borrowed_ = {particles};
+  borrowed_bounds();
+}
+
+void FrameSource::borrowed_bounds() {
+  bool any = false;
+  for (const formats::ParticleColumns& c : borrowed_) {
+    if (c.size() == 0) continue;
+    const glm::dvec3 slo = support_lo_, shi = support_hi_;
+    const double reach = reach_;
+    glm::dvec3 lo, hi;
+    bounds(c, lo, hi);
+    if (any) {
+      support_lo_ = glm::min(support_lo_, slo), support_hi_ = glm::max(support_hi_, shi);
+      reach_ = std::max(reach_, reach);
+    }
+    any = true;
+  }
 }
 
 namespace {
@@ -272,9 +299,9 @@ SourceFrame FrameSource::acquire(const ViewTransform& view, Fidelity fidelity) {
   const auto t0 = Clock::now();
   SourceFrame f;
   f.box = box_;
-  if (borrowed_) {
-    f.columns = {*borrowed_};
-    f.particles = borrowed_->size();
+  if (!borrowed_.empty()) {
+    f.columns = borrowed_;
+    for (const formats::ParticleColumns& c : borrowed_) f.particles += c.size();
     f.seconds = seconds_since(t0);
     return f;
   }

@@ -29,6 +29,11 @@ struct SourceOptions {
   std::uint64_t cache_bytes = 0;  // node cache kept between frames (stores)
   std::uint64_t resident_bytes = 0;  // pinned top levels: the stand-ins of acquire_resident
   bool skip_bad = false;
+  // Snapshots: read positions, h and masses where they lie in the files (SnapshotReader::map)
+  // when the files allow it and frames are column images of the density without a periodic
+  // box to wrap into; for renderers that read them so (Renderer::reads_world). Others would take
+  // a copy per frame (prepare_frame).
+  bool map = false;
   bool periodic = true;   // wrap and clip to the input's periodic box when it has one
   bool tile = false;      // instead: the box's periodic continuation fills space (needs a box)
   double tile_far = 0.0;  // tile: copies up to this distance from the eye (0: 2 box sides)
@@ -120,6 +125,8 @@ class FrameSource {
   // Sets support_lo_, support_hi_ and reach_, and lo, hi to the positions' bounds.
   template <class Particles>
   void bounds(const Particles& particles, glm::dvec3& lo, glm::dvec3& hi);
+  // The borrowed parts' supports' bounds and reach (none is wrapped: no periodic box).
+  void borrowed_bounds();
   void check_tiling() const;
   std::vector<glm::dvec3> box_copies(const ViewTransform& view) const;
   static std::vector<ViewTransform> copy_views(const ViewTransform& view,
@@ -129,10 +136,10 @@ class FrameSource {
   SourceOptions options_;
   std::uint64_t particle_budget_ = 0;
   formats::SnapshotInfo info_;
-  NodeBatch snapshot_;                                // snapshot input
-  std::optional<formats::ParticleColumns> borrowed_;  // or the borrowed particles
-  std::shared_ptr<const void> keep_alive_;            // what they point into
-  NodeBatch snapshot_images_;                         // its periodic images, made once
+  NodeBatch snapshot_;                              // snapshot input
+  std::vector<formats::ParticleColumns> borrowed_;  // or the borrowed particles, per part
+  std::shared_ptr<const void> keep_alive_;          // what they point into
+  NodeBatch snapshot_images_;                       // its periodic images, made once
   PeriodicBox box_;
   double reach_ = 0.0;  // the largest support radius 2h (tiling culls copies grown by it)
   glm::dvec3 support_lo_{0.0}, support_hi_{0.0};  // bounds of the kernel supports

@@ -11,11 +11,13 @@
 #include <numeric>
 #include <stdexcept>
 
+#include "formats/snapshot_writer.h"
 #include "preprocess/particles_fixture.h"
 #include "preprocess/store_build_fixture.h"
 #include "runtime/core/lod_cut.h"
 #include "runtime/stream/frame_pipeline.h"
 #include "runtime/stream/frame_source.h"
+#include "runtime/stream/look.h"
 
 namespace sphstream::runtime {
 namespace {
@@ -198,6 +200,55 @@ TEST(SnapshotSource, ParticlesInMemoryAreServedAsTheirFile) {
   EXPECT_THROW(FrameSource(a.batches[0], info, tile), std::invalid_argument);
 }
 
+// A snapshot whose files allow it is read where it lies for column frames of the density
+// (SourceOptions::map): its frames carry the mapped columns instead of a batch, and the cpu
+// renderer draws them to the image of the read snapshot bit for bit (the same values, read in
+// the same order). A periodic box to wrap into, or the volume modes' density, read as before.
+TEST(SnapshotSource, MappedSnapshotsGiveTheImageOfTheReadOnes) {
+  test::ScratchDir dir;
+  const std::string path = dir.file("p.hdf5");
+  formats::write_snapshot(path, test::make_particles({.n = 20000, .seed = 9}), {});
+  SourceOptions read, mapped;
+  read.density = mapped.density = false;  // the column mode of the density field
+  mapped.map = true;
+  FrameSource a({path}, read), b({path}, mapped);
+  glm::dvec3 lo_a, hi_a, lo_b, hi_b;
+  a.support_bounds(lo_a, hi_a);
+  b.support_bounds(lo_b, hi_b);
+  EXPECT_EQ(lo_a, lo_b);
+  EXPECT_EQ(hi_a, hi_b);
+  Camera cam;
+  cam.width = 64, cam.height = 48;
+  cam.eye = 0.5 * (lo_a + hi_a) + glm::dvec3(0.2, 0.1, 2.0) * (hi_a - lo_a);
+  cam.look_at = 0.5 * (lo_a + hi_a);
+  const ViewTransform view(cam);
+  const SourceFrame fa = a.acquire(view, Fidelity::Exact), fb = b.acquire(view, Fidelity::Exact);
+  ASSERT_EQ(fa.batches.size(), 1u);
+  EXPECT_TRUE(fa.columns.empty());
+  ASSERT_EQ(fb.columns.size(), 1u);  // mapped
+  EXPECT_TRUE(fb.batches.empty());
+  EXPECT_EQ(fa.particles, fb.particles);
+  RenderSettings settings;
+  settings.mode = RenderMode::Column;
+  settings.splat_max_radius_px = 4.0;
+  const FrameRequest request{view, settings, 0.0, 0.0, path};
+  const auto renderer = make_renderer("cpu");
+  const FrameResult ra = render_frame(*renderer, request, fa);
+  const FrameResult rb = render_frame(*renderer, request, fb);
+  EXPECT_GT(ra.render.stats.particle_pixel_pairs, 0u);
+  EXPECT_EQ(ra.render.image.pixels, rb.render.image.pixels);
+  // The reference renderer takes ViewParticles: a copy of the mapped columns, the same image.
+  const auto reference = make_renderer("reference");
+  EXPECT_EQ(render_frame(*reference, request, fa).render.image.pixels,
+            render_frame(*reference, request, fb).render.image.pixels);
+  // A periodic box to wrap into is read: the mapped columns cannot hold its images.
+  SourceOptions box = mapped;
+  FrameSource c({kBox}, box);
+  const SourceFrame fc = c.acquire(view, Fidelity::Exact);
+  EXPECT_TRUE(fc.columns.empty());
+  EXPECT_EQ(fc.batches.size(), 2u);  // the snapshot and its periodic images
+}
+
 TEST(PrepareFrame, NearAndFarAreTheUsers) {
   const formats::ParticleBatch p = test::make_particles({.n = 2000, .seed = 3});
   Camera cam;
@@ -205,10 +256,13 @@ TEST(PrepareFrame, NearAndFarAreTheUsers) {
   cam.look_at = {0.5, 0.5, 0.5};
   cam.width = cam.height = 32;
   const ViewTransform v(cam);
-  const PreparedFrame fitted = prepare_frame({v, RenderSettings{}, 0.0, 0.0, "p"}, p);
+  const RenderSettings defaults;  // named, and the requests too: GCC 12 warned of temporaries
+  const FrameRequest fit{v, defaults, 0.0, 0.0, "p"};
+  const PreparedFrame fitted = prepare_frame(fit, p);
   EXPECT_GT(fitted.particles.size(), 1000u);
   EXPECT_GT(fitted.depth.z_far, fitted.depth.z_near);
-  const PreparedFrame user = prepare_frame({v, RenderSettings{}, 1.5, 9.0, "p"}, p);
+  const FrameRequest given{v, defaults, 1.5, 9.0, "p"};
+  const PreparedFrame user = prepare_frame(given, p);
   EXPECT_EQ(user.depth.z_near, 1.5);
   EXPECT_EQ(user.depth.z_far, 9.0);
   EXPECT_EQ(user.depth.z_uniform, 0.0);
@@ -216,7 +270,7 @@ TEST(PrepareFrame, NearAndFarAreTheUsers) {
   // A column frame's colour range is its image's (image.h), not the particles' values.
   ASSERT_EQ(user.settings.mode, RenderMode::Column);
   EXPECT_TRUE(std::isnan(user.settings.range_max));
-  const FrameRequest backwards{v, RenderSettings{}, 5.0, 2.0, "p"};  // named: GCC 12 warned
+  const FrameRequest backwards{v, defaults, 5.0, 2.0, "p"};
   EXPECT_THROW(prepare_frame(backwards, p), std::invalid_argument);
 }
 
