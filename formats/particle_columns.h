@@ -57,10 +57,12 @@ class ColumnView {
     return scale_;
   }
   Type type() const { return type_; }
-  // The values as a plain array when they are one (float64, contiguous, scale 1), else nullptr:
-  // for readers that take that common case without a branch per value.
+  // The values as a plain array when they are one (float64, contiguous, aligned, scale 1),
+  // else nullptr: for readers that take that common case without a branch per value. (HDF5
+  // places a dataset's raw data at any byte offset, NumPy arrays may be unaligned views.)
   const double* doubles() const {
-    return type_ == Type::Float64 && stride_ == sizeof(double) && scale_ == 1.0
+    return type_ == Type::Float64 && stride_ == sizeof(double) && scale_ == 1.0 &&
+                   reinterpret_cast<std::uintptr_t>(data_) % alignof(double) == 0
                ? reinterpret_cast<const double*>(data_)
                : nullptr;
   }

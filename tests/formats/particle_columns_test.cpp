@@ -58,6 +58,20 @@ TEST(ParticleColumns, OfABatchArePlainArrays) {
   EXPECT_EQ(copy.mass, b.mass);
 }
 
+// Doubles at an odd byte offset (HDF5 may place a dataset's raw data anywhere) are read with
+// memcpy, not as a plain array.
+TEST(ParticleColumns, MisalignedDoublesAreNotAPlainArray) {
+  std::vector<unsigned char> bytes(1 + 4 * sizeof(double));
+  const double values[4] = {1.5, -2.25, 1e300, 3.0};
+  std::memcpy(bytes.data() + 1, values, sizeof values);
+  const auto* at = reinterpret_cast<const double*>(bytes.data() + 1);
+  const ColumnView c = ColumnView::of(at);
+  EXPECT_EQ(c.doubles(), nullptr);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(c[i], values[i]);
+  const ColumnView aligned = ColumnView::of(values);
+  EXPECT_EQ(aligned.doubles(), values);
+}
+
 // The first bad value of the first bad column, named as validate_particles names it.
 TEST(ParticleColumns, ValidationNamesTheColumnAndTheFirstBadIndex) {
   std::vector<float> pos(3 * 6, 1.0f), h(6, 0.1f), m(6, 1.0f);
