@@ -15,6 +15,7 @@
 #include <string>
 
 #include "formats/particle_batch.h"
+#include "formats/particle_columns.h"
 
 namespace sphstream::fuzz {
 
@@ -53,6 +54,17 @@ inline void expect_valid(const formats::ParticleBatch& b) {
                     b.mass[i] > 0 &&
                     (!b.has_density() || (std::isfinite(b.density[i]) && b.density[i] > 0));
     if (!ok) fail("invalid particle accepted", std::to_string(i));
+  }
+}
+
+// The same for particles read where they lie (SnapshotReader::map): every mapped value is read,
+// so a mapping that ran past its file would fault here.
+inline void expect_valid(const formats::ParticleColumns& c) {
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const double h = c.h[i], m = c.mass[i];
+    const bool ok = std::isfinite(c.x[i]) && std::isfinite(c.y[i]) && std::isfinite(c.z[i]) &&
+                    std::isfinite(h) && h > 0 && std::isfinite(m) && m > 0;
+    if (!ok) fail("invalid mapped particle accepted", std::to_string(i));
   }
 }
 
