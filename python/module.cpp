@@ -117,13 +117,18 @@ py::tuple render_source(
   return py::make_tuple(image_array(std::move(result.render.image)), json_to_python(stats));
 }
 
+// Throws unless `a` is one-dimensional with the positions' length n.
+void check_length(const py::array& a, std::size_t n, const char* name) {
+  if (a.ndim() != 1 || std::size_t(a.shape(0)) != n)
+    throw std::invalid_argument(std::string(name) + ": expected shape (" + std::to_string(n) +
+                                ",), the positions' length");
+}
+
 // A column of `n` doubles from a 1-D array of any float type (converted once, as the readers
 // convert a float32 file), times `scale`.
 std::vector<double> column(const py::array_t<double, py::array::forcecast>& a, std::size_t n,
                            const char* name, double scale = 1.0) {
-  if (a.ndim() != 1 || std::size_t(a.shape(0)) != n)
-    throw std::invalid_argument(std::string(name) + ": expected shape (" + std::to_string(n) +
-                                ",), the positions' length");
+  check_length(a, n, name);
   const auto v = a.unchecked<1>();
   std::vector<double> out;
   formats::resize_on_huge_pages(out, n);
@@ -189,12 +194,6 @@ std::optional<formats::ParticleColumns> borrow(const py::array& positions, const
     c.mass = view_of(m, -1, 1.0);
   }
   return c;
-}
-
-void check_length(const py::array& a, std::size_t n, const char* name) {
-  if (a.ndim() != 1 || std::size_t(a.shape(0)) != n)
-    throw std::invalid_argument(std::string(name) + ": expected shape (" + std::to_string(n) +
-                                ",), the positions' length");
 }
 
 // `masses` None: every particle has the mass `mass` (one number given, GADGET's MassTable).

@@ -136,12 +136,13 @@ PreparedFrame prepare_frame(const FrameRequest& request, const formats::Particle
 }
 
 PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& source, bool world) {
-  const bool borrowed = !source.columns.empty();
-  std::vector<formats::ParticleColumns> columns = source.columns;
-  for (const auto& b : source.batches) columns.push_back(formats::columns_of(*b));
-  if (world)
+  if (world) {
+    std::vector<formats::ParticleColumns> columns = source.columns;
+    for (const auto& b : source.batches) columns.push_back(formats::columns_of(*b));
+    const bool borrowed = !source.columns.empty();
     if (std::optional<PreparedFrame> f = world_frame(request, source, columns, borrowed))
       return *std::move(f);
+  }
   std::vector<const formats::ParticleBatch*> parts;
   for (const auto& b : source.batches) parts.push_back(b.get());
   // Borrowed columns for a frame that reads ViewParticles: copied for it, as a batch.
