@@ -41,20 +41,40 @@ class ColumnView {
   // arithmetic its readers do per particle.
   double operator[](std::size_t i) const {
     switch (type_) {
-      case Type::Float32: {
-        float v;
-        std::memcpy(&v, data_ + i * stride_, sizeof v);  // strides need not keep alignment
-        return scale_ * double(v);
-      }
-      case Type::Float64: {
-        double v;
-        std::memcpy(&v, data_ + i * stride_, sizeof v);
-        return scale_ * v;
-      }
+      case Type::Float32:
+        return scale_ * double(load<float>(data_ + i * stride_));
+      case Type::Float64:
+        return scale_ * load<double>(data_ + i * stride_);
       case Type::Constant:
         break;
     }
     return scale_;
+  }
+  // Elements [first, first + n) into out, as operator[] gives them, with one branch for all of
+  // them: loops over blocks of particles read their columns so and vectorise the rest
+  // (WorldParticles::load_block).
+  void read(std::size_t first, std::size_t n, double* __restrict out) const {
+    const unsigned char* p = data_ + first * stride_;
+    switch (type_) {
+      case Type::Float32:
+        if (stride_ == sizeof(float)) {  // the common layout: a loop of plain loads
+          for (std::size_t k = 0; k < n; ++k) out[k] = scale_ * double(load<float>(p + 4 * k));
+        } else {
+          for (std::size_t k = 0; k < n; ++k)
+            out[k] = scale_ * double(load<float>(p + k * stride_));
+        }
+        return;
+      case Type::Float64:
+        if (stride_ == sizeof(double)) {
+          for (std::size_t k = 0; k < n; ++k) out[k] = scale_ * load<double>(p + 8 * k);
+        } else {
+          for (std::size_t k = 0; k < n; ++k) out[k] = scale_ * load<double>(p + k * stride_);
+        }
+        return;
+      case Type::Constant:
+        break;
+    }
+    for (std::size_t k = 0; k < n; ++k) out[k] = scale_;
   }
   Type type() const { return type_; }
   // The values as a plain array when they are one (float64, contiguous, aligned, scale 1),
@@ -68,6 +88,12 @@ class ColumnView {
   }
 
  private:
+  template <class T>
+  static T load(const unsigned char* p) {
+    T v;
+    std::memcpy(&v, p, sizeof v);  // strides need not keep alignment
+    return v;
+  }
   ColumnView(const void* data, std::size_t stride, Type type, double scale)
       : data_(static_cast<const unsigned char*>(data)),
         stride_(stride),

@@ -45,11 +45,13 @@ struct ColumnSplats {
   std::uint64_t pairs = 0;  // (particle, pixel) pairs the boxes cover
   // Σ ε(s)² q²/(h² d²) over the splats on coarse levels: column_lod_error_estimate's weight.
   double lod_error2 = 0.0;
-  // Scratch of the preparation, a particle's box and key before the splats are placed; kept
+  // Scratch of the preparation, a particle's splat and key before the splats are placed; kept
   // here so that preparing a frame part by part reuses its memory.
   struct Placed {
     float box[4];      // level pixels
     std::int32_t key;  // −1: not visible
+    float pos_h[4];    // as pos_h above
+    float q;
   };
   UninitializedVector<Placed> placed;
   std::size_t size() const { return q.size(); }
@@ -71,11 +73,11 @@ std::size_t column_particles(const Frame& frame);
 void prepare_column_splats(const Frame& frame, std::size_t first, std::size_t last,
                            ColumnSplats& out);
 
-// Particles prepared and splatted at a time by both column renderers. A part's splats (56 bytes
+// Particles prepared and splatted at a time by both column renderers. A part's splats (76 bytes
 // a particle with their scratch) are made in the memory the last part's left: at 4·10⁶
 // particles one part of all of them faulted in 224 MB of fresh pages, as long as the cpu
 // renderer's splatting itself on these machines, and more than that after another process had
-// freed its memory (bench/results/column_cpu.md). 2^18 particles take 14 MB, within a large
+// freed its memory (bench/results/column_cpu.md). 2^18 particles take 19 MB, within a large
 // L3; the parts cost a binning and a tile pass each on the cpu, a few milliseconds, and a
 // window's upload on GL. A frame of one part gives the image a single preparation gives; more
 // parts change only the order of each pixel's float sums.

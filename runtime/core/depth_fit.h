@@ -1,4 +1,4 @@
-// fit_depth_range over any source of view particles read by chunks() and load()
+// fit_depth_range over any source of view particles read by chunks() and load_block()
 // (world_particles.h): ViewParticles and WorldParticles share it. Private to runtime/core.
 #pragma once
 
@@ -35,16 +35,19 @@ DepthRange fit_depth_range_of(const Source& src, double near_floor_ratio, double
   const Extent mm = tbb::parallel_reduce(
       tbb::blocked_range<std::size_t>(0, chunks.size(), 1), Extent{inf, -inf, inf, 0},
       [&](const auto& r, Extent acc) {
-        ViewParticle p;
+        ViewBlock b;
         for (std::size_t c = r.begin(); c != r.end(); ++c)
-          for (std::size_t i = chunks[c].begin; i < chunks[c].end; ++i) {
-            if (!src.load(chunks[c], i, p)) continue;
-            const double h = widened_h(p.h, p.z, kappa, min_h_cells);
-            const double front = p.z - 2.0 * h, back = p.z + 2.0 * h;
-            acc.front = std::min(acc.front, front);
-            acc.back = std::max(acc.back, back);
-            acc.near = std::min(acc.near, std::max(front, back * near_floor_ratio));
-            ++acc.kept;
+          for (std::size_t i = chunks[c].begin; i < chunks[c].end; i += kViewBlock) {
+            src.load_block(chunks[c], i, b);
+            for (std::size_t k = 0; k < b.n; ++k) {
+              if (!b.in[k]) continue;
+              const double h = widened_h(b.h[k], b.z[k], kappa, min_h_cells);
+              const double front = b.z[k] - 2.0 * h, back = b.z[k] + 2.0 * h;
+              acc.front = std::min(acc.front, front);
+              acc.back = std::max(acc.back, back);
+              acc.near = std::min(acc.near, std::max(front, back * near_floor_ratio));
+              ++acc.kept;
+            }
           }
         return acc;
       },
@@ -63,10 +66,13 @@ DepthRange fit_depth_range_of(const Source& src, double near_floor_ratio, double
       return tbb::parallel_reduce(
           tbb::blocked_range<std::size_t>(0, chunks.size(), 1), inf,
           [&](const auto& r, double acc) {
-            ViewParticle p;
+            ViewBlock b;
             for (std::size_t c = r.begin(); c != r.end(); ++c)
-              for (std::size_t i = chunks[c].begin; i < chunks[c].end; ++i)
-                if (src.load(chunks[c], i, p) && p.z - 2.0 * p.h < z_c) acc = std::min(acc, p.h);
+              for (std::size_t i = chunks[c].begin; i < chunks[c].end; i += kViewBlock) {
+                src.load_block(chunks[c], i, b);
+                for (std::size_t k = 0; k < b.n; ++k)
+                  if (b.in[k] && b.z[k] - 2.0 * b.h[k] < z_c) acc = std::min(acc, b.h[k]);
+              }
             return acc;
           },
           [](double a, double b) { return std::min(a, b); });

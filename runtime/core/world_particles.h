@@ -1,19 +1,18 @@
 // WorldParticles: a frame's particles as their batches hold them, in world space, with what
 // make_view_particles (view_particles.h) would do to each — the periodic copy's shift, the view
-// transform, the frustum and box culling — done by whoever reads them, particle by particle.
+// transform, the frustum and box culling — done by whoever reads them, a block at a time.
 //
-// The column mode's preparation (column_splats.h) makes two passes over the particles anyway;
-// reading the batches in both costs a view transform each, where a ViewParticles copy cost 40
-// bytes a particle of fresh memory and a pass of its own: at 4·10⁶ particles 138 MB and ~0.07 s
-// of a 0.6 s command, half of it the kernel zeroing the new pages (bench/results/column_cpu.md).
-// Only the column density of the density field reads them so (q = m, no density, no weights w):
-// `applies`. The passes read either source through the same two calls, chunks() and load(), so
-// they are written once (ViewParticleArrays below adapts a ViewParticles).
+// The column mode's depth fit and preparation (column_splats.h) read the batches so, each pass
+// paying a view transform, where a ViewParticles copy cost 40 bytes a particle of fresh memory
+// and a pass of its own: at 4·10⁶ particles 138 MB and ~0.07 s of a 0.6 s command, half of it
+// the kernel zeroing the new pages (bench/results/column_cpu.md). Only the column density of the
+// density field reads them so (q = m, no density, no weights w): `applies`. The passes read
+// either source through the same two calls, chunks() and load_block(), so they are written once
+// (ViewParticleArrays below adapts a ViewParticles).
 #pragma once
 
 #include <cmath>
 #include <cstddef>
-#include <optional>
 #include <span>
 #include <vector>
 
@@ -47,17 +46,28 @@ class FrustumTest {
         tx_(ty_ * view.aspect()),
         nx_(1.0 / std::sqrt(1.0 + tx_ * tx_)),
         ny_(1.0 / std::sqrt(1.0 + ty_ * ty_)) {}
-  bool meets(const glm::dvec3& p, double radius) const {
-    if (p.z + radius <= 0.0) return false;
-    if ((p.x - tx_ * p.z) * nx_ > radius) return false;
-    if ((-p.x - tx_ * p.z) * nx_ > radius) return false;
-    if ((p.y - ty_ * p.z) * ny_ > radius) return false;
-    if ((-p.y - ty_ * p.z) * ny_ > radius) return false;
-    return true;
+  // Without branches (`&` of the five tests), so that loops over blocks of particles vectorise.
+  bool meets(double x, double y, double z, double radius) const {
+    return !(z + radius <= 0.0) & !((x - tx_ * z) * nx_ > radius) &
+           !((-x - tx_ * z) * nx_ > radius) & !((y - ty_ * z) * ny_ > radius) &
+           !((-y - ty_ * z) * ny_ > radius);
   }
+  bool meets(const glm::dvec3& p, double radius) const { return meets(p.x, p.y, p.z, radius); }
 
  private:
   double ty_, tx_, nx_, ny_;
+};
+
+// Up to kViewBlock consecutive particles of a chunk in view space, as arrays: the column
+// preparation (column_splats.cpp) and the depth fit read their sources so, in loops the compiler
+// vectorises; particle by particle, the typed loads, the view transform and the frustum test had
+// cost ~80 ns a particle on these machines, most of a 4·10⁶-particle frame's preparation.
+inline constexpr std::size_t kViewBlock = 64;
+struct ViewBlock {
+  std::size_t n = 0;  // particles held
+  double x[kViewBlock], y[kViewBlock], z[kViewBlock], h[kViewBlock], q[kViewBlock];
+  bool in[kViewBlock];  // the support meets the frustum (and not wholly outside the box)
+  ViewParticle at(std::size_t k) const { return {x[k], y[k], z[k], h[k], q[k]}; }
 };
 
 class WorldParticles {
@@ -76,25 +86,10 @@ class WorldParticles {
   // The parts' particles in chunks of at most max_size, in the parts' order.
   std::vector<ParticleChunk> chunks(std::size_t max_size) const;
   std::size_t size() const { return size_; }  // all the parts' particles, culled or not
-  // Particle i of chunk c in view space, as make_view_particles makes it.
-  ViewParticle at(const ParticleChunk& c, std::size_t i) const {
-    const Part& part = parts_[c.part];
-    if (part.dense) {  // a batch's columns: plain loads (the typed ones cost prepare 8 %)
-      const Dense& d = *part.dense;
-      const glm::dvec3 pv = view_.to_view(glm::dvec3(d.x[i], d.y[i], d.z[i]) + shift(c.part));
-      return {pv.x, pv.y, pv.z, d.h[i], d.mass[i]};
-    }
-    const formats::ParticleColumns& b = part.columns;
-    const glm::dvec3 pv = view_.to_view(glm::dvec3(b.x[i], b.y[i], b.z[i]) + shift(c.part));
-    return {pv.x, pv.y, pv.z, b.h[i], b.mass[i]};
-  }
-  // at(c, i); false when its support misses the frustum or lies wholly outside the periodic box.
-  bool load(const ParticleChunk& c, std::size_t i, ViewParticle& out) const {
-    out = at(c, i);
-    const glm::dvec3 pv(out.x, out.y, out.z);
-    const double radius = 2.0 * out.h;
-    return frustum_.meets(pv, radius) && !(clip_.enabled && clip_.outside(pv, radius));
-  }
+  // Particles i … i + n − 1 of chunk c, n = min(kViewBlock, c.end − i), in view space as
+  // make_view_particles makes them (the periodic copy's shift, the view transform), and whether
+  // each one's support meets the frustum and does not lie wholly outside the periodic box.
+  void load_block(const ParticleChunk& c, std::size_t i, ViewBlock& out) const;
   const ClipBox& clip() const { return clip_; }
   // Particles whose support meets the frustum (and the box): set by fit_depth_range.
   std::size_t in_view = 0;
@@ -103,14 +98,7 @@ class WorldParticles {
   glm::dvec3 shift(std::size_t part) const {
     return shifts_.empty() ? glm::dvec3(0.0) : shifts_[part];
   }
-  struct Dense {
-    const double *x, *y, *z, *h, *mass;
-  };
-  struct Part {
-    formats::ParticleColumns columns;
-    std::optional<Dense> dense;  // set when every column is a plain double array
-  };
-  std::vector<Part> parts_;
+  std::vector<formats::ParticleColumns> parts_;
   std::vector<glm::dvec3> shifts_;
   ViewTransform view_;
   FrustumTest frustum_;
@@ -124,13 +112,7 @@ class ViewParticleArrays {
   explicit ViewParticleArrays(const ViewParticles& p) : p_(p) {}
   std::vector<ParticleChunk> chunks(std::size_t max_size) const;
   std::size_t size() const { return p_.size(); }
-  ViewParticle at(const ParticleChunk&, std::size_t i) const {
-    return {p_.x[i], p_.y[i], p_.z[i], p_.h[i], p_.q[i]};
-  }
-  bool load(const ParticleChunk& c, std::size_t i, ViewParticle& out) const {
-    out = at(c, i);
-    return true;
-  }
+  void load_block(const ParticleChunk& c, std::size_t i, ViewBlock& out) const;
   const ClipBox& clip() const { return p_.clip; }
 
  private:

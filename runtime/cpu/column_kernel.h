@@ -18,7 +18,7 @@
 #include <cstring>
 
 #include "runtime/core/line_integral.h"
-#include "runtime/cpu/simd.h"
+#include "runtime/core/simd.h"
 
 namespace sphstream::runtime::cpu {
 

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "runtime/core/brick_march.h"
-#include "runtime/cpu/simd.h"
+#include "runtime/core/simd.h"
 
 namespace sphstream::runtime::cpu {
 namespace {

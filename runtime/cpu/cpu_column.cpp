@@ -18,7 +18,7 @@
 #include "runtime/core/line_integral.h"
 #include "runtime/core/stage_timer.h"
 #include "runtime/cpu/column_kernel.h"
-#include "runtime/cpu/simd.h"
+#include "runtime/core/simd.h"
 
 namespace sphstream::runtime::cpu {
 namespace {

@@ -11,7 +11,7 @@
 #include "runtime/core/grid_samples.h"
 #include "runtime/core/segment_compositing.h"
 #include "runtime/cpu/fast_math.h"
-#include "runtime/cpu/simd.h"
+#include "runtime/core/simd.h"
 
 namespace sphstream::runtime::cpu {
 namespace {

@@ -39,6 +39,18 @@ TEST(ParticleColumns, ReadStridedFloatAndDoubleColumnsWithTheirScale) {
     EXPECT_EQ(c.h[i], 0.5 * rows[i].h);
     EXPECT_EQ(c.mass[i], 2e-3);
   }
+  // Blocks as the values one by one: strided floats, strided scaled doubles, a constant, and
+  // contiguous floats and doubles.
+  const std::vector<float> floats = {1.5f, -2.0f, 3.25f, 1e-30f, 7.0f};
+  const std::vector<double> doubles = {1e300, -2.5, 0.125, 3.0, -0.0};
+  const ColumnView columns[] = {c.x, c.h, c.mass, ColumnView::of(floats.data()),
+                                ColumnView::of(doubles.data(), sizeof(double), 4.0)};
+  for (const ColumnView& column : columns) {
+    double block[4] = {-1, -1, -1, -1};
+    column.read(1, 3, block);
+    for (std::size_t k = 0; k < 3; ++k) EXPECT_EQ(block[k], column[1 + k]);
+    EXPECT_EQ(block[3], -1.0);  // nothing past the block written
+  }
   EXPECT_EQ(c.x.doubles(), nullptr);  // float: no plain double array
   EXPECT_EQ(c.h.doubles(), nullptr);  // strided and scaled
   EXPECT_NO_THROW(validate_columns(c, "rows", {}));

@@ -1,6 +1,7 @@
-// Function multiversioning for the cpu backend's inner loops: the hot function is compiled once
-// more for AVX2 + FMA (x86-64-v3) and chosen at run time; the loops it calls are forced inline so
-// that each version holds its own vector code (a dispatch per row costs more than the row).
+// Function multiversioning for the hot loops of the cpu backend and of the column preparation
+// (column_splats.cpp, shared with GL): the hot function is compiled once more for AVX2 + FMA
+// (x86-64-v3) and chosen at run time; the loops it calls are forced inline so that each version
+// holds its own vector code (a dispatch per row costs more than the row).
 #pragma once
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
