@@ -64,13 +64,17 @@ ParticleBatch read_snapshot(const std::vector<std::string>& paths, const ReadOpt
                             SnapshotInfo* info) {
   const std::unique_ptr<SnapshotReader> reader = open_snapshot(paths, options);
   if (info) *info = reader->info();
+  return read_all(*reader, paths.front());
+}
+
+ParticleBatch read_all(SnapshotReader& reader, const std::string& file) {
   try {
-    return reader->read(0, reader->info().count);
+    return reader.read(0, reader.info().count);
   } catch (const std::bad_alloc&) {
     // A header may declare any count (2^30 particles in a 3.8 KB file): name the file.
     throw InputError(
-        paths.front(), "", -1,
-        "the header's " + std::to_string(reader->info().count) + " particles do not fit in memory");
+        file, "", -1,
+        "the header's " + std::to_string(reader.info().count) + " particles do not fit in memory");
   }
 }
 

@@ -61,6 +61,9 @@ class SnapshotReader {
 std::unique_ptr<SnapshotReader> open_snapshot(const std::vector<std::string>& paths,
                                               const ReadOptions& options = {});
 
+// All of an open reader's particles; an InputError naming `file` when the header's count does
+// not fit in memory.
+ParticleBatch read_all(SnapshotReader& reader, const std::string& file);
 // Convenience: the whole snapshot in memory.
 ParticleBatch read_snapshot(const std::vector<std::string>& paths, const ReadOptions& options = {},
                             SnapshotInfo* info = nullptr);

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <optional>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -55,21 +56,21 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
   read_options.particle_type = o.particle_type;
   read_options.density = o.density;
   if (!FieldSpec{o.field}.is_density()) read_options.fields = {o.field};
-  if (o.map && !o.density && FieldSpec{o.field}.is_density() && !o.tile) {
-    const std::unique_ptr<formats::SnapshotReader> reader =
-        formats::open_snapshot(inputs, read_options);
-    info_ = reader->info();
-    if (!(o.periodic && info_.box_size > 0.0))
-      if (std::optional<formats::SnapshotReader::Mapped> m = reader->map()) {
-        borrowed_ = std::move(m->parts);
-        keep_alive_ = std::move(m->mapping);
-        borrowed_bounds();
-        return;
-      }
-  }
-  auto batch = std::make_shared<const formats::ParticleBatch>(
-      formats::read_snapshot(inputs, read_options, &info_));
-  adopt_snapshot(std::move(batch));
+  const std::unique_ptr<formats::SnapshotReader> reader =
+      formats::open_snapshot(inputs, read_options);
+  info_ = reader->info();
+  if (o.map && !o.density && FieldSpec{o.field}.is_density() && !o.tile &&
+      !(o.periodic && info_.box_size > 0.0))
+    if (std::optional<formats::SnapshotReader::Mapped> m = reader->map()) {
+      borrowed_ = std::move(m->parts);
+      keep_alive_ = std::move(m->mapping);
+      borrowed_bounds();
+      return;
+    }
+  // Read from the reader that declined to map: opening the files again cost a second pass over
+  // every part's header.
+  adopt_snapshot(
+      std::make_shared<const formats::ParticleBatch>(formats::read_all(*reader, inputs.front())));
 }
 
 FrameSource::FrameSource(NodeBatch particles, formats::SnapshotInfo info,
@@ -88,83 +89,96 @@ FrameSource::FrameSource(formats::ParticleColumns particles, std::shared_ptr<con
   borrowed_bounds();
 }
 
-void FrameSource::borrowed_bounds() {
-  bool any = false;
-  for (const formats::ParticleColumns& c : borrowed_) {
-    if (c.size() == 0) continue;
-    const glm::dvec3 slo = support_lo_, shi = support_hi_;
-    const double reach = reach_;
-    glm::dvec3 lo, hi;
-    bounds(c, lo, hi);
-    if (any) {
-      support_lo_ = glm::min(support_lo_, slo), support_hi_ = glm::max(support_hi_, shi);
-      reach_ = std::max(reach_, reach);
-    }
-    any = true;
-  }
-}
-
 namespace {
-// Particle i of a batch or of borrowed columns.
-glm::dvec3 position(const formats::ParticleBatch& b, std::size_t i) {
-  return {b.x[i], b.y[i], b.z[i]};
-}
-glm::dvec3 position(const formats::ParticleColumns& c, std::size_t i) {
-  return {c.x[i], c.y[i], c.z[i]};
-}
-}  // namespace
 
+// One pass over a batch's or borrowed columns' particles: the positions' bounds (to locate a
+// periodic box), the supports' (camera fitting) and the largest support radius (tiling).
+struct ParticleBounds {
+  glm::dvec3 lo, hi, support_lo, support_hi;
+  double reach = 0.0;
+  void merge(const ParticleBounds& o) {
+    lo = glm::min(lo, o.lo), hi = glm::max(hi, o.hi);
+    support_lo = glm::min(support_lo, o.support_lo);
+    support_hi = glm::max(support_hi, o.support_hi);
+    reach = std::max(reach, o.reach);
+  }
+};
+
+// Particles [i, i + n) into x, y, z, h: a batch's arrays, or columns read a block at a time
+// (ColumnView::read: one type branch a block, not a value).
+constexpr std::size_t kBoundsBlock = 256;
+void read_block(const formats::ParticleBatch& b, std::size_t i, std::size_t n, double* x, double* y,
+                double* z, double* h) {
+  std::copy_n(&b.x[i], n, x), std::copy_n(&b.y[i], n, y), std::copy_n(&b.z[i], n, z);
+  std::copy_n(&b.h[i], n, h);
+}
+void read_block(const formats::ParticleColumns& c, std::size_t i, std::size_t n, double* x,
+                double* y, double* z, double* h) {
+  c.x.read(i, n, x), c.y.read(i, n, y), c.z.read(i, n, z), c.h.read(i, n, h);
+}
+
+// Of particles that hold at least one.
 template <class Particles>
-void FrameSource::bounds(const Particles& b, glm::dvec3& lo, glm::dvec3& hi) {
-  // One pass: the positions' bounds (to locate a periodic box), the supports' (camera fitting)
-  // and the largest support radius (tiling).
-  struct Bounds {
-    glm::dvec3 lo, hi, support_lo, support_hi;
-    double reach = 0.0;
-  };
-  lo = hi = glm::dvec3(0.0);
-  if (b.size() > 0) {
-    const glm::dvec3 p0 = position(b, 0);
-    const Bounds first{p0, p0, p0, p0, 0.0};
-    const Bounds all = tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, b.size(), 65536), first,
-        [&](const tbb::blocked_range<std::size_t>& r, Bounds acc) {
-          for (std::size_t i = r.begin(); i < r.end(); ++i) {
-            const glm::dvec3 p = position(b, i);
+ParticleBounds bounds_of(const Particles& b) {
+  double x0, y0, z0, h0;
+  read_block(b, 0, 1, &x0, &y0, &z0, &h0);
+  const glm::dvec3 p0(x0, y0, z0);
+  return tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, b.size(), 65536), ParticleBounds{p0, p0, p0, p0, 0.0},
+      [&](const tbb::blocked_range<std::size_t>& r, ParticleBounds acc) {
+        double x[kBoundsBlock], y[kBoundsBlock], z[kBoundsBlock], h[kBoundsBlock];
+        for (std::size_t i = r.begin(); i < r.end(); i += kBoundsBlock) {
+          const std::size_t n = std::min(kBoundsBlock, r.end() - i);
+          read_block(b, i, n, x, y, z, h);
+          for (std::size_t k = 0; k < n; ++k) {
+            const glm::dvec3 p(x[k], y[k], z[k]);
             acc.lo = glm::min(acc.lo, p);
             acc.hi = glm::max(acc.hi, p);
-            acc.support_lo = glm::min(acc.support_lo, p - 2.0 * b.h[i]);
-            acc.support_hi = glm::max(acc.support_hi, p + 2.0 * b.h[i]);
-            acc.reach = std::max(acc.reach, 2.0 * b.h[i]);
+            acc.support_lo = glm::min(acc.support_lo, p - 2.0 * h[k]);
+            acc.support_hi = glm::max(acc.support_hi, p + 2.0 * h[k]);
+            acc.reach = std::max(acc.reach, 2.0 * h[k]);
           }
-          return acc;
-        },
-        [](Bounds a, const Bounds& c) {
-          a.lo = glm::min(a.lo, c.lo);
-          a.hi = glm::max(a.hi, c.hi);
-          a.support_lo = glm::min(a.support_lo, c.support_lo);
-          a.support_hi = glm::max(a.support_hi, c.support_hi);
-          a.reach = std::max(a.reach, c.reach);
-          return a;
-        });
-    lo = all.lo, hi = all.hi;
-    support_lo_ = all.support_lo, support_hi_ = all.support_hi;
-    reach_ = all.reach;
+        }
+        return acc;
+      },
+      [](ParticleBounds a, const ParticleBounds& c) {
+        a.merge(c);
+        return a;
+      });
+}
+
+}  // namespace
+
+void FrameSource::borrowed_bounds() {
+  std::optional<ParticleBounds> all;
+  for (const formats::ParticleColumns& c : borrowed_) {
+    if (c.size() == 0) continue;
+    const ParticleBounds part = bounds_of(c);
+    if (all)
+      all->merge(part);
+    else
+      all = part;
   }
+  if (!all) return;
+  support_lo_ = all->support_lo, support_hi_ = all->support_hi;
+  reach_ = all->reach;
 }
 
 void FrameSource::adopt_snapshot(NodeBatch particles) {
   snapshot_ = std::move(particles);
   const SourceOptions& o = options_;
   const formats::ParticleBatch& b = *snapshot_;
-  glm::dvec3 lo, hi;
-  bounds(b, lo, hi);
-  if (o.periodic && info_.box_size > 0.0 && b.size() > 0) {
-    box_ = locate_periodic_box(info_.box_size, lo, hi);
-    const formats::ParticleBatch* one = &b;
-    if (box_.enabled() && !o.tile)
-      snapshot_images_ =
-          std::make_shared<const formats::ParticleBatch>(periodic_images({&one, 1}, box_));
+  if (b.size() > 0) {
+    const ParticleBounds all = bounds_of(b);
+    support_lo_ = all.support_lo, support_hi_ = all.support_hi;
+    reach_ = all.reach;
+    if (o.periodic && info_.box_size > 0.0) {
+      box_ = locate_periodic_box(info_.box_size, all.lo, all.hi);
+      const formats::ParticleBatch* one = &b;
+      if (box_.enabled() && !o.tile)
+        snapshot_images_ =
+            std::make_shared<const formats::ParticleBatch>(periodic_images({&one, 1}, box_));
+    }
   }
   check_tiling();
 }

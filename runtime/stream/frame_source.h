@@ -122,10 +122,8 @@ class FrameSource {
   std::vector<std::uint32_t> cut(const ViewTransform& view, LodFrameStats& lod) const;
   SourceFrame acquire_tiled(const ViewTransform& view, Fidelity fidelity);
   void adopt_snapshot(NodeBatch particles);
-  // Sets support_lo_, support_hi_ and reach_, and lo, hi to the positions' bounds.
-  template <class Particles>
-  void bounds(const Particles& particles, glm::dvec3& lo, glm::dvec3& hi);
-  // The borrowed parts' supports' bounds and reach (none is wrapped: no periodic box).
+  // Sets support_lo_, support_hi_ and reach_ to the borrowed parts' supports' bounds and reach
+  // (none is wrapped: no periodic box).
   void borrowed_bounds();
   void check_tiling() const;
   std::vector<glm::dvec3> box_copies(const ViewTransform& view) const;
