@@ -2,7 +2,7 @@
 // part's record structure (markers checked, nothing but the header read), classifies each block
 // (rows per particle type, components, element size from the record length) and checks that the
 // blocks the selected type needs are there; read(first, n) then preads the wanted rows of each
-// block and converts them to double.
+// block and converts them to double, and map() maps POS, HSML and MASS where they lie.
 #include "formats/gadget_binary_reader.h"
 
 #include <fcntl.h>
@@ -16,9 +16,13 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <memory>
+#include <optional>
 
+#include "formats/file_mapping.h"
 #include "formats/gadget_binary_scan.h"
 #include "formats/input_error.h"
+#include "formats/particle_columns.h"
 #include "formats/validate.h"
 
 namespace sphstream::formats {
@@ -39,8 +43,18 @@ class GadgetBinaryReader final : public SnapshotReader {
   GadgetBinaryReader(const std::vector<std::string>& paths, const ReadOptions& options);
   const SnapshotInfo& info() const override { return info_; }
   ParticleBatch read(std::uint64_t first, std::uint64_t n) override;
+  std::optional<Mapped> map() override;
 
  private:
+  // The selected type's rows of `block` in part `part` as mapped columns (one per component)
+  // times `scale`, or nullopt where the file does not store them as floats of our byte order.
+  struct MappedBlock {
+    std::shared_ptr<const FileMapping> mapping;
+    std::array<ColumnView, 3> columns;
+  };
+  std::optional<MappedBlock> map_block(std::size_t part, const std::string& block, int components,
+                                       double scale) const;
+  std::string mass_label(std::size_t part) const;
   void select_fields(const Part& ref, const ReadOptions& options);
   void check_part(const Part& part) const;
   const InputFile& part_file(std::size_t part);
@@ -265,12 +279,64 @@ ParticleBatch GadgetBinaryReader::read(std::uint64_t first, std::uint64_t n) {
   b.resize(n);
   for (const PartSpan& s : spans) {
     read_span(s, b);
-    labels_.mass = parts_[s.part].header.massarr[type_] > 0
-                       ? fmt::format("header massarr[{}]", type_)
-                       : "MASS";
+    labels_.mass = mass_label(s.part);
     validate_particles(b, s.out_offset, s.count, parts_[s.part].path, s.first, labels_);
   }
   return b;
+}
+
+std::string GadgetBinaryReader::mass_label(std::size_t part) const {
+  return parts_[part].header.massarr[type_] > 0 ? fmt::format("header massarr[{}]", type_) : "MASS";
+}
+
+std::optional<GadgetBinaryReader::MappedBlock> GadgetBinaryReader::map_block(
+    std::size_t part, const std::string& block, int components, double scale) const {
+  const Part& p = parts_[part];
+  const Block* b = p.find(block);
+  if (p.swap || !b || !b->usable || b->integer || b->components != components ||
+      b->first_row[type_] < 0)
+    return std::nullopt;
+  const std::uint64_t row = std::uint64_t(components) * std::uint64_t(b->elem_size);
+  MappedBlock out;
+  out.mapping = std::make_shared<const FileMapping>(
+      p.path, b->offset + std::uint64_t(b->first_row[type_]) * row, counts_[part] * row);
+  for (int c = 0; c < components; ++c) {
+    const unsigned char* at = out.mapping->data() + std::size_t(b->elem_size) * std::size_t(c);
+    out.columns[c] = b->elem_size == 4
+                         ? ColumnView::of(reinterpret_cast<const float*>(at), row, scale)
+                         : ColumnView::of(reinterpret_cast<const double*>(at), row, scale);
+  }
+  return out;
+}
+
+// The blocks are raw arrays of the file's floats, so a snapshot of our byte order maps as it is
+// (scan() has checked the record markers and the blocks' lengths); one of the other byte order
+// is read and swapped.
+std::optional<SnapshotReader::Mapped> GadgetBinaryReader::map() {
+  Mapped out;
+  auto mappings = std::make_shared<std::vector<std::shared_ptr<const FileMapping>>>();
+  for (std::size_t p = 0; p < parts_.size(); ++p) {
+    ParticleColumns c;
+    c.count = counts_[p];
+    if (c.count > 0) {
+      const double m = parts_[p].header.massarr[type_];
+      const auto pos = map_block(p, "POS", 3, 1.0);
+      const auto h = pos ? map_block(p, "HSML", 1, 0.5) : std::nullopt;  // H -> h = H/2
+      const auto mass = h && m == 0 ? map_block(p, "MASS", 1, 1.0) : std::nullopt;
+      if (!pos || !h || (m == 0 && !mass)) return std::nullopt;
+      c.x = pos->columns[0], c.y = pos->columns[1], c.z = pos->columns[2];
+      c.h = h->columns[0];
+      c.mass = mass ? mass->columns[0] : ColumnView::constant(m);
+      for (const auto* b : {&*pos, &*h}) mappings->push_back(b->mapping);
+      if (mass) mappings->push_back(mass->mapping);
+      ColumnLabels labels = labels_;
+      labels.mass = mass_label(p);
+      validate_columns(c, parts_[p].path, labels);
+    }
+    out.parts.push_back(c);
+  }
+  out.mapping = std::move(mappings);
+  return out;
 }
 
 }  // namespace

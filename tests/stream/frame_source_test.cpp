@@ -204,9 +204,10 @@ TEST(SnapshotSource, ParticlesInMemoryAreServedAsTheirFile) {
 // (SourceOptions::map): its frames carry the mapped columns instead of a batch, and the cpu
 // renderer draws them to the image of the read snapshot bit for bit (the same values, read in
 // the same order). A periodic box to wrap into, or the volume modes' density, read as before.
-TEST(SnapshotSource, MappedSnapshotsGiveTheImageOfTheReadOnes) {
+// A snapshot written as `name` renders the same image mapped as read.
+void expect_mapped_image_as_read(const std::string& name) {
   test::ScratchDir dir;
-  const std::string path = dir.file("p.hdf5");
+  const std::string path = dir.file(name);
   formats::write_snapshot(path, test::make_particles({.n = 20000, .seed = 9}), {});
   SourceOptions read, mapped;
   read.density = mapped.density = false;  // the column mode of the density field
@@ -241,10 +242,24 @@ TEST(SnapshotSource, MappedSnapshotsGiveTheImageOfTheReadOnes) {
   const auto reference = make_renderer("reference");
   EXPECT_EQ(render_frame(*reference, request, fa).render.image.pixels,
             render_frame(*reference, request, fb).render.image.pixels);
+}
+
+// HDF5 and GADGET binary (format 1, written little endian) snapshots alike.
+TEST(SnapshotSource, MappedSnapshotsGiveTheImageOfTheReadOnes) {
+  for (const char* name : {"p.hdf5", "p.gadget"}) {
+    SCOPED_TRACE(name);
+    expect_mapped_image_as_read(name);
+  }
   // A periodic box to wrap into is read: the mapped columns cannot hold its images.
-  SourceOptions box = mapped;
+  SourceOptions box;
+  box.density = false;
+  box.map = true;
   FrameSource c({kBox}, box);
-  const SourceFrame fc = c.acquire(view, Fidelity::Exact);
+  Camera cam;
+  cam.width = 64, cam.height = 48;
+  cam.eye = glm::dvec3(0.5, 0.5, 3.0);
+  cam.look_at = glm::dvec3(0.5);
+  const SourceFrame fc = c.acquire(ViewTransform(cam), Fidelity::Exact);
   EXPECT_TRUE(fc.columns.empty());
   EXPECT_EQ(fc.batches.size(), 2u);  // the snapshot and its periodic images
 }
