@@ -26,11 +26,6 @@
 
 namespace sphstream::runtime {
 
-// One particle in view space: position, smoothing length as read, numerator weight q.
-struct ViewParticle {
-  double x, y, z, h, q;
-};
-
 // Particles [begin, end) of one part; `first` is the index of `begin` among all the parts'
 // particles (culled ones included), for arrays kept per particle.
 struct ParticleChunk {
@@ -65,9 +60,9 @@ class FrustumTest {
 inline constexpr std::size_t kViewBlock = 64;
 struct ViewBlock {
   std::size_t n = 0;  // particles held
+  // View-space position, smoothing length as read, numerator weight q.
   double x[kViewBlock], y[kViewBlock], z[kViewBlock], h[kViewBlock], q[kViewBlock];
   bool in[kViewBlock];  // the support meets the frustum (and not wholly outside the box)
-  ViewParticle at(std::size_t k) const { return {x[k], y[k], z[k], h[k], q[k]}; }
 };
 
 class WorldParticles {
