@@ -14,7 +14,9 @@ class FileMapping {
  public:
   // Bytes [offset, offset + size) of `path`. Throws InputError naming the file when it cannot be
   // opened or mapped, or is shorter than the range (a truncated file: touching a mapped page past
-  // its end would kill the process).
+  // its end would kill the process). A file truncated later, while its pages are read, ends the
+  // program with a line naming it and exit status 1 (a SIGBUS handler, installed with the first
+  // mapping, that passes other bus errors on).
   FileMapping(const std::string& path, std::uint64_t offset, std::uint64_t size);
   ~FileMapping();
   FileMapping(const FileMapping&) = delete;
@@ -25,6 +27,7 @@ class FileMapping {
   void* base_ = nullptr;  // page-aligned start of the mapping
   std::size_t length_ = 0;
   const unsigned char* data_ = nullptr;
+  int slot_ = -1;  // where the bus-error handler finds it (file_mapping.cpp)
 };
 
 }  // namespace sphstream::formats
