@@ -144,8 +144,8 @@ void place_block(ViewBlock& b, const PlaceFrame& f, ColumnSplats::Placed* __rest
   for (std::size_t k = 0; k < n; ++k) b.h[k] = widened_h(b.h[k], b.z[k], f.kappa, f.min_h_cells);
   // A support crossing a face of a periodic box is cut there: a sharp edge in the image, so it
   // is splatted at full resolution (a coarse level would blur the box's outline).
-  std::int64_t
-      cut[kViewBlock];  // 0 or 1, of the doubles' width: a bool array kept the loop below scalar
+  // 0 or 1, of the doubles' width: arrays of bool kept the loop below scalar.
+  std::int64_t cut[kViewBlock];
   for (std::size_t k = 0; k < n; ++k)
     cut[k] = f.clip.enabled && f.clip.crosses({b.x[k], b.y[k], b.z[k]}, 2.0 * b.h[k]);
   double x0[kViewBlock], y0[kViewBlock], x1[kViewBlock], y1[kViewBlock], radius[kViewBlock];

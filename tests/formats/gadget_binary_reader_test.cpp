@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <optional>
 
 #include "formats/input_error.h"
 #include "formats/snapshot_fixture.h"
@@ -187,24 +186,6 @@ TEST(GadgetBinary, MultiFileFromPartZero) {
   EXPECT_NE(short_total.find("adds up to 7"), std::string::npos) << short_total;
 }
 
-// map()'s columns against read(), every particle.
-void expect_mapped_as_read(SnapshotReader& reader, std::size_t parts) {
-  const ParticleBatch read = reader.read(0, reader.info().count);
-  const std::optional<SnapshotReader::Mapped> mapped = reader.map();
-  ASSERT_TRUE(mapped.has_value());
-  ASSERT_EQ(mapped->parts.size(), parts);
-  std::size_t at = 0;
-  for (const ParticleColumns& c : mapped->parts)
-    for (std::size_t i = 0; i < c.size(); ++i, ++at) {
-      ASSERT_EQ(c.x[i], read.x[at]) << at;
-      ASSERT_EQ(c.y[i], read.y[at]) << at;
-      ASSERT_EQ(c.z[i], read.z[at]) << at;
-      ASSERT_EQ(c.h[i], read.h[at]) << at;  // h = H/2 as read() converts it
-      ASSERT_EQ(c.mass[i], read.mass[at]) << at;
-    }
-  EXPECT_EQ(at, read.size());
-}
-
 // POS, HSML and MASS of our byte order are mapped where they lie: float32 and float64 blocks,
 // the gas rows of blocks that hold other types too, masses from the header or the MASS block,
 // and every part of a 2-file snapshot; a snapshot of the other byte order is read, not mapped.
@@ -225,7 +206,7 @@ TEST(GadgetBinaryMap, BlocksOfOurByteOrderAreReadWhereTheyLie) {
                 {"", es, false, rows(0, 3, Synth::rho)},
                 {"", es, false, rows(0, 3, Synth::support)}};
     test::write_bytes(dir.path("le"), test::gadget_bytes(g));
-    expect_mapped_as_read(*open_snapshot({dir.path("le")}), 1);
+    test::expect_mapped_as_read(*open_snapshot({dir.path("le")}), 1);
     g.big_endian = true;
     test::write_bytes(dir.path("be"), test::gadget_bytes(g));
     const auto big = open_snapshot({dir.path("be")});
@@ -236,11 +217,11 @@ TEST(GadgetBinaryMap, BlocksOfOurByteOrderAreReadWhereTheyLie) {
   header_mass.massarr = {1.25, 0, 0, 0, 0, 0};
   header_mass.blocks.erase(header_mass.blocks.begin() + 3);  // no MASS block
   test::write_bytes(dir.path("massarr"), test::gadget_bytes(header_mass));
-  expect_mapped_as_read(*open_snapshot({dir.path("massarr")}), 1);
+  test::expect_mapped_as_read(*open_snapshot({dir.path("massarr")}), 1);
 
   test::write_bytes(dir.path("snap.0"), test::gadget_bytes(gas_part(0, 3, 8, 2)));
   test::write_bytes(dir.path("snap.1"), test::gadget_bytes(gas_part(3, 5, 8, 2)));
-  expect_mapped_as_read(*open_snapshot({dir.path("snap.0")}), 2);
+  test::expect_mapped_as_read(*open_snapshot({dir.path("snap.0")}), 2);
 }
 
 TEST(GadgetBinaryMap, ABadValueIsRefusedAsReadRefusesIt) {

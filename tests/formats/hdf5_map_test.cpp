@@ -27,24 +27,6 @@ H5Fixture synth_part(std::size_t p, std::size_t n, int files, hid_t type, std::s
   return f;
 }
 
-// map()'s columns against read(), every particle.
-void expect_mapped_as_read(SnapshotReader& reader, std::size_t parts) {
-  const ParticleBatch read = reader.read(0, reader.info().count);
-  const std::optional<SnapshotReader::Mapped> mapped = reader.map();
-  ASSERT_TRUE(mapped.has_value());
-  ASSERT_EQ(mapped->parts.size(), parts);
-  std::size_t at = 0;
-  for (const ParticleColumns& c : mapped->parts)
-    for (std::size_t i = 0; i < c.size(); ++i, ++at) {
-      ASSERT_EQ(c.x[i], read.x[at]) << at;
-      ASSERT_EQ(c.y[i], read.y[at]) << at;
-      ASSERT_EQ(c.z[i], read.z[at]) << at;
-      ASSERT_EQ(c.h[i], read.h[at]) << at;  // h = H/2 as read() converts it
-      ASSERT_EQ(c.mass[i], read.mass[at]) << at;
-    }
-  EXPECT_EQ(at, read.size());
-}
-
 TEST(Hdf5Map, ContiguousDatasetsAreReadWhereTheyLie) {
   test::TempDir dir;
   for (const hid_t type : {H5T_IEEE_F32LE, H5T_IEEE_F64LE}) {
@@ -53,7 +35,7 @@ TEST(Hdf5Map, ContiguousDatasetsAreReadWhereTheyLie) {
     ReadOptions options;
     options.density = false;
     const auto reader = open_snapshot({path}, options);
-    expect_mapped_as_read(*reader, 1);
+    test::expect_mapped_as_read(*reader, 1);
   }
 }
 
@@ -63,7 +45,7 @@ TEST(Hdf5Map, EveryPartFileOfASnapshot) {
   test::write_h5(p0, synth_part(0, 700, 2, H5T_IEEE_F32LE));
   test::write_h5(p1, synth_part(1, 700, 2, H5T_IEEE_F32LE));
   const auto reader = open_snapshot({p0});
-  expect_mapped_as_read(*reader, 2);
+  test::expect_mapped_as_read(*reader, 2);
 }
 
 TEST(Hdf5Map, ChunkedOrForeignByteOrderDatasetsAreRead) {

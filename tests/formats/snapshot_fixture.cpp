@@ -8,10 +8,12 @@
 #include <bit>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
 #include "formats/input_error.h"
+#include "formats/particle_columns.h"
 
 namespace sphstream::formats::test {
 
@@ -223,6 +225,23 @@ std::string input_error_message(const std::function<void()>& f) {
   }
   ADD_FAILURE() << "expected InputError, nothing was thrown";
   return "";
+}
+
+void expect_mapped_as_read(SnapshotReader& reader, std::size_t parts) {
+  const ParticleBatch read = reader.read(0, reader.info().count);
+  const std::optional<SnapshotReader::Mapped> mapped = reader.map();
+  ASSERT_TRUE(mapped.has_value());
+  ASSERT_EQ(mapped->parts.size(), parts);
+  std::size_t at = 0;
+  for (const ParticleColumns& c : mapped->parts)
+    for (std::size_t i = 0; i < c.size(); ++i, ++at) {
+      ASSERT_EQ(c.x[i], read.x[at]) << at;
+      ASSERT_EQ(c.y[i], read.y[at]) << at;
+      ASSERT_EQ(c.z[i], read.z[at]) << at;
+      ASSERT_EQ(c.h[i], read.h[at]) << at;  // h = H/2 as read() converts it
+      ASSERT_EQ(c.mass[i], read.mass[at]) << at;
+    }
+  EXPECT_EQ(at, read.size());
 }
 
 }  // namespace sphstream::formats::test

@@ -16,6 +16,8 @@
 #include <hdf5/serial/hdf5.h>
 #endif
 
+#include "formats/snapshot_reader.h"
+
 namespace sphstream::formats::test {
 
 // A fresh directory under the system temp dir, removed with everything in it on destruction.
@@ -105,6 +107,10 @@ struct GadgetFixture {
 std::vector<unsigned char> gadget_bytes(const GadgetFixture& g);
 void write_bytes(const std::string& path, const std::vector<unsigned char>& bytes);
 std::vector<unsigned char> read_bytes(const std::string& path);
+
+// map()'s columns against read() of the whole snapshot, value for value (gtest failures), and
+// `parts` mapped parts.
+void expect_mapped_as_read(SnapshotReader& reader, std::size_t parts);
 
 // The message of the formats::InputError `f` throws; an empty string (and a test failure) if it
 // throws none.
