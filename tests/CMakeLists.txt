@@ -37,7 +37,9 @@ sphstream_test_suite(formats_tests formats sphstream_formats)
 sphstream_test_suite(generate_tests generate sphstream_generate)
 sphstream_test_suite(runtime_tests runtime sphstream_core sphstream_reference sphstream_generate)
 sphstream_test_suite(gl_tests gl sphstream_stream sphstream_gl sphstream_cpu sphstream_reference
-                     sphstream_generate)
+                     sphstream_generate sphstream_preprocess)
+# The resident-node tests fly over stores built with the preprocess tests' fixtures.
+target_sources(gl_tests PRIVATE preprocess/particles_fixture.cpp preprocess/store_build_fixture.cpp)
 # The cpu renderer's tests use the GL tests' scenes and metrics (gl_fixture.cpp), never a context.
 sphstream_test_suite(cpu_tests cpu sphstream_stream sphstream_cpu sphstream_gl sphstream_reference
                      sphstream_generate)

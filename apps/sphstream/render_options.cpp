@@ -9,6 +9,7 @@
 #include "apps/sphstream/option_checks.h"
 #include "formats/atomic_file.h"
 #include "formats/input_error.h"
+#include "preprocess/memory_budget.h"
 #include "runtime/stream/look.h"
 
 namespace sphstream::app {
@@ -113,6 +114,12 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
                 "double-precision CPU renderer)")
       ->check(CLI::IsMember({"auto", "gl", "cpu", "reference"}))
       ->capture_default_str();
+  c->add_option("--gpu-cache", o.gpu_cache,
+                "GPU memory for the particles kept from frame to frame (like 2G; 0: none). "
+                "Column frames on GL then draw from the nodes resident on the GPU, upload only "
+                "those new to them (least recently used out first) and place their footprints "
+                "on the GPU: host work per frame follows the nodes, not their particles")
+      ->capture_default_str();
 }
 
 void resolve_look(RenderOptions& o) {
@@ -158,8 +165,17 @@ runtime::FrameRequest frame_request(const RenderOptions& o, const runtime::ViewT
   return {view, o.settings, o.z_near, o.z_far, o.inputs.front()};
 }
 
+std::uint64_t gpu_cache_bytes(const RenderOptions& o) {
+  if (o.gpu_cache == "0") return 0;
+  try {
+    return preprocess::parse_size(o.gpu_cache);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("--gpu-cache: ") + e.what());
+  }
+}
+
 std::unique_ptr<runtime::Renderer> make_renderer(const RenderOptions& o) {
-  return runtime::make_renderer(o.backend);
+  return runtime::make_renderer(o.backend, gpu_cache_bytes(o));
 }
 
 double fit_distance(const glm::dvec3& lo, const glm::dvec3& hi, double fov_deg) {

@@ -23,13 +23,10 @@ namespace {
 // angular radius r = asin(ρ/d)/κ the same test reads ρ/d <= sin(κ T_L) (every ratio passes once
 // κ T_L >= π/2), so that a frame's particles need neither asin nor log2, only compares against
 // the few thresholds made once per frame (the two libm calls were most of the footprints' time).
-struct LevelRule {
-  static constexpr int kMaxLevels = 31;
-  double r_max = 0.0;
-  int max_level = 0;
-  std::array<double, kMaxLevels + 1> radius{}, sine2{};  // T_L and sin²(κ T_L)
-  LevelRule(double r_max_px, int max_level_, double kappa)
-      : r_max(r_max_px), max_level(std::min(max_level_, kMaxLevels)) {
+struct LevelRule : ColumnLevelRule {
+  LevelRule(double r_max_px, int max_level_, double kappa) {
+    r_max = r_max_px;
+    max_level = std::min(max_level_, kMaxLevels);
     for (int l = 0; l <= max_level; ++l) {
       radius[l] = r_max * std::exp2(double(l) + 1e-12);
       const double angle = kappa * radius[l];
@@ -315,6 +312,11 @@ void prepare(const Frame& frame, const Source& src, std::size_t first, std::size
 }
 
 }  // namespace
+
+ColumnLevelRule column_level_rule(const Frame& frame) {
+  return LevelRule(frame.settings.splat_max_radius_px, max_level_for(frame.view.camera()),
+                   frame.view.pixel_angle());
+}
 
 std::size_t column_particles(const Frame& frame) {
   return frame.world ? frame.world->size() : frame.particles.size();

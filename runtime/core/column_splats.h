@@ -73,6 +73,18 @@ std::size_t column_particles(const Frame& frame);
 void prepare_column_splats(const Frame& frame, std::size_t first, std::size_t last,
                            ColumnSplats& out);
 
+// The level rule of a frame (column_splats.cpp): a footprint of radius r pixels, support ρ at
+// distance d, goes to the smallest level L <= max_level with r <= radius[L], or with
+// ρ² <= sine2[L] d² when that level is smaller; level 0 when r_max is 0. For the GPU's placement
+// of resident parts (runtime/gl/resident_column.cpp).
+struct ColumnLevelRule {
+  static constexpr int kMaxLevels = 31;
+  double r_max = 0.0;
+  int max_level = 0;
+  std::array<double, kMaxLevels + 1> radius{}, sine2{};
+};
+ColumnLevelRule column_level_rule(const Frame& frame);
+
 // Particles prepared and splatted at a time by both column renderers. A part's splats (76 bytes
 // a particle with their scratch) are made in the memory the last part's left: at 4·10⁶
 // particles one part of all of them faulted in 224 MB of fresh pages, as long as the cpu

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -36,6 +37,9 @@ struct RenderStats {
 struct RenderResult {
   Image image;  // image.h: 1 channel (column) or RGBA (dvr, iso, mixed)
   RenderStats stats;
+  // The depth range the renderer fitted itself (Frame::fit_depth), and the particles it found
+  // in view then (stats.particles_in_view).
+  std::optional<DepthRange> depth;
 };
 
 // What a renderer is handed for one frame. `depth` is the fitted or user-given [near, far];
@@ -48,6 +52,11 @@ struct Frame {
   // Set for a renderer that reads the batches themselves (Renderer::reads_world): these are the
   // frame's particles, and `particles` holds none of them.
   const WorldParticles* world = nullptr;
+  // Set for a renderer that keeps the parts resident (Renderer::keeps_nodes) and `world` keyed
+  // (WorldParticles::keys): the depth range is the renderer's to fit, on its device, and
+  // `depth` holds only the user's near and far (0: fitted). No pass over the particles was made
+  // on the host; world->in_view is 0.
+  bool fit_depth = false;
   std::size_t in_view() const { return world ? world->in_view : particles.size(); }
   const ClipBox& clip() const { return world ? world->clip() : particles.clip; }
 };
@@ -59,6 +68,10 @@ class Renderer {
   // Whether frames of these settings may come as WorldParticles (Frame::world) when
   // WorldParticles::applies to their field.
   virtual bool reads_world(const RenderSettings&) const { return false; }
+  // Whether frames of these settings may come with keyed WorldParticles and the depth range
+  // left to the renderer (Frame::fit_depth): it keeps the parts resident between frames, so a
+  // frame's host work follows its parts, not their particles.
+  virtual bool keeps_nodes(const RenderSettings&) const { return false; }
 };
 
 // The depth range of a frame as the program fits it: fit_depth_range (view_particles.h) with the

@@ -46,6 +46,12 @@ WorldParticles::WorldParticles(std::vector<formats::ParticleColumns> parts,
   }
 }
 
+void WorldParticles::set_keys(std::vector<std::uint64_t> keys) {
+  if (!keys.empty() && keys.size() != parts_.size())
+    throw std::invalid_argument("WorldParticles: one key per part");
+  keys_ = std::move(keys);
+}
+
 SPHSTREAM_VECTOR_CLONES
 void WorldParticles::load_block(const ParticleChunk& c, std::size_t i, ViewBlock& out) const {
   const std::size_t n = std::min(kViewBlock, c.end - i);

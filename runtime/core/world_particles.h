@@ -13,6 +13,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -86,14 +87,25 @@ class WorldParticles {
   // each one's support meets the frustum and does not lie wholly outside the periodic box.
   void load_block(const ParticleChunk& c, std::size_t i, ViewBlock& out) const;
   const ClipBox& clip() const { return clip_; }
+  const ViewTransform& view() const { return view_; }
   // Particles whose support meets the frustum (and the box): set by fit_depth_range.
   std::size_t in_view = 0;
 
- private:
+  // The parts one by one, for a renderer that keeps them resident on its device.
+  std::size_t parts() const { return parts_.size(); }
+  const formats::ParticleColumns& part(std::size_t k) const { return parts_[k]; }
   glm::dvec3 shift(std::size_t part) const {
     return shifts_.empty() ? glm::dvec3(0.0) : shifts_[part];
   }
+  // One key per part, naming its particles for as long as their source lives (a store's node,
+  // a snapshot's part: SourceFrame::keys), or none: what a device cache of parts is keyed by.
+  // Parts of the same key hold the same particles (a tiled box's copies differ in their shift).
+  void set_keys(std::vector<std::uint64_t> keys);
+  const std::vector<std::uint64_t>& keys() const { return keys_; }
+
+ private:
   std::vector<formats::ParticleColumns> parts_;
+  std::vector<std::uint64_t> keys_;
   std::vector<glm::dvec3> shifts_;
   ViewTransform view_;
   FrustumTest frustum_;

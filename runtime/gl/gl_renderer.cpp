@@ -2,10 +2,13 @@
 #include "runtime/gl/gl_renderer.h"
 
 #include <chrono>
+#include <stdexcept>
 
 #include "runtime/gl/brick_renderer.h"
 #include "runtime/gl/column_splatter.h"
+#include "runtime/gl/gpu_node_cache.h"
 #include "runtime/gl/render_context.h"
+#include "runtime/gl/resident_column.h"
 #include "runtime/gl/slab_renderer.h"
 
 namespace sphstream::runtime::gl {
@@ -15,6 +18,10 @@ GlRenderer::GlRenderer(std::shared_ptr<EglContext> context)
       rc_(std::make_unique<RenderContext>(*egl_)) {}
 
 GlRenderer::~GlRenderer() = default;
+
+void GlRenderer::set_gpu_cache(std::uint64_t bytes) {
+  cache_ = bytes > 0 ? std::make_unique<GpuNodeCache>(bytes, &rc_->tally()) : nullptr;
+}
 
 RenderResult GlRenderer::render(const Frame& frame) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -28,7 +35,15 @@ RenderResult GlRenderer::render(const Frame& frame) {
   if (frame.settings.mode == RenderMode::Column) {
     stats.grid_columns = frame.view.camera().width;
     stats.grid_rows = frame.view.camera().height;
-    result.image = render_column(*rc_, frame, stats, column_part_);
+    if (frame.fit_depth) {  // keyed parts, depth left to us: only with a cache (keeps_nodes)
+      if (!cache_ || !frame.world || frame.world->keys().empty())
+        throw std::logic_error("GlRenderer: a frame of resident parts without a GPU node cache");
+      ResidentColumnResult r = render_resident_column(*rc_, *cache_, frame, stats, column_part_);
+      result.image = std::move(r.image);
+      result.depth = r.depth;
+    } else {
+      result.image = render_column(*rc_, frame, stats, column_part_);
+    }
   } else if (frame.settings.grid == GridKind::Adaptive) {
     result.image = render_bricks(*rc_, frame, stats);
   } else {

@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 
 #include "runtime/core/column_splats.h"
@@ -22,6 +23,7 @@
 namespace sphstream::runtime::gl {
 
 class RenderContext;
+class GpuNodeCache;
 
 class GlRenderer : public Renderer {
  public:
@@ -33,6 +35,13 @@ class GlRenderer : public Renderer {
   RenderResult render(const Frame& frame) override;
   // The column mode prepares its splats from the batches themselves (world_particles.h).
   bool reads_world(const RenderSettings& s) const override { return s.mode == RenderMode::Column; }
+  // With a GPU node cache, column frames of keyed parts draw from it (resident_column.h).
+  bool keeps_nodes(const RenderSettings& s) const override {
+    return cache_ != nullptr && s.mode == RenderMode::Column;
+  }
+  // Keeps frames' parts resident within `bytes` of GPU memory (`--gpu-cache`; 0: none, every
+  // frame prepares its splats on the host and uploads them).
+  void set_gpu_cache(std::uint64_t bytes);
 
   // The GPU's resampled numerator (and denominator when normalising) at the vertices of slices
   // [k0, k1) of `grid`, for comparison with reference_resample.
@@ -48,6 +57,7 @@ class GlRenderer : public Renderer {
  private:
   std::shared_ptr<EglContext> egl_;
   std::unique_ptr<RenderContext> rc_;
+  std::unique_ptr<GpuNodeCache> cache_;  // after rc_: its buffers go before the context's tally
   std::size_t column_part_ = kColumnPart;
 };
 

@@ -11,7 +11,7 @@
 
 namespace sphstream::runtime {
 
-AutoRenderer::AutoRenderer() = default;
+AutoRenderer::AutoRenderer(std::uint64_t gpu_cache_bytes) : gpu_cache_bytes_(gpu_cache_bytes) {}
 AutoRenderer::~AutoRenderer() = default;
 
 bool AutoRenderer::is_software(const std::string& device) {
@@ -22,10 +22,11 @@ bool AutoRenderer::is_software(const std::string& device) {
   return false;
 }
 
-void AutoRenderer::probe() {
+void AutoRenderer::probe() const {
   probed_ = true;
   try {
     auto gl = std::make_unique<gl::GlRenderer>();
+    gl->set_gpu_cache(gpu_cache_bytes_);
     gl_device_ = gl->device();
     gl_ = std::move(gl);
   } catch (const std::exception& e) {
@@ -33,30 +34,37 @@ void AutoRenderer::probe() {
   }
 }
 
-RenderResult AutoRenderer::render(const Frame& frame) {
+Renderer* AutoRenderer::choose(const RenderSettings& s, std::string* reason) const {
   if (!probed_) probe();
-  Renderer* chosen = nullptr;
-  std::string reason;
   // The cpu backend draws every mode except the volume modes on the full grid.
-  const bool cpu_draws =
-      frame.settings.mode == RenderMode::Column || frame.settings.grid == GridKind::Adaptive;
+  const bool cpu_draws = s.mode == RenderMode::Column || s.grid == GridKind::Adaptive;
   if (gl_ && (!is_software(gl_device_) || !cpu_draws)) {
-    chosen = gl_.get();
-    reason = is_software(gl_device_)
-                 ? "--grid full, which the cpu backend does not draw; GL on '" + gl_device_ + "'"
-                 : "EGL offers the GPU '" + gl_device_ + "'";
-  } else if (cpu_draws) {
-    if (!cpu_) cpu_ = std::make_unique<cpu::CpuRenderer>();
-    chosen = cpu_.get();
-    reason = gl_ ? "EGL offers only the software rasteriser '" + gl_device_ +
-                       "': the native CPU renderer is faster"
-                 : "no EGL context (" + gl_error_ + ")";
-  } else {
-    if (!reference_) reference_ = std::make_unique<ReferenceRenderer>();
-    chosen = reference_.get();
-    reason = "no EGL context (" + gl_error_ +
-             ") and --grid full, which the cpu backend does not draw: the exact CPU reference";
+    *reason = is_software(gl_device_)
+                  ? "--grid full, which the cpu backend does not draw; GL on '" + gl_device_ + "'"
+                  : "EGL offers the GPU '" + gl_device_ + "'";
+    return gl_.get();
   }
+  if (cpu_draws) {
+    if (!cpu_) cpu_ = std::make_unique<cpu::CpuRenderer>();
+    *reason = gl_ ? "EGL offers only the software rasteriser '" + gl_device_ +
+                        "': the native CPU renderer is faster"
+                  : "no EGL context (" + gl_error_ + ")";
+    return cpu_.get();
+  }
+  if (!reference_) reference_ = std::make_unique<ReferenceRenderer>();
+  *reason = "no EGL context (" + gl_error_ +
+            ") and --grid full, which the cpu backend does not draw: the exact CPU reference";
+  return reference_.get();
+}
+
+bool AutoRenderer::keeps_nodes(const RenderSettings& s) const {
+  std::string reason;
+  return choose(s, &reason)->keeps_nodes(s);
+}
+
+RenderResult AutoRenderer::render(const Frame& frame) {
+  std::string reason;
+  Renderer* chosen = choose(frame.settings, &reason);
   RenderResult result = chosen->render(frame);
   result.stats.backend_reason = reason;
   return result;

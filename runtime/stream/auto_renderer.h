@@ -8,6 +8,7 @@
 // name the backend taken and why (RenderStats::backend_reason).
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -17,20 +18,26 @@ namespace sphstream::runtime {
 
 class AutoRenderer : public Renderer {
  public:
-  AutoRenderer();
+  // gpu_cache_bytes: the GL renderer's GPU node cache (GlRenderer::set_gpu_cache), when taken.
+  explicit AutoRenderer(std::uint64_t gpu_cache_bytes = 0);
   ~AutoRenderer() override;
   RenderResult render(const Frame& frame) override;
   // Column frames go to GL or cpu, which both read WorldParticles.
   bool reads_world(const RenderSettings& s) const override { return s.mode == RenderMode::Column; }
+  // When the frames of these settings go to GL and it keeps nodes (probes EGL first).
+  bool keeps_nodes(const RenderSettings& s) const override;
 
   // Whether a GL_RENDERER string names a software rasteriser rather than a GPU.
   static bool is_software(const std::string& device);
 
  private:
-  void probe();
-  bool probed_ = false;
-  std::string gl_device_, gl_error_;  // the EGL device, or why no context could be made
-  std::unique_ptr<Renderer> gl_, cpu_, reference_;
+  void probe() const;
+  Renderer* choose(const RenderSettings& s, std::string* reason) const;
+  std::uint64_t gpu_cache_bytes_;
+  // Probed at the first frame, or when keeps_nodes is first asked (on the rendering thread).
+  mutable bool probed_ = false;
+  mutable std::string gl_device_, gl_error_;  // the EGL device, or why no context could be made
+  mutable std::unique_ptr<Renderer> gl_, cpu_, reference_;
 };
 
 }  // namespace sphstream::runtime

@@ -116,6 +116,31 @@ std::optional<PreparedFrame> world_frame(const FrameRequest& r, const SourceFram
   return f;
 }
 
+// A keyed frame for a renderer that keeps its parts resident and fits the depth range itself:
+// the parts as they are, whatever their number or how many are in view (the renderer culls).
+std::optional<PreparedFrame> resident_frame(const FrameRequest& r, const SourceFrame& source,
+                                            std::vector<formats::ParticleColumns> parts) {
+  if (!WorldParticles::applies(r.settings.field) || source.keys.size() != parts.size())
+    return std::nullopt;
+  if (r.z_near > 0.0 && r.z_far > 0.0 && !(r.z_far > r.z_near))
+    throw std::invalid_argument("--near must be smaller than --far");
+  const auto t0 = std::chrono::steady_clock::now();
+  WorldParticles world(std::move(parts), r.view, clip_box(source.box, r.view), source.shifts);
+  world.set_keys(source.keys);
+  ViewParticles none;  // as world_frame's
+  none.clip = world.clip();
+  none.value_min = none.value_max = std::numeric_limits<double>::quiet_NaN();
+  DepthRange depth;
+  depth.z_near = r.z_near;
+  depth.z_far = r.z_far;
+  depth.empty = false;
+  RenderSettings resolved = resolve_settings(r.settings, none, depth);
+  PreparedFrame f{r.view, std::move(none), depth, std::move(resolved), 0.0, std::nullopt, true};
+  f.world.emplace(std::move(world));
+  f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return f;
+}
+
 }  // namespace
 
 PreparedFrame prepare_frame(const FrameRequest& request,
@@ -135,10 +160,14 @@ PreparedFrame prepare_frame(const FrameRequest& request, const formats::Particle
       make_view_particles(batch, request.view, request.settings.field, request.source_name), t0);
 }
 
-PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& source, bool world) {
+PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& source, bool world,
+                            bool resident) {
   if (world) {
     std::vector<formats::ParticleColumns> columns = source.columns;
     for (const auto& b : source.batches) columns.push_back(formats::columns_of(*b));
+    if (resident)
+      if (std::optional<PreparedFrame> f = resident_frame(request, source, columns))
+        return *std::move(f);
     const bool borrowed = !source.columns.empty();
     if (std::optional<PreparedFrame> f = world_frame(request, source, columns, borrowed))
       return *std::move(f);
@@ -154,13 +183,18 @@ PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& sour
 
 FrameResult render_frame(Renderer& renderer, const FrameRequest& request,
                          const SourceFrame& source) {
-  const PreparedFrame p = prepare_frame(request, source, renderer.reads_world(request.settings));
+  const PreparedFrame p = prepare_frame(request, source, renderer.reads_world(request.settings),
+                                        renderer.keeps_nodes(request.settings));
   FrameResult f;
   f.depth = p.depth;
   f.resolved = p.settings;
   f.particles_in_view = p.frame().in_view();
   f.view_seconds = p.seconds;
   f.render = renderer.render(p.frame());
+  if (f.render.depth) {  // fitted by the renderer (Frame::fit_depth)
+    f.depth = *f.render.depth;
+    f.particles_in_view = f.render.stats.particles_in_view;
+  }
   if (first_non_finite(f.render.image) != f.render.image.pixels.size())
     check_image(f.render.image, request.source_name, overflow_culprit(source, request.view));
   return f;

@@ -35,7 +35,10 @@ struct PreparedFrame {
   RenderSettings settings;              // resolved
   double seconds = 0.0;                 // view transform, depth range and resolution
   std::optional<WorldParticles> world;  // set: the frame's particles, and `particles` is empty
-  Frame frame() const { return {view, particles, depth, settings, world ? &*world : nullptr}; }
+  bool fit_depth = false;               // Frame::fit_depth: `depth` holds the user's near/far
+  Frame frame() const {
+    return {view, particles, depth, settings, world ? &*world : nullptr, fit_depth};
+  }
 };
 
 // Throws std::invalid_argument for a near plane not in front of the far one, and the
@@ -46,9 +49,11 @@ PreparedFrame prepare_frame(const FrameRequest& request,
 PreparedFrame prepare_frame(const FrameRequest& request, const formats::ParticleBatch& batch);
 // With `world`, a frame that WorldParticles::applies to may come as WorldParticles instead
 // (PreparedFrame::world; for renderers that read them: Renderer::reads_world), when they are the
-// cheaper of the two (see frame_pipeline.cpp).
+// cheaper of the two (see frame_pipeline.cpp). With `resident` too (Renderer::keeps_nodes), a
+// keyed source's frame (SourceFrame::keys) always comes so, keyed, with the depth range left to
+// the renderer (Frame::fit_depth): no pass over its particles on the host.
 PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& source,
-                            bool world = false);
+                            bool world = false, bool resident = false);
 
 struct FrameResult {
   RenderResult render;

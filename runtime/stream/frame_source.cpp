@@ -5,6 +5,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <optional>
@@ -17,6 +18,17 @@
 #include "runtime/core/view_particles.h"
 
 namespace sphstream::runtime {
+
+std::uint64_t FrameSource::next_serial() {
+  static std::atomic<std::uint64_t> serial{0};
+  return ++serial & 0x7fffffff;  // the top bit is one_frame_key's
+}
+
+std::uint64_t FrameSource::one_frame_key() {
+  static std::atomic<std::uint64_t> count{0};
+  return std::uint64_t(1) << 63 | count++;
+}
+
 FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOptions& o)
     : options_(o) {
   if (inputs.size() == 1 && is_store_file(inputs[0])) {
@@ -257,6 +269,7 @@ SourceFrame FrameSource::acquire_tiled(const ViewTransform& view, Fidelity fidel
   f.box_copies = copies.size();
   if (!store_) {
     f.batches.assign(copies.size(), snapshot_);
+    f.keys.assign(copies.size(), key(0));
     f.shifts = copies;
     f.particles = snapshot_->size() * copies.size();
     f.seconds = seconds_since(t0);
@@ -281,7 +294,11 @@ SourceFrame FrameSource::acquire_tiled(const ViewTransform& view, Fidelity fidel
     // copy is served on its own; the union's loads were requested by the first call.
     for (std::size_t c = 0; c < copies.size(); ++c) {
       const FrameNodes got = serve(cuts[c], fidelity);
-      for (const auto& b : got.batches) f.batches.push_back(b), f.shifts.push_back(copies[c]);
+      for (std::size_t k = 0; k < got.batches.size(); ++k) {
+        f.batches.push_back(got.batches[k]);
+        f.shifts.push_back(copies[c]);
+        f.keys.push_back(key(got.nodes[k]));
+      }
     }
   } else {
     const FrameNodes got = serve(all, fidelity);
@@ -289,8 +306,11 @@ SourceFrame FrameSource::acquire_tiled(const ViewTransform& view, Fidelity fidel
     std::unordered_map<std::uint32_t, NodeBatch> by_node;
     for (std::size_t k = 0; k < got.nodes.size(); ++k) by_node[got.nodes[k]] = got.batches[k];
     for (std::size_t c = 0; c < copies.size(); ++c)
-      for (std::uint32_t n : cuts[c])
-        f.batches.push_back(by_node.at(n)), f.shifts.push_back(copies[c]);
+      for (std::uint32_t n : cuts[c]) {
+        f.batches.push_back(by_node.at(n));
+        f.shifts.push_back(copies[c]);
+        f.keys.push_back(key(n));
+      }
   }
   for (const auto& b : f.batches) f.particles += b->size();
   LodFrameStats lod;
@@ -315,14 +335,19 @@ SourceFrame FrameSource::acquire(const ViewTransform& view, Fidelity fidelity) {
   f.box = box_;
   if (!borrowed_.empty()) {
     f.columns = borrowed_;
-    for (const formats::ParticleColumns& c : borrowed_) f.particles += c.size();
+    for (std::size_t k = 0; k < borrowed_.size(); ++k) {
+      f.particles += borrowed_[k].size();
+      f.keys.push_back(key(std::uint32_t(k)));
+    }
     f.seconds = seconds_since(t0);
     return f;
   }
   if (!store_) {
     f.batches = {snapshot_};
+    f.keys = {key(0)};
     if (snapshot_images_) {
       f.batches.push_back(snapshot_images_);
+      f.keys.push_back(key(1));
       f.periodic_images = snapshot_images_->size();
     }
     f.particles = snapshot_->size();
@@ -334,6 +359,7 @@ SourceFrame FrameSource::acquire(const ViewTransform& view, Fidelity fidelity) {
   f.quality = lod.quality;
   const FrameNodes got = serve(nodes, fidelity);
   f.batches = got.batches;
+  for (std::uint32_t n : got.nodes) f.keys.push_back(key(n));
   f.particles = got.particles();
   if (box_.enabled()) {
     std::vector<const formats::ParticleBatch*> parts;
@@ -341,6 +367,7 @@ SourceFrame FrameSource::acquire(const ViewTransform& view, Fidelity fidelity) {
     auto images = std::make_shared<const formats::ParticleBatch>(periodic_images(parts, box_));
     f.periodic_images = images->size();
     f.batches.push_back(std::move(images));
+    f.keys.push_back(one_frame_key());
   }
   lod.nodes_skipped = got.skipped;
   lod.paged = true;

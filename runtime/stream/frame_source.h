@@ -80,6 +80,11 @@ struct SourceFrame {
   // Tiling: a world-space shift per batch (the box copy it stands for); empty otherwise.
   std::vector<glm::dvec3> shifts;
   std::size_t box_copies = 0;
+  // One key per part, columns first, then batches (prepare_frame's order): the same key for
+  // the same particles in every frame of this source (a store's node, a snapshot's part), a key
+  // never used again for a batch made for this frame alone (a store cut's periodic images). A
+  // renderer keeping parts resident on its device (Renderer::keeps_nodes) finds them by it.
+  std::vector<std::uint64_t> keys;
 };
 
 class FrameSource {
@@ -143,6 +148,12 @@ class FrameSource {
   glm::dvec3 support_lo_{0.0}, support_hi_{0.0};  // bounds of the kernel supports
   std::unique_ptr<formats::StoreReader> store_;
   std::unique_ptr<Pager> pager_;
+  // SourceFrame::keys: this source's serial number in the high half, a node or part below.
+  // Keys with the top bit set name batches made for one frame (never used again).
+  std::uint64_t key(std::uint32_t id) const { return serial_ << 32 | id; }
+  static std::uint64_t next_serial();
+  static std::uint64_t one_frame_key();
+  std::uint64_t serial_ = next_serial();
 };
 
 }  // namespace sphstream::runtime

@@ -46,10 +46,14 @@ void resolve_look(const LookNames& n, RenderSettings& s) {
                                 "reference");
 }
 
-std::unique_ptr<Renderer> make_renderer(const std::string& backend) {
-  if (backend == "gl") return std::make_unique<gl::GlRenderer>();
+std::unique_ptr<Renderer> make_renderer(const std::string& backend, std::uint64_t gpu_cache_bytes) {
+  if (backend == "gl") {
+    auto gl = std::make_unique<gl::GlRenderer>();
+    gl->set_gpu_cache(gpu_cache_bytes);
+    return gl;
+  }
   if (backend == "cpu") return std::make_unique<cpu::CpuRenderer>();
-  if (backend == "auto") return std::make_unique<AutoRenderer>();
+  if (backend == "auto") return std::make_unique<AutoRenderer>(gpu_cache_bytes);
   if (backend == "reference") return std::make_unique<ReferenceRenderer>();
   throw std::invalid_argument("--backend must be auto, gl, cpu or reference");
 }

@@ -2,6 +2,7 @@
 // keywords — and its resolution into RenderSettings, in one place so that both render alike.
 #pragma once
 
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <span>
@@ -29,7 +30,9 @@ struct LookNames {
 void resolve_look(const LookNames& names, RenderSettings& s);
 
 // "auto" (AutoRenderer), "gl", "cpu" or "reference"; std::invalid_argument otherwise.
-std::unique_ptr<Renderer> make_renderer(const std::string& backend);
+// gpu_cache_bytes: the GL renderer's GPU node cache (gl, and auto when it takes GL); 0: none.
+std::unique_ptr<Renderer> make_renderer(const std::string& backend,
+                                        std::uint64_t gpu_cache_bytes = 0);
 
 // A numeric knob of RenderSettings with the values it takes: the command line's --NAME and the
 // Python module's keyword (NAME with '_' for '-') check the same bounds.

@@ -1,0 +1,291 @@
+// Column frames over resident parts (resident_column.h).
+#include "runtime/gl/resident_column.h"
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "runtime/core/column_lod_error.h"
+#include "runtime/core/stage_timer.h"
+#include "runtime/gl/column_levels.h"
+
+namespace sphstream::runtime::gl {
+
+namespace {
+
+// One work group count's worth of particles: the most one dispatch takes.
+constexpr std::size_t kMaxDispatch = std::size_t(65535) * 64;
+constexpr int kBuckets = 64;  // column_place.comp: 2 · kMaxLevels
+
+// Particles [begin, begin + n) of resident part `part`.
+struct Range {
+  std::size_t part, begin, n;
+};
+
+// What a part's dispatches take: the node and its view transform.
+struct PartView {
+  const GpuNode* node;
+  float offset[3];
+};
+
+class Placer {
+ public:
+  Placer(RenderContext& rc, const Frame& frame) {
+    GLint align = 16;
+    glGetIntegerv(GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT, &align);
+    align_ = std::max<std::size_t>(1, std::size_t(std::max(align, 4)) / 4);
+    const ViewTransform& view = frame.view;
+    const glm::dvec3 r = view.right(), u = view.up(), f = view.forward();
+    // Column-major: column j holds the view axes' world component j.
+    const float rot[9] = {float(r.x), float(u.x), float(f.x), float(r.y), float(u.y),
+                          float(f.y), float(r.z), float(u.z), float(f.z)};
+    const Camera& cam = frame.view.camera();
+    const double tx = view.tan_half_fov_y() * view.aspect(), ty = view.tan_half_fov_y();
+    const ColumnLevelRule rule = column_level_rule(frame);
+    const ClipBox& box = frame.clip();
+    float radius[32] = {}, sine2[32] = {};
+    for (int l = 0; l <= rule.max_level; ++l) {
+      radius[l] = float(rule.radius[l]);
+      sine2[l] = float(rule.sine2[l]);
+    }
+    std::array<float, 257> eps2{};
+    float inv_step = 0.0f;
+    if (rule.r_max > 0.0) {
+      const ColumnLodError error(frame.settings.kernel, rule.r_max);
+      for (int k = 0; k < 257; ++k) eps2[k] = float(error.eps2(rule.r_max * k / 256.0));
+      inv_step = float(256.0 / rule.r_max);
+    }
+    for (int pass = 0; pass < 3; ++pass) {
+      programs_[pass] =
+          &rc.programs().get({"column_place.comp"}, "#define PASS " + std::to_string(pass) + "\n");
+      const Program& p = *programs_[pass];
+      p.use();
+      glUniformMatrix3fv(p.uniform("u_rot"), 1, GL_FALSE, rot);
+      glUniform2f(p.uniform("u_size"), float(cam.width), float(cam.height));
+      glUniform2f(p.uniform("u_slope"), float(0.5 * cam.width / tx), float(0.5 * cam.height / ty));
+      glUniform4f(p.uniform("u_frustum"), float(tx), float(ty),
+                  float(1.0 / std::sqrt(1.0 + tx * tx)), float(1.0 / std::sqrt(1.0 + ty * ty)));
+      glUniform1f(p.uniform("u_kappa"), float(view.pixel_angle()));
+      glUniform1f(p.uniform("u_min_h_cells"), float(frame.settings.min_h_cells));
+      glUniform1f(p.uniform("u_near_ratio"), 1e-6f);
+      glUniform1i(p.uniform("u_box"), box.enabled ? 1 : 0);
+      glUniform3f(p.uniform("u_box_origin"), float(box.origin.x), float(box.origin.y),
+                  float(box.origin.z));
+      const float axes[9] = {float(box.axis[0].x), float(box.axis[0].y), float(box.axis[0].z),
+                             float(box.axis[1].x), float(box.axis[1].y), float(box.axis[1].z),
+                             float(box.axis[2].x), float(box.axis[2].y), float(box.axis[2].z)};
+      glUniformMatrix3fv(p.uniform("u_box_axes"), 1, GL_FALSE, axes);
+      glUniform1f(p.uniform("u_box_size"), float(box.size));
+      glUniform1f(p.uniform("u_r_max"), float(rule.r_max));
+      glUniform1i(p.uniform("u_max_level"), rule.max_level);
+      glUniform1fv(p.uniform("u_radius"), 32, radius);
+      glUniform1fv(p.uniform("u_sine2"), 32, sine2);
+      glUniform1fv(p.uniform("u_eps2"), 257, eps2.data());
+      glUniform1f(p.uniform("u_eps_inv_step"), inv_step);
+    }
+  }
+
+  // The depth range of the supports in view: pass 0 over every range.
+  void set_depth(const DepthRange& d) {
+    for (int pass = 1; pass < 3; ++pass) {
+      programs_[pass]->use();
+      glUniform2f(programs_[pass]->uniform("u_depth"), float(d.z_near), float(d.z_far));
+    }
+  }
+
+  // Pass `pass` over range r of part v; pass 1 writes its work groups' figures from group_base.
+  // Returns the work groups dispatched.
+  std::size_t dispatch(int pass, const PartView& v, const Range& r, std::size_t group_base) {
+    const Program& p = *programs_[pass];
+    p.use();
+    // Bound from an aligned particle (both arrays' offsets a multiple of the alignment), so a
+    // part larger than an SSBO block is read range by range.
+    const std::size_t base = r.begin / align_ * align_, skip = r.begin - base;
+    glBindBufferRange(GL_SHADER_STORAGE_BUFFER, 0, v.node->pos_h.id(), GLintptr(16 * base),
+                      GLsizeiptr(16 * (skip + r.n)));
+    if (pass > 0)
+      glBindBufferRange(GL_SHADER_STORAGE_BUFFER, 1, v.node->mass.id(), GLintptr(4 * base),
+                        GLsizeiptr(4 * (skip + r.n)));
+    glUniform1ui(p.uniform("u_first"), GLuint(skip));
+    glUniform1ui(p.uniform("u_count"), GLuint(r.n));
+    glUniform3f(p.uniform("u_offset"), v.offset[0], v.offset[1], v.offset[2]);
+    glUniform1ui(p.uniform("u_group_base"), GLuint(group_base));
+    const std::size_t groups = (r.n + 63) / 64;
+    glDispatchCompute(GLuint(groups), 1, 1);
+    return groups;
+  }
+
+ private:
+  const Program* programs_[3];
+  std::size_t align_ = 4;  // particles
+};
+
+// The ranges of at most `cap` particles each into which parts are cut, and the parts of at most
+// `cap` particles into which the ranges are grouped.
+std::vector<std::vector<Range>> group_ranges(const std::vector<PartView>& views, std::size_t cap) {
+  std::vector<std::vector<Range>> parts(1);
+  std::size_t room = cap;
+  for (std::size_t k = 0; k < views.size(); ++k)
+    for (std::size_t i = 0; i < views[k].node->count;) {
+      if (room == 0) parts.emplace_back(), room = cap;
+      const std::size_t n = std::min(room, views[k].node->count - i);
+      parts.back().push_back({k, i, n});
+      i += n;
+      room -= n;
+    }
+  if (parts.back().empty()) parts.pop_back();
+  return parts;
+}
+
+}  // namespace
+
+ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cache,
+                                            const Frame& frame, RenderStats& stats,
+                                            std::size_t part_size) {
+  const WorldParticles& world = *frame.world;
+  const ViewTransform& view = frame.view;
+  const glm::dvec3 r = view.right(), u = view.up(), f = view.forward();
+  const glm::dvec3 eye = view.camera().eye;
+  ResidentColumnResult result;
+
+  // The frame's parts resident, each with its origin's view-space position in double.
+  cache.begin_frame();
+  std::vector<PartView> views;
+  views.reserve(world.parts());
+  for (std::size_t k = 0; k < world.parts(); ++k) {
+    if (world.part(k).size() == 0) continue;
+    const GpuNode& node = cache.acquire(world.keys()[k], world.part(k));
+    const glm::dvec3 d = (node.origin + world.shift(k)) - eye;
+    views.push_back({&node, {float(glm::dot(d, r)), float(glm::dot(d, u)), float(glm::dot(d, f))}});
+  }
+  stats.stage_seconds["upload"] = cache.stats().upload_seconds;
+
+  const std::size_t cap = std::clamp<std::size_t>(part_size, 64, kMaxDispatch);
+  const std::vector<std::vector<Range>> parts = group_ranges(views, cap);
+  Placer placer(rc, frame);
+
+  // Pass 0: the depth range (depth_fit.h's, in float), then the user's near and far over it.
+  auto t0 = Clock::now();
+  const std::uint32_t depth_init[3] = {
+      std::bit_cast<std::uint32_t>(std::numeric_limits<float>::infinity()), 0u, 0u};
+  const Buffer& depth_buf = rc.scratch("resident_depth", sizeof depth_init);
+  glNamedBufferSubData(depth_buf.id(), 0, sizeof depth_init, depth_init);
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, depth_buf.id());
+  for (const auto& part : parts)
+    for (const Range& rg : part) placer.dispatch(0, views[rg.part], rg, 0);
+  glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+  std::uint32_t depth_bits[3];
+  glGetNamedBufferSubData(depth_buf.id(), 0, sizeof depth_bits, depth_bits);
+  DepthRange depth;
+  result.in_view = depth_bits[2];
+  if (result.in_view > 0) {
+    depth.z_near = std::bit_cast<float>(depth_bits[0]);
+    depth.z_far = std::bit_cast<float>(depth_bits[1]);
+    depth.empty = !(depth.z_far > 0.0);
+  }
+  const DepthRange& user = frame.depth;
+  if (user.z_near > 0.0) depth.z_near = user.z_near;
+  if (user.z_far > 0.0) depth.z_far = user.z_far;
+  if ((user.z_near > 0.0 || user.z_far > 0.0) && !(depth.z_far > depth.z_near))
+    throw std::invalid_argument("--near must be smaller than --far");
+  if (user.z_near > 0.0 && user.z_far > 0.0) depth.empty = result.in_view == 0;
+  result.depth = depth;
+  stats.particles_in_view = result.in_view;
+  stats.stage_seconds["depth"] = seconds_since(t0);
+  const Frame fitted{frame.view, frame.particles, depth, frame.settings, frame.world, false};
+
+  ColumnPartTotals totals;
+  ColumnLevels levels(rc, fitted);
+  if (!depth.empty && result.in_view > 0) {
+    placer.set_depth(depth);
+    const Buffer& buckets = rc.scratch("resident_buckets", kBuckets * sizeof(std::uint32_t));
+    const Buffer& partials = rc.scratch("resident_partials", 8 * (cap / 64 + 2 * views.size() + 1));
+    const Buffer& out_pos = rc.scratch("resident_pos_h", 16 * cap);
+    const Buffer& out_box = rc.scratch("resident_box", 16 * cap);
+    const Buffer& out_q = rc.scratch("resident_q", 4 * cap);
+    double prepare = 0.0, splat = 0.0;
+    std::vector<std::uint32_t> counts(kBuckets), group_figures;
+    std::vector<std::size_t> bucket_begin;
+    for (const auto& part : parts) {
+      t0 = Clock::now();
+      // Pass 1: counts per bucket and the work groups' figures.
+      const std::uint32_t zero = 0;
+      glClearNamedBufferSubData(buckets.id(), GL_R32UI, 0, kBuckets * sizeof(std::uint32_t),
+                                GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, buckets.id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, partials.id());
+      std::size_t groups = 0;
+      for (const Range& rg : part) groups += placer.dispatch(1, views[rg.part], rg, groups);
+      glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+      glGetNamedBufferSubData(buckets.id(), 0, kBuckets * sizeof(std::uint32_t), counts.data());
+      group_figures.resize(2 * groups);
+      glGetNamedBufferSubData(partials.id(), 0, GLsizeiptr(8 * groups), group_figures.data());
+      ++totals.parts;
+      for (std::size_t g = 0; g < groups; ++g) {
+        totals.pairs += group_figures[2 * g];
+        totals.lod_error2 += double(std::bit_cast<float>(group_figures[2 * g + 1]));
+      }
+      int used = 0;
+      for (int b = 0; b < kBuckets; ++b)
+        if (counts[b]) used = b / 2 + 1;
+      if (used == 0) {
+        prepare += seconds_since(t0);
+        continue;
+      }
+      // Each bucket's first place, and pass 2 into them (its cursors start there).
+      bucket_begin.assign(2 * used + 1, 0);
+      std::vector<std::uint32_t> cursor(kBuckets, 0);
+      for (int b = 0; b < 2 * used; ++b) {
+        cursor[b] = std::uint32_t(bucket_begin[b]);
+        bucket_begin[b + 1] = bucket_begin[b] + counts[b];
+      }
+      for (int l = 0; l < used; ++l) totals.clipped += counts[2 * l + 1];
+      if (totals.levels() < used) totals.level_used.resize(used, false);
+      for (int l = 0; l < used; ++l)
+        totals.level_used[l] = totals.level_used[l] || counts[2 * l] + counts[2 * l + 1] > 0;
+      glNamedBufferSubData(buckets.id(), 0, kBuckets * sizeof(std::uint32_t), cursor.data());
+      // The last part's draws read these arrays: its reads end before the writes begin.
+      glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, out_pos.id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, out_box.id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, out_q.id());
+      for (const Range& rg : part) placer.dispatch(2, views[rg.part], rg, 0);
+      glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+      prepare += seconds_since(t0);
+
+      t0 = Clock::now();
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, out_pos.id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, out_box.id());
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, out_q.id());
+      levels.draw(used, bucket_begin, 0, bucket_begin.back(), 0, 0);
+      splat += seconds_since(t0);
+    }
+    stats.stage_seconds["prepare"] = prepare;
+    stats.stage_seconds["splat"] = splat;
+  }
+  result.image = levels.finish([&](int l) { return totals.used_from(l); }, stats);
+  cache.end_frame();
+
+  stats.particle_pixel_pairs = totals.pairs;
+  stats.extra["splat_levels"] = totals.levels();
+  stats.extra["splats_clipped"] = totals.clipped;
+  stats.extra["prepare_parts"] = totals.parts;
+  stats.extra["lod_error_estimate"] =
+      column_lod_error_estimate(totals.lod_error2, fitted, result.image);
+  const GpuCacheStats& c = cache.stats();
+  stats.extra["uploaded_bytes"] = c.uploaded_bytes;  // host to GPU this frame
+  stats.extra["gpu_cache"] = {
+      {"capacity_bytes", cache.capacity()}, {"resident_bytes", c.resident_bytes},
+      {"resident_nodes", c.resident_nodes}, {"uploaded_bytes", c.uploaded_bytes},
+      {"uploaded_nodes", c.uploaded_nodes}, {"hits", c.hits},
+      {"evicted_nodes", c.evicted_nodes}};
+  return result;
+}
+
+}  // namespace sphstream::runtime::gl
