@@ -1,8 +1,9 @@
 #version 450
 // Column mode over resident parts (runtime/gl/resident_column.cpp): the host preparation of
 // runtime/core/column_splats.cpp (place_block) and the depth fit (runtime/core/depth_fit.h), in
-// float on the GPU, one dispatch per part (a range of its particles) with the part's view
-// transform as uniforms. PASS selects:
+// float on the GPU. One dispatch covers the ranges of parts an arena block holds
+// (gpu_node_cache.h): a table gives each range its particles, its first work group and its
+// part's view-space offset. PASS selects:
 //   0  the depth range: min over particles in view of max(z − 2h, (z + 2h)·ratio), max z + 2h,
 //      and how many are in view;
 //   1  the splats' count per bucket (2·level + clipped), the (particle, pixel) pairs and the
@@ -22,8 +23,15 @@ layout(std430, binding = 2) buffer Buckets { uint bucket_count[]; };  // 1: coun
 layout(std430, binding = 3) buffer Depth { uint near_bits, far_bits, kept; };
 #endif
 #if PASS == 1
-layout(std430, binding = 4) writeonly buffer Partials { uvec2 partial[]; };  // pairs, error²
+layout(std430, binding = 3) writeonly buffer Partials { uvec2 partial[]; };  // pairs, error²
 #endif
+// Particles [first, first + count) of the block, from work group group_begin of the dispatch
+// on, 64 a group; offset: the view-space position of the part's origin (its shift included).
+struct Range {
+  uint first, count, group_begin, pad;
+  vec4 offset;
+};
+layout(std430, binding = 4) readonly buffer Ranges { Range ranges[]; };
 #if PASS == 2
 layout(std430, binding = 5) writeonly buffer OutPositions { vec4 out_pos_h[]; };
 layout(std430, binding = 6) writeonly buffer OutBoxes { vec4 out_box[]; };
@@ -32,10 +40,8 @@ layout(std430, binding = 7) writeonly buffer OutWeights { float out_q[]; };
 
 const int kMaxLevels = 32;
 
-uniform uint u_first;     // the dispatch's first particle in the bound range
-uniform uint u_count;     // particles of this dispatch
-uniform mat3 u_rot;       // world → view rotation (columns: the view axes' world components)
-uniform vec3 u_offset;    // view-space position of the part's origin (shift included)
+uniform uint u_range_begin, u_range_count;  // this dispatch's ranges of the table
+uniform mat3 u_rot;         // world → view rotation (columns: the view axes' world components)
 uniform uint u_group_base;  // pass 1: this dispatch's first entry of Partials
 
 uniform vec2 u_size;       // W, H
@@ -172,14 +178,25 @@ Splat place(vec3 v, float h, float q, bool in_view) {
 }
 
 void main() {
-  const uint i = gl_GlobalInvocationID.x, lane = gl_LocalInvocationID.x;
-  const bool live = i < u_count;
+  const uint g = gl_WorkGroupID.x, lane = gl_LocalInvocationID.x;
+  // The range holding this work group: the last whose group_begin <= g.
+  uint lo = u_range_begin, hi = u_range_begin + u_range_count;
+  while (hi - lo > 1u) {
+    const uint mid = (lo + hi) / 2u;
+    if (ranges[mid].group_begin <= g)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  const uint i = (g - ranges[lo].group_begin) * 64u + lane;
+  const bool live = i < ranges[lo].count;
+  const uint at = ranges[lo].first + i;  // in the block
   vec3 v = vec3(0.0);
   float h = 1.0;
   bool in_view = false;
   if (live) {
-    const vec4 p = part_pos_h[u_first + i];
-    v = u_rot * p.xyz + u_offset;
+    const vec4 p = part_pos_h[at];
+    v = u_rot * p.xyz + ranges[lo].offset.xyz;
     h = widened_h(p.w, v.z);
     // The frustum and box tests take the smoothing length as stored (world_particles.h).
     in_view = meets_frustum(v, 2.0 * p.w) && !(u_box != 0 && outside_box(v, 2.0 * p.w));
@@ -206,7 +223,7 @@ void main() {
     atomicAdd(kept, s_kept[0]);
   }
 #else
-  const float q = live ? part_mass[u_first + i] : 0.0;
+  const float q = live ? part_mass[at] : 0.0;
   const Splat s = place(v, h, q, in_view);
   if (lane < 2 * kMaxLevels) s_hist[lane] = 0u;
   barrier();
@@ -225,7 +242,7 @@ void main() {
   }
   if (lane < 2 * kMaxLevels && s_hist[lane] > 0u) atomicAdd(bucket_count[lane], s_hist[lane]);
   if (lane == 0)
-    partial[u_group_base + gl_WorkGroupID.x] = uvec2(s_pairs[0], floatBitsToUint(s_error[0]));
+    partial[u_group_base + g] = uvec2(s_pairs[0], floatBitsToUint(s_error[0]));
 #else
   barrier();
   if (lane < 2 * kMaxLevels && s_hist[lane] > 0u)

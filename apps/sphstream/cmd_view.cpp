@@ -213,9 +213,14 @@ class RenderThread {
     }
     add("memory: host %.0f MB, GPU %.0f MB", preprocess::current_rss_bytes() / 1e6,
         out.render.stats.gpu_bytes / 1e6);
+    const auto& extra = out.render.stats.extra;
+    // --gpu-cache: the nodes resident on the GPU, and what this frame uploaded.
+    if (const auto c = extra.find("gpu_cache"); c != extra.end() && c->is_object())
+      add("GPU cache: %llu nodes (%.0f MB), %.1f MB uploaded",
+          static_cast<unsigned long long>((*c)["resident_nodes"].get<std::uint64_t>()),
+          (*c)["resident_bytes"].get<double>() / 1e6, (*c)["uploaded_bytes"].get<double>() / 1e6);
     // The column frames' own estimate of their 2D level-of-detail error (column_lod_error.h);
     // the volume modes have none yet.
-    const auto& extra = out.render.stats.extra;
     if (const auto e = extra.find("lod_error_estimate"); e != extra.end() && e->is_number())
       add("LOD error %.2g rel. L2 (estimate)", e->get<double>());
     else

@@ -103,7 +103,8 @@ def plots(out, r):
     if flights:
         fig, ax = plt.subplots(figsize=(6.4, 4.4))
         for f in flights:
-            ax.plot(f["frame_ms"], ".-", label=f"{f['backend']}, {f['particles']} particles")
+            cache = ", GPU node cache" if "gpu-cache" in f.get("view", "") else ""
+            ax.plot(f["frame_ms"], ".-", label=f"{f['backend']}{cache}, {f['particles']} particles")
         ax.set_xlabel("frame")
         ax.set_ylabel("frame time, ms")
         ax.set_yscale("log")

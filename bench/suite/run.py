@@ -291,20 +291,24 @@ class Bench:
                 self.add_frames(stats, "column", backend, n, w, "one view, 4 frames", rss)
         n, store = stores[-1]
         frames = 12 if self.args.quick else 48
-        for backend in backends:
-            stats = self.work / f"fly-{backend}-{n}.json"
-            tag = f"fly-{backend}-{n}"
+        # GL flies with and without its GPU node cache (the nodes of the cut kept on the GPU).
+        flights = [(b, []) for b in backends]
+        if "gl" in backends:
+            flights.append(("gl", ["--gpu-cache", "4G"]))
+        for backend, extra in flights:
+            tag = f"fly-{backend}-{n}" + ("-gpu-cache" if extra else "")
+            stats = self.work / f"{tag}.json"
             try:
                 _, rss = self.run([self.bin, "fly", store, "--orbit", "--frames", frames,
                                    "--orbit-radius", 6, "--look-at", "0,0,0", "--fov", 50,
-                                   "--width", 256, "--height", 256, "--backend", backend,
+                                   "--width", 256, "--height", 256, "--backend", backend, *extra,
                                    "--stats", stats, "-o", self.work / f"{tag}-%02d.png"],
                                   tag)
             except RuntimeError as e:
                 self.skipped(f"the {backend} fly-through", e)
                 continue
-            self.add_frames(stats, "column", backend, n, 256, f"fly-through, {frames} frames",
-                            rss, keep_series=True)
+            what = f"fly-through, {frames} frames" + (", --gpu-cache 4G" if extra else "")
+            self.add_frames(stats, "column", backend, n, 256, what, rss, keep_series=True)
 
     def add_frames(self, stats_path, mode, backend, n, w, what, rss, keep_series=False):
         d = json.load(open(stats_path))
@@ -317,7 +321,8 @@ class Bench:
                "view": what, "frames": len(fr), "median_ms": 1e3 * statistics.median(later),
                "p95_ms": 1e3 * percentile(later, 95), "first_ms": 1e3 * secs[0],
                "bytes_read_per_frame": pager.get("bytes_decoded", 0) / len(fr),
-               "bytes_uploaded_per_frame": statistics.median(f.get("gpu_bytes", 0) for f in fr),
+               "bytes_uploaded_per_frame": statistics.median(
+                   f.get("extra", {}).get("uploaded_bytes", 0) for f in (fr[1:] or fr)),
                "particles_per_frame": statistics.median(f["particles_read"] for f in fr),
                "peak_rss_bytes": rss, "device": fr[0].get("device", "")}
         if keep_series:

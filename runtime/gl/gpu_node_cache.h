@@ -7,6 +7,11 @@
 // the host, that of the small relative positions in float on the GPU, so precision holds at
 // offsets of 10⁹ from the world origin, as it does for the host's camera-relative particles.
 //
+// Parts live in a few large blocks (GpuArena below), not a buffer each: a frame's compute
+// passes then take all the parts of a block in one dispatch, over a table of their ranges and
+// offsets, where a dispatch per part cost a driver call per node — 17 000 calls a frame for the
+// 5 700 nodes of a 10⁷-particle store's cut.
+//
 // Least recently used out first, like the host NodeCache (runtime/pager). Parts of the frame
 // being drawn are not evicted while it is: a cut larger than the capacity is held for its frame
 // and cut back to the capacity by end_frame().
@@ -15,7 +20,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <list>
+#include <map>
+#include <memory>
 #include <unordered_map>
+#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -24,10 +32,44 @@
 
 namespace sphstream::runtime::gl {
 
+// Particles [first, first + n) of arena block `block` hold the part's particles
+// [part_first, part_first + n).
+struct GpuExtent {
+  std::uint32_t block = 0;
+  std::uint32_t first = 0, n = 0;
+  std::size_t part_first = 0;
+};
+
+// Fixed-size blocks of particle storage: a vec4 (position − origin, h) and a float (mass) per
+// particle, each block's arrays small enough to bind as one SSBO (128 MiB is the guaranteed
+// block size; a block's positions take 16 B a particle). Extents are allocated first fit and
+// coalesced when freed; a block wholly free is released.
+class GpuArena {
+ public:
+  GpuArena(std::uint32_t block_particles, GpuMemoryTally* tally)
+      : block_particles_(block_particles), tally_(tally) {}
+  std::uint32_t block_particles() const { return block_particles_; }
+  // Room for n particles (n <= block_particles()).
+  GpuExtent allocate(std::uint32_t n);
+  void free(const GpuExtent& e);
+  const Buffer& pos_h(std::uint32_t block) const { return blocks_[block]->pos_h; }
+  const Buffer& mass(std::uint32_t block) const { return blocks_[block]->mass; }
+  std::size_t blocks() const;  // held
+
+ private:
+  struct Block {
+    Buffer pos_h, mass;
+    std::map<std::uint32_t, std::uint32_t> free;  // first -> n, disjoint, not adjacent
+    std::uint32_t used = 0;
+  };
+  std::uint32_t block_particles_;
+  GpuMemoryTally* tally_;
+  std::vector<std::unique_ptr<Block>> blocks_;  // null: released
+};
+
 struct GpuNode {
-  Buffer pos_h;       // vec4 per particle: position − origin (float), h as stored
-  Buffer mass;        // float per particle
-  glm::dvec3 origin;  // world space
+  std::vector<GpuExtent> extents;  // in the part's order
+  glm::dvec3 origin{0.0};          // world space
   std::size_t count = 0;
   std::uint64_t bytes = 0;
   std::uint64_t frame = 0;  // the last frame that drew it
@@ -46,10 +88,11 @@ struct GpuCacheStats {
 
 class GpuNodeCache {
  public:
-  GpuNodeCache(std::uint64_t capacity_bytes, GpuMemoryTally* tally)
-      : capacity_(capacity_bytes), tally_(tally) {}
+  // Blocks of at most 2^22 particles (64 MiB of positions), fewer for a small capacity.
+  GpuNodeCache(std::uint64_t capacity_bytes, GpuMemoryTally* tally);
 
   std::uint64_t capacity() const { return capacity_; }
+  const GpuArena& arena() const { return arena_; }
   // Starts a frame: its figures (stats()) count from here.
   void begin_frame();
   // The part resident under `key`, uploaded now if it is not (or if what is resident holds
@@ -65,9 +108,11 @@ class GpuNodeCache {
     std::list<std::uint64_t>::iterator at;  // in lru_
   };
   void evict_back();
+  void erase(std::unordered_map<std::uint64_t, Entry>::iterator it);
+  GpuNode upload(const formats::ParticleColumns& part);
 
   std::uint64_t capacity_;
-  GpuMemoryTally* tally_;
+  GpuArena arena_;
   std::uint64_t frame_ = 0;
   std::uint64_t bytes_ = 0;
   std::list<std::uint64_t> lru_;  // most recent first

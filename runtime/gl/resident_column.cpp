@@ -23,23 +23,83 @@ namespace {
 constexpr std::size_t kMaxDispatch = std::size_t(65535) * 64;
 constexpr int kBuckets = 64;  // column_place.comp: 2 · kMaxLevels
 
-// Particles [begin, begin + n) of resident part `part`.
+// column_place.comp's Range (std430: 32 bytes).
+struct RangeEntry {
+  std::uint32_t first, count, group_begin, pad;
+  float offset[4];
+};
+static_assert(sizeof(RangeEntry) == 32);
+
+// Particles [first, first + n) of arena block `block`, of a part whose origin is at `offset`
+// in view space.
 struct Range {
-  std::size_t part, begin, n;
+  std::uint32_t block, first, n;
+  const float* offset;
 };
 
-// What a part's dispatches take: the node and its view transform.
-struct PartView {
-  const GpuNode* node;
-  float offset[3];
+// One dispatch: ranges [range_begin, range_begin + ranges) of the frame's table, all in one
+// block, `groups` work groups.
+struct Dispatch {
+  std::uint32_t block;
+  std::size_t range_begin, ranges, groups;
 };
+
+// A splatting part: at most `cap` particles, its dispatches (one per block it reaches).
+struct Part {
+  std::vector<Dispatch> dispatches;
+  std::size_t groups = 0;
+};
+
+// Cuts the ranges into splatting parts of at most cap particles, and writes every part's
+// dispatches' table entries (their ranges by block) into `table`.
+std::vector<Part> make_parts(const std::vector<Range>& ranges, std::size_t cap,
+                             std::vector<RangeEntry>& table) {
+  // A part's work groups, at least one a range, must fit one dispatch (Partials is indexed by
+  // the part's groups, and a block's ranges of the part are one dispatch).
+  constexpr std::size_t kMaxGroups = 65535;
+  std::vector<std::vector<Range>> pieces(1);
+  std::size_t room = cap, groups = 0;
+  for (const Range& r : ranges)
+    for (std::uint32_t i = 0; i < r.n;) {
+      std::uint32_t n = std::uint32_t(std::min<std::size_t>(room, r.n - i));
+      if (n == 0 || groups + (n + 63) / 64 > kMaxGroups) {
+        pieces.emplace_back();
+        room = cap;
+        groups = 0;
+        n = std::uint32_t(std::min<std::size_t>(room, r.n - i));
+      }
+      pieces.back().push_back({r.block, r.first + i, n, r.offset});
+      i += n;
+      room -= n;
+      groups += (n + 63) / 64;
+    }
+  if (pieces.back().empty()) pieces.pop_back();
+  std::vector<Part> parts;
+  for (std::vector<Range>& piece : pieces) {
+    std::stable_sort(piece.begin(), piece.end(),
+                     [](const Range& a, const Range& b) { return a.block < b.block; });
+    Part part;
+    for (const Range& r : piece) {
+      if (part.dispatches.empty() || part.dispatches.back().block != r.block)
+        part.dispatches.push_back({r.block, table.size(), 0, 0});
+      Dispatch& d = part.dispatches.back();
+      table.push_back({r.first,
+                       r.n,
+                       std::uint32_t(d.groups),
+                       0,
+                       {r.offset[0], r.offset[1], r.offset[2], 0.0f}});
+      ++d.ranges;
+      d.groups += (r.n + 63) / 64;
+    }
+    for (const Dispatch& d : part.dispatches) part.groups += d.groups;
+    parts.push_back(std::move(part));
+  }
+  return parts;
+}
 
 class Placer {
  public:
   Placer(RenderContext& rc, const Frame& frame) {
-    GLint align = 16;
-    glGetIntegerv(GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT, &align);
-    align_ = std::max<std::size_t>(1, std::size_t(std::max(align, 4)) / 4);
     const ViewTransform& view = frame.view;
     const glm::dvec3 r = view.right(), u = view.up(), f = view.forward();
     // Column-major: column j holds the view axes' world component j.
@@ -91,7 +151,6 @@ class Placer {
     }
   }
 
-  // The depth range of the supports in view: pass 0 over every range.
   void set_depth(const DepthRange& d) {
     for (int pass = 1; pass < 3; ++pass) {
       programs_[pass]->use();
@@ -99,49 +158,29 @@ class Placer {
     }
   }
 
-  // Pass `pass` over range r of part v; pass 1 writes its work groups' figures from group_base.
-  // Returns the work groups dispatched.
-  std::size_t dispatch(int pass, const PartView& v, const Range& r, std::size_t group_base) {
+  // Pass `pass` over the part's dispatches; pass 1 writes its work groups' figures into
+  // Partials from 0 on.
+  void run(int pass, const Part& part, const GpuArena& arena) {
     const Program& p = *programs_[pass];
     p.use();
-    // Bound from an aligned particle (both arrays' offsets a multiple of the alignment), so a
-    // part larger than an SSBO block is read range by range.
-    const std::size_t base = r.begin / align_ * align_, skip = r.begin - base;
-    glBindBufferRange(GL_SHADER_STORAGE_BUFFER, 0, v.node->pos_h.id(), GLintptr(16 * base),
-                      GLsizeiptr(16 * (skip + r.n)));
-    if (pass > 0)
-      glBindBufferRange(GL_SHADER_STORAGE_BUFFER, 1, v.node->mass.id(), GLintptr(4 * base),
-                        GLsizeiptr(4 * (skip + r.n)));
-    glUniform1ui(p.uniform("u_first"), GLuint(skip));
-    glUniform1ui(p.uniform("u_count"), GLuint(r.n));
-    glUniform3f(p.uniform("u_offset"), v.offset[0], v.offset[1], v.offset[2]);
-    glUniform1ui(p.uniform("u_group_base"), GLuint(group_base));
-    const std::size_t groups = (r.n + 63) / 64;
-    glDispatchCompute(GLuint(groups), 1, 1);
-    return groups;
+    std::size_t group_base = 0;
+    for (const Dispatch& d : part.dispatches) {
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, arena.pos_h(d.block).id());
+      if (pass > 0) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, arena.mass(d.block).id());
+      glUniform1ui(p.uniform("u_range_begin"), GLuint(d.range_begin));
+      glUniform1ui(p.uniform("u_range_count"), GLuint(d.ranges));
+      glUniform1ui(p.uniform("u_group_base"), GLuint(group_base));
+      glDispatchCompute(GLuint(d.groups), 1, 1);
+      group_base += d.groups;
+      ++dispatches_;
+    }
   }
+  std::size_t dispatches() const { return dispatches_; }
 
  private:
   const Program* programs_[3];
-  std::size_t align_ = 4;  // particles
+  std::size_t dispatches_ = 0;
 };
-
-// The ranges of at most `cap` particles each into which parts are cut, and the parts of at most
-// `cap` particles into which the ranges are grouped.
-std::vector<std::vector<Range>> group_ranges(const std::vector<PartView>& views, std::size_t cap) {
-  std::vector<std::vector<Range>> parts(1);
-  std::size_t room = cap;
-  for (std::size_t k = 0; k < views.size(); ++k)
-    for (std::size_t i = 0; i < views[k].node->count;) {
-      if (room == 0) parts.emplace_back(), room = cap;
-      const std::size_t n = std::min(room, views[k].node->count - i);
-      parts.back().push_back({k, i, n});
-      i += n;
-      room -= n;
-    }
-  if (parts.back().empty()) parts.pop_back();
-  return parts;
-}
 
 }  // namespace
 
@@ -154,20 +193,28 @@ ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cac
   const glm::dvec3 eye = view.camera().eye;
   ResidentColumnResult result;
 
-  // The frame's parts resident, each with its origin's view-space position in double.
+  // The frame's parts resident, each with its origin's view-space position in double, and
+  // their extents in the arena as the table's ranges.
   cache.begin_frame();
-  std::vector<PartView> views;
-  views.reserve(world.parts());
+  std::vector<std::array<float, 3>> offsets(world.parts());
+  std::vector<Range> ranges;
   for (std::size_t k = 0; k < world.parts(); ++k) {
     if (world.part(k).size() == 0) continue;
     const GpuNode& node = cache.acquire(world.keys()[k], world.part(k));
     const glm::dvec3 d = (node.origin + world.shift(k)) - eye;
-    views.push_back({&node, {float(glm::dot(d, r)), float(glm::dot(d, u)), float(glm::dot(d, f))}});
+    offsets[k] = {float(glm::dot(d, r)), float(glm::dot(d, u)), float(glm::dot(d, f))};
+    for (const GpuExtent& e : node.extents)
+      ranges.push_back({e.block, e.first, e.n, offsets[k].data()});
   }
   stats.stage_seconds["upload"] = cache.stats().upload_seconds;
 
   const std::size_t cap = std::clamp<std::size_t>(part_size, 64, kMaxDispatch);
-  const std::vector<std::vector<Range>> parts = group_ranges(views, cap);
+  std::vector<RangeEntry> table;
+  const std::vector<Part> parts = make_parts(ranges, cap, table);
+  const Buffer& table_buf = rc.scratch("resident_ranges", sizeof(RangeEntry) * table.size());
+  glNamedBufferSubData(table_buf.id(), 0, GLsizeiptr(sizeof(RangeEntry) * table.size()),
+                       table.data());
+  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, table_buf.id());
   Placer placer(rc, frame);
 
   // Pass 0: the depth range (depth_fit.h's, in float), then the user's near and far over it.
@@ -177,8 +224,7 @@ ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cac
   const Buffer& depth_buf = rc.scratch("resident_depth", sizeof depth_init);
   glNamedBufferSubData(depth_buf.id(), 0, sizeof depth_init, depth_init);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, depth_buf.id());
-  for (const auto& part : parts)
-    for (const Range& rg : part) placer.dispatch(0, views[rg.part], rg, 0);
+  for (const Part& part : parts) placer.run(0, part, cache.arena());
   glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
   std::uint32_t depth_bits[3];
   glGetNamedBufferSubData(depth_buf.id(), 0, sizeof depth_bits, depth_bits);
@@ -205,23 +251,25 @@ ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cac
   if (!depth.empty && result.in_view > 0) {
     placer.set_depth(depth);
     const Buffer& buckets = rc.scratch("resident_buckets", kBuckets * sizeof(std::uint32_t));
-    const Buffer& partials = rc.scratch("resident_partials", 8 * (cap / 64 + 2 * views.size() + 1));
+    std::size_t max_groups = 0;
+    for (const Part& part : parts) max_groups = std::max(max_groups, part.groups);
+    const Buffer& partials = rc.scratch("resident_partials", 8 * max_groups);
     const Buffer& out_pos = rc.scratch("resident_pos_h", 16 * cap);
     const Buffer& out_box = rc.scratch("resident_box", 16 * cap);
     const Buffer& out_q = rc.scratch("resident_q", 4 * cap);
     double prepare = 0.0, splat = 0.0;
     std::vector<std::uint32_t> counts(kBuckets), group_figures;
     std::vector<std::size_t> bucket_begin;
-    for (const auto& part : parts) {
+    for (const Part& part : parts) {
       t0 = Clock::now();
       // Pass 1: counts per bucket and the work groups' figures.
       const std::uint32_t zero = 0;
       glClearNamedBufferSubData(buckets.id(), GL_R32UI, 0, kBuckets * sizeof(std::uint32_t),
                                 GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, buckets.id());
-      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, partials.id());
-      std::size_t groups = 0;
-      for (const Range& rg : part) groups += placer.dispatch(1, views[rg.part], rg, groups);
+      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, partials.id());
+      placer.run(1, part, cache.arena());
+      const std::size_t groups = part.groups;
       glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
       glGetNamedBufferSubData(buckets.id(), 0, kBuckets * sizeof(std::uint32_t), counts.data());
       group_figures.resize(2 * groups);
@@ -255,7 +303,7 @@ ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cac
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, out_pos.id());
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, out_box.id());
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, out_q.id());
-      for (const Range& rg : part) placer.dispatch(2, views[rg.part], rg, 0);
+      placer.run(2, part, cache.arena());
       glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
       prepare += seconds_since(t0);
 
@@ -276,6 +324,7 @@ ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cac
   stats.extra["splat_levels"] = totals.levels();
   stats.extra["splats_clipped"] = totals.clipped;
   stats.extra["prepare_parts"] = totals.parts;
+  stats.extra["dispatches"] = placer.dispatches();
   stats.extra["lod_error_estimate"] =
       column_lod_error_estimate(totals.lod_error2, fitted, result.image);
   const GpuCacheStats& c = cache.stats();

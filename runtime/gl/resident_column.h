@@ -1,9 +1,12 @@
 // Column mode over parts resident on the GPU (gpu_node_cache.h): a frame uploads only the parts
 // new to the cache, and the host's work is per part, not per particle. Per part the host makes
-// the view transform of its origin in double; compute passes (shaders/column_place.comp) fit the
-// depth range, place the footprints on their levels (column_splats.h's rule, in float) and sort
-// them into buckets, which ColumnLevels draws as the host-prepared path does. The image is that
-// path's up to float rounding of the footprints (a level chosen differently at a threshold).
+// the view transform of its origin in double and a table entry per extent; compute passes
+// (shaders/column_place.comp), a dispatch per arena block, fit the depth range, place the
+// footprints on their levels (column_splats.h's rule, in float) and sort them into buckets,
+// which ColumnLevels draws as the host-prepared path does. The image is that path's up to float
+// rounding of the footprints (a level chosen differently at a threshold) and the order of each
+// pixel's sums. Frames are splatted in parts of at most part_size particles: per part the host
+// reads back its bucket counts (a wait for the GPU) before placing its splats.
 #pragma once
 
 #include <cstddef>

@@ -34,10 +34,11 @@ std::unique_ptr<FrameSource> snapshot_source(const formats::ParticleBatch& batch
                                        formats::SnapshotInfo{}, o);
 }
 
-// One frame of `source` as render_frame draws it, with the GPU node cache on or off.
+// One frame of `source` as render_frame draws it, with a GPU node cache of `cache` bytes or
+// without one.
 FrameResult draw(FrameSource& source, const runtime::Camera& cam, const runtime::RenderSettings& s,
-                 bool resident) {
-  gl_renderer().set_gpu_cache(resident ? kCache : 0);
+                 bool resident, std::uint64_t cache = kCache) {
+  gl_renderer().set_gpu_cache(resident ? cache : 0);
   const runtime::ViewTransform view(cam);
   const runtime::FrameRequest request{view, s, cam.z_near, cam.z_far, "test"};
   FrameResult r =
@@ -145,6 +146,20 @@ TEST(ResidentColumn, PrecisionHoldsAtOffsetsOf1e9) {
   // smoothing length in the sphere's core. Measured 2.6e-7 rel. L2: the bounds of
   // MatchesTheHostPreparedFrame.
   const ImageDiff d = compare(far_away.render.image, at_origin.render.image);
+  EXPECT_LT(d.rel_l2, 3e-6);
+  EXPECT_LT(d.max_rel_peak, 1e-5);
+}
+
+// A part larger than an arena block (a 1 MiB cache has blocks of 2^16 particles) is drawn from
+// its extents in two blocks, two dispatches a pass: the image of the host-prepared frame.
+TEST(ResidentColumn, APartLargerThanABlockIsDrawnWhole) {
+  const auto source = snapshot_source(plummer(70000));
+  const runtime::Camera cam = make_camera(128, 96, {0.3, 0.2, 6.0}, {0, 0, 0}, 45.0);
+  const FrameResult host = draw(*source, cam, column_settings(16.0), false);
+  const FrameResult gpu = draw(*source, cam, column_settings(16.0), true, std::uint64_t(1) << 20);
+  EXPECT_EQ(gpu.render.stats.extra["dispatches"], 3 * 2);
+  EXPECT_EQ(gpu.particles_in_view, host.particles_in_view);
+  const ImageDiff d = compare(gpu.render.image, host.render.image);
   EXPECT_LT(d.rel_l2, 3e-6);
   EXPECT_LT(d.max_rel_peak, 1e-5);
 }
@@ -304,18 +319,57 @@ TEST(GpuNodeCache, LeastRecentlyUsedOutFirst) {
   const runtime::gl::GpuNode& one = cache.acquire(1, ca);  // back: evicts neither 2 nor 3 now
   EXPECT_EQ(one.count, 100u);
   EXPECT_EQ(cache.stats().uploaded_nodes, 1u);
-  EXPECT_EQ(tally.current, 3 * runtime::gl::gpu_node_bytes(100));  // over capacity in-frame
+  EXPECT_EQ(cache.stats().evicted_nodes, 0u);  // over capacity within the frame
   cache.end_frame();
   EXPECT_EQ(cache.stats().resident_nodes, 2u);  // 2 (least recent of the frame) out
-  EXPECT_EQ(tally.current, 2 * runtime::gl::gpu_node_bytes(100));
+  EXPECT_EQ(cache.stats().resident_bytes, 2 * runtime::gl::gpu_node_bytes(100));
   cache.begin_frame();
   cache.acquire(3, cc);
   cache.acquire(1, ca);
   EXPECT_EQ(cache.stats().hits, 2u);
+  EXPECT_EQ(cache.arena().blocks(), 1u);  // the parts share one block
   formats::ParticleBatch fewer = plummer(100, 10);
   fewer.resize(50);
   EXPECT_EQ(cache.acquire(1, formats::columns_of(fewer)).count, 50u);
   EXPECT_EQ(cache.stats().uploaded_nodes, 1u);
+  cache.end_frame();
+}
+
+// The arena's blocks: extents first fit, freed extents coalesced with their neighbours, a block
+// wholly free released and its slot reused; a part larger than a block is cut into extents.
+TEST(GpuArena, FirstFitCoalescesAndReleasesBlocks) {
+  gl_renderer();  // a current context
+  runtime::gl::GpuMemoryTally tally;
+  runtime::gl::GpuArena arena(1000, &tally);
+  const auto a = arena.allocate(400), b = arena.allocate(400), c = arena.allocate(400);
+  EXPECT_EQ(a.block, 0u);
+  EXPECT_EQ(b.first, 400u);
+  EXPECT_EQ(c.block, 1u);  // 200 left in block 0: too few
+  EXPECT_EQ(tally.current, 2 * 1000 * 20u);
+  arena.free(a);
+  const auto d = arena.allocate(150);  // first fit: where a was
+  EXPECT_EQ(d.block, 0u);
+  EXPECT_EQ(d.first, 0u);
+  arena.free(b);  // [150, 1000) free again, one run
+  const auto e = arena.allocate(850);
+  EXPECT_EQ(e.block, 0u);
+  EXPECT_EQ(e.first, 150u);
+  arena.free(d);
+  arena.free(e);  // block 0 wholly free: released
+  EXPECT_EQ(arena.blocks(), 1u);
+  EXPECT_EQ(tally.current, 1000 * 20u);
+  const auto f = arena.allocate(1000);  // block 0's slot again
+  EXPECT_EQ(f.block, 0u);
+  EXPECT_THROW(arena.allocate(1001), std::logic_error);
+
+  runtime::gl::GpuNodeCache cache(std::uint64_t(1) << 20, &tally);  // blocks of 2^16
+  const formats::ParticleBatch big = plummer(70000);
+  cache.begin_frame();
+  const runtime::gl::GpuNode& node = cache.acquire(1, formats::columns_of(big));
+  ASSERT_EQ(node.extents.size(), 2u);
+  EXPECT_EQ(node.extents[0].n, 65536u);
+  EXPECT_EQ(node.extents[1].part_first, 65536u);
+  EXPECT_EQ(node.extents[1].n, 70000u - 65536u);
   cache.end_frame();
 }
 

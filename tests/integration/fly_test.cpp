@@ -211,5 +211,40 @@ TEST_F(Fly, FrameTimeTargetNeedsAStore) {
   EXPECT_NE(r.err.find("--target-ms needs a LOD store"), std::string::npos) << r.err;
 }
 
+// --gpu-cache on the GL backend: a still camera's frames after the first upload nothing (every
+// node resident), an orbit's frames are those without the cache (the GPU places the footprints
+// in float: ResidentColumn's bounds), and a bad size is refused naming the option.
+TEST_F(Fly, GpuCacheKeepsNodesOnTheGpu) {
+  const std::string still = " --backend gl --path '" + dir_->file("still.json") +
+                            "' --frames 3 --quality 0.5 --gpu-cache 64M --raw '" +
+                            dir_->file("c%d.npy") + "'";
+  const nlohmann::json s = fly(still);
+  const auto& f = s["frames"];
+  EXPECT_GT(f[0]["extra"]["gpu_cache"]["uploaded_bytes"].get<std::uint64_t>(), 0u);
+  for (int k = 1; k < 3; ++k) {
+    EXPECT_EQ(f[k]["extra"]["uploaded_bytes"].get<std::uint64_t>(), 0u) << k;
+    EXPECT_EQ(f[k]["extra"]["gpu_cache"]["hits"], f[k]["lod"]["pager"]["nodes_served"]) << k;
+  }
+  const std::string orbit = " --backend gl --orbit --frames 3 --orbit-radius 12 --quality 0.5";
+  fly(orbit + " --gpu-cache 64M --raw '" + dir_->file("r%d.npy") + "'");
+  const nlohmann::json host = fly(orbit + " --raw '" + dir_->file("h%d.npy") + "'");
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_GT(host["frames"][k]["extra"]["uploaded_bytes"].get<std::uint64_t>(), 0u) << k;
+    char r[16], h[16];
+    std::snprintf(r, sizeof r, "r%d.npy", k);
+    std::snprintf(h, sizeof h, "h%d.npy", k);
+    EXPECT_LT(
+        runtime::relative_l2(runtime::read_npy(dir_->file(r)), runtime::read_npy(dir_->file(h))),
+        3e-6)
+        << "frame " << k;
+  }
+  const auto bad =
+      run_sphstream("fly '" + dir_->file("p.store") +
+                    "' --width 32 --height 32 --orbit --frames 1 --gpu-cache lots -o '" +
+                    dir_->file("b%d.png") + "'");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("--gpu-cache"), std::string::npos) << bad.err;
+}
+
 }  // namespace
 }  // namespace sphstream::test

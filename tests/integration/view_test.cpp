@@ -180,41 +180,61 @@ TEST(View, FrameRateTargetRestsOnTheExactCut) {
 
 // H shows the heads-up display: an opaque panel of text in the top-left corner over the frame,
 // the frame itself everywhere else; H again hides it.
-TEST(View, HudKeyShowsAPanelOverTheFrame) {
-  if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
+// The part of the frame the heads-up display covers in `view SNAPSHOT ARGS`: the frame grabbed
+// before H, with the panel and after a second H, compared pixel by pixel.
+struct HudPanel {
+  int right = 0, bottom = 0, text = 0, backdrop = 0;
+  bool hidden_again = false;  // the third grab is the first
+};
+HudPanel hud_panel_of(const std::string& args) {
   TempDir dir;
   const std::string snap = dir.file("p.hdf5");
-  ASSERT_EQ(run_sphstream("generate plummer --n 5000 -o '" + snap + "'").exit_code, 0);
+  EXPECT_EQ(run_sphstream("generate plummer --n 5000 -o '" + snap + "'").exit_code, 0);
   std::ofstream(dir.file("script"))
       << "wait\ngrab " << dir.file("a.npy") << "\nkey h\nwait\ngrab " << dir.file("b.npy")
       << "\nkey h\nwait\ngrab " << dir.file("c.npy") << "\n";
   const std::string cmd = "xvfb-run -a -s '-screen 0 800x600x24' " SPHSTREAM_BINARY " view '" +
-                          snap + "' --width 320 --height 200 --script '" + dir.file("script") +
-                          "' > '" + dir.file("log") + "' 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+                          snap + "' --width 320 --height 200 " + args + " --script '" +
+                          dir.file("script") + "' > '" + dir.file("log") + "' 2>&1";
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   const runtime::Image a = runtime::read_npy(dir.file("a.npy"));
   const runtime::Image b = runtime::read_npy(dir.file("b.npy"));
   const runtime::Image c = runtime::read_npy(dir.file("c.npy"));
-  ASSERT_EQ(a.pixels.size(), b.pixels.size());
-  EXPECT_EQ(a.pixels, c.pixels);  // hidden again: the frame alone
-  int right = 0, bottom = 0, text = 0, backdrop = 0;
+  EXPECT_EQ(a.pixels.size(), b.pixels.size());
+  HudPanel p;
+  p.hidden_again = a.pixels == c.pixels;
   for (int y = 0; y < a.height; ++y)
     for (int x = 0; x < a.width; ++x) {
       bool differs = false;
       for (int k = 0; k < 3; ++k) differs = differs || a.at(x, y, k) != b.at(x, y, k);
       if (!differs) continue;
-      right = std::max(right, x + 1);
-      bottom = std::max(bottom, y + 1);
-      text += b.at(x, y, 0) == 235.0f;
-      backdrop += b.at(x, y, 0) == 40.0f;
+      p.right = std::max(p.right, x + 1);
+      p.bottom = std::max(p.bottom, y + 1);
+      p.text += b.at(x, y, 0) == 235.0f;
+      p.backdrop += b.at(x, y, 0) == 40.0f;
     }
+  return p;
+}
+
+TEST(View, HudKeyShowsAPanelOverTheFrame) {
+  if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
+  const HudPanel p = hud_panel_of("");
+  EXPECT_TRUE(p.hidden_again);  // hidden again: the frame alone
   // A snapshot's seven lines of 12-pixel text (the last the column frame's LOD error estimate)
   // and 4-pixel margins from the top-left corner (scale 1 in a window narrower than 640); the
   // rest of the frame untouched.
-  EXPECT_EQ(bottom, 7 * 12 + 2 * 4);
-  EXPECT_GT(right, 100);
-  EXPECT_GT(text, 500);
-  EXPECT_GT(backdrop, text);
+  EXPECT_EQ(p.bottom, 7 * 12 + 2 * 4);
+  EXPECT_GT(p.right, 100);
+  EXPECT_GT(p.text, 500);
+  EXPECT_GT(p.backdrop, p.text);
+}
+
+// With --gpu-cache on GL, one line more: the nodes resident on the GPU and the frame's upload.
+TEST(View, HudShowsTheGpuNodeCache) {
+  if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
+  const HudPanel p = hud_panel_of("--backend gl --gpu-cache 64M");
+  EXPECT_TRUE(p.hidden_again);
+  EXPECT_EQ(p.bottom, 8 * 12 + 2 * 4);
 }
 
 // The frame `view` shows at rest after a scripted Ctrl + left drag of (0.25, 0.1) (`range`),
