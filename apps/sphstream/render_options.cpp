@@ -115,10 +115,11 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
       ->check(CLI::IsMember({"auto", "gl", "cpu", "reference"}))
       ->capture_default_str();
   c->add_option("--gpu-cache", o.gpu_cache,
-                "GPU memory for the particles kept from frame to frame (like 2G; 0: none). "
-                "Column frames on GL then draw from the nodes resident on the GPU, upload only "
-                "those new to them (least recently used out first) and place their footprints "
-                "on the GPU: host work per frame follows the nodes, not their particles")
+                "GPU memory for the particles kept from frame to frame (like 2G; 0: none; "
+                "auto: a quarter of what the driver says the GPU has, else 1G). Column frames "
+                "on GL draw from the nodes resident on the GPU, upload only those new to them "
+                "(least recently used out first) and place their footprints on the GPU: host "
+                "work per frame follows the nodes, not their particles")
       ->capture_default_str();
 }
 
@@ -166,6 +167,7 @@ runtime::FrameRequest frame_request(const RenderOptions& o, const runtime::ViewT
 }
 
 std::uint64_t gpu_cache_bytes(const RenderOptions& o) {
+  if (o.gpu_cache == "auto") return runtime::kGpuCacheAuto;
   if (o.gpu_cache == "0") return 0;
   try {
     return preprocess::parse_size(o.gpu_cache);

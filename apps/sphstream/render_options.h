@@ -29,7 +29,7 @@ struct RenderOptions {
   int width = 512, height = 512, particle_type = 0;
   std::vector<double> up{0.0, 1.0, 0.0}, iso, range;
   double fov = 45.0, z_near = 0.0, z_far = 0.0, quality = 1.0;
-  std::string gpu_cache = "0";  // --gpu-cache: GL's GPU node cache
+  std::string gpu_cache = "auto";  // --gpu-cache: GL's GPU node cache
   std::string memory;  // LOD store input: budget for a frame's particles ("" = half the RAM)
   bool normalize = false, log_scale = false, skip_bad_nodes = false;
   bool force = false;  // replace existing files not of the kind written (never an input)
@@ -57,7 +57,8 @@ runtime::FrameBudget frame_budget(const runtime::FrameSource& source, double tar
 
 // Parses and checks the look options into o.settings (throws std::invalid_argument).
 void resolve_look(RenderOptions& o);
-// --gpu-cache as bytes (std::invalid_argument naming the option).
+// --gpu-cache as bytes, runtime::kGpuCacheAuto for "auto" (std::invalid_argument naming the
+// option).
 std::uint64_t gpu_cache_bytes(const RenderOptions& o);
 std::unique_ptr<runtime::Renderer> make_renderer(const RenderOptions& o);
 

@@ -1,6 +1,7 @@
 // GlRenderer: mode dispatch and statistics (see gl_renderer.h).
 #include "runtime/gl/gl_renderer.h"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 
@@ -18,6 +19,20 @@ GlRenderer::GlRenderer(std::shared_ptr<EglContext> context)
       rc_(std::make_unique<RenderContext>(*egl_)) {}
 
 GlRenderer::~GlRenderer() = default;
+
+std::uint64_t GlRenderer::auto_gpu_cache_bytes() const {
+  std::uint64_t kib = 0;
+  if (egl_->has_extension("GL_NVX_gpu_memory_info")) {
+    GLint total = 0;  // GL_GPU_MEMORY_INFO_TOTAL_AVAILABLE_MEMORY_NVX, KiB
+    glGetIntegerv(0x9048, &total);
+    kib = std::uint64_t(std::max(total, 0));
+  } else if (egl_->has_extension("GL_ATI_meminfo")) {
+    GLint free[4] = {};  // GL_VBO_FREE_MEMORY_ATI: total free KiB first
+    glGetIntegerv(0x87FB, free);
+    kib = std::uint64_t(std::max(free[0], 0));
+  }
+  return kib > 0 ? kib * 1024 / 4 : std::uint64_t(1) << 30;
+}
 
 void GlRenderer::set_gpu_cache(std::uint64_t bytes) {
   cache_ = bytes > 0 ? std::make_unique<GpuNodeCache>(bytes, &rc_->tally()) : nullptr;

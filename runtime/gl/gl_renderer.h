@@ -42,6 +42,10 @@ class GlRenderer : public Renderer {
   // Keeps frames' parts resident within `bytes` of GPU memory (`--gpu-cache`; 0: none, every
   // frame prepares its splats on the host and uploads them).
   void set_gpu_cache(std::uint64_t bytes);
+  // `--gpu-cache auto`: a quarter of the memory the driver says the GPU has
+  // (GL_NVX_gpu_memory_info, GL_ATI_meminfo), or 1 GiB where it says nothing (llvmpipe, whose
+  // buffers are host memory).
+  std::uint64_t auto_gpu_cache_bytes() const;
 
   // The GPU's resampled numerator (and denominator when normalising) at the vertices of slices
   // [k0, k1) of `grid`, for comparison with reference_resample.

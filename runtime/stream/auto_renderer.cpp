@@ -8,6 +8,7 @@
 #include "runtime/cpu/cpu_renderer.h"
 #include "runtime/gl/gl_renderer.h"
 #include "runtime/reference/reference_renderer.h"
+#include "runtime/stream/look.h"
 
 namespace sphstream::runtime {
 
@@ -26,7 +27,8 @@ void AutoRenderer::probe() const {
   probed_ = true;
   try {
     auto gl = std::make_unique<gl::GlRenderer>();
-    gl->set_gpu_cache(gpu_cache_bytes_);
+    gl->set_gpu_cache(gpu_cache_bytes_ == kGpuCacheAuto ? gl->auto_gpu_cache_bytes()
+                                                        : gpu_cache_bytes_);
     gl_device_ = gl->device();
     gl_ = std::move(gl);
   } catch (const std::exception& e) {

@@ -49,7 +49,8 @@ void resolve_look(const LookNames& n, RenderSettings& s) {
 std::unique_ptr<Renderer> make_renderer(const std::string& backend, std::uint64_t gpu_cache_bytes) {
   if (backend == "gl") {
     auto gl = std::make_unique<gl::GlRenderer>();
-    gl->set_gpu_cache(gpu_cache_bytes);
+    gl->set_gpu_cache(gpu_cache_bytes == kGpuCacheAuto ? gl->auto_gpu_cache_bytes()
+                                                       : gpu_cache_bytes);
     return gl;
   }
   if (backend == "cpu") return std::make_unique<cpu::CpuRenderer>();

@@ -30,7 +30,9 @@ struct LookNames {
 void resolve_look(const LookNames& names, RenderSettings& s);
 
 // "auto" (AutoRenderer), "gl", "cpu" or "reference"; std::invalid_argument otherwise.
-// gpu_cache_bytes: the GL renderer's GPU node cache (gl, and auto when it takes GL); 0: none.
+// gpu_cache_bytes: the GL renderer's GPU node cache (gl, and auto when it takes GL); 0: none;
+// kGpuCacheAuto: the GL renderer's choice (GlRenderer::auto_gpu_cache_bytes).
+inline constexpr std::uint64_t kGpuCacheAuto = ~std::uint64_t(0);
 std::unique_ptr<Renderer> make_renderer(const std::string& backend,
                                         std::uint64_t gpu_cache_bytes = 0);
 

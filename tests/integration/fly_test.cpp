@@ -213,7 +213,8 @@ TEST_F(Fly, FrameTimeTargetNeedsAStore) {
 
 // --gpu-cache on the GL backend: a still camera's frames after the first upload nothing (every
 // node resident), an orbit's frames are those without the cache (the GPU places the footprints
-// in float: ResidentColumn's bounds), and a bad size is refused naming the option.
+// in float: ResidentColumn's bounds), the default is auto, and a bad size is refused naming the
+// option.
 TEST_F(Fly, GpuCacheKeepsNodesOnTheGpu) {
   const std::string still = " --backend gl --path '" + dir_->file("still.json") +
                             "' --frames 3 --quality 0.5 --gpu-cache 64M --raw '" +
@@ -227,7 +228,7 @@ TEST_F(Fly, GpuCacheKeepsNodesOnTheGpu) {
   }
   const std::string orbit = " --backend gl --orbit --frames 3 --orbit-radius 12 --quality 0.5";
   fly(orbit + " --gpu-cache 64M --raw '" + dir_->file("r%d.npy") + "'");
-  const nlohmann::json host = fly(orbit + " --raw '" + dir_->file("h%d.npy") + "'");
+  const nlohmann::json host = fly(orbit + " --gpu-cache 0 --raw '" + dir_->file("h%d.npy") + "'");
   for (int k = 0; k < 3; ++k) {
     EXPECT_GT(host["frames"][k]["extra"]["uploaded_bytes"].get<std::uint64_t>(), 0u) << k;
     char r[16], h[16];
@@ -237,6 +238,18 @@ TEST_F(Fly, GpuCacheKeepsNodesOnTheGpu) {
         runtime::relative_l2(runtime::read_npy(dir_->file(r)), runtime::read_npy(dir_->file(h))),
         3e-6)
         << "frame " << k;
+  }
+  // The default, auto: a quarter of the GPU's memory as its driver reports it, else (llvmpipe)
+  // 1 GiB.
+  const nlohmann::json automatic =
+      fly(" --backend gl --path '" + dir_->file("still.json") + "' --frames 1 --quality 0.5 -o '" +
+          dir_->file("a%d.png") + "'");
+  const std::uint64_t capacity =
+      automatic["frames"][0]["extra"]["gpu_cache"]["capacity_bytes"].get<std::uint64_t>();
+  if (automatic["frames"][0]["device"].get<std::string>().find("llvmpipe") != std::string::npos) {
+    EXPECT_EQ(capacity, std::uint64_t(1) << 30);
+  } else {
+    EXPECT_GT(capacity, 0u);
   }
   const auto bad =
       run_sphstream("fly '" + dir_->file("p.store") +
