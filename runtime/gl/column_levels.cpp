@@ -6,6 +6,7 @@
 #include "runtime/core/column_splats.h"
 #include "runtime/core/line_integral.h"
 #include "runtime/core/stage_timer.h"
+#include "runtime/gl/volume_uniforms.h"
 
 namespace sphstream::runtime::gl {
 
@@ -27,14 +28,7 @@ ColumnLevels::ColumnLevels(RenderContext& rc, const Frame& frame) : rc_(rc), fra
     glUniform1i(prog->uniform("u_full"), 0);
     glUniform1i(prog->uniform("u_partial"), 1);
     const ClipBox& box = frame.clip();
-    glUniform1i(prog->uniform("u_box"), box.enabled ? 1 : 0);
-    glUniform3f(prog->uniform("u_box_origin"), float(box.origin.x), float(box.origin.y),
-                float(box.origin.z));
-    const float axes[9] = {float(box.axis[0].x), float(box.axis[0].y), float(box.axis[0].z),
-                           float(box.axis[1].x), float(box.axis[1].y), float(box.axis[1].z),
-                           float(box.axis[2].x), float(box.axis[2].y), float(box.axis[2].z)};
-    glUniformMatrix3fv(prog->uniform("u_box_axes"), 1, GL_FALSE, axes);
-    glUniform1f(prog->uniform("u_box_size"), float(box.size));
+    set_clip_box_uniforms(*prog, box);
   }
 }
 

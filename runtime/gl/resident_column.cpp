@@ -14,6 +14,7 @@
 #include "runtime/core/column_lod_error.h"
 #include "runtime/core/stage_timer.h"
 #include "runtime/gl/column_levels.h"
+#include "runtime/gl/volume_uniforms.h"
 
 namespace sphstream::runtime::gl {
 
@@ -134,14 +135,7 @@ class Placer {
       glUniform1f(p.uniform("u_kappa"), float(view.pixel_angle()));
       glUniform1f(p.uniform("u_min_h_cells"), float(frame.settings.min_h_cells));
       glUniform1f(p.uniform("u_near_ratio"), 1e-6f);
-      glUniform1i(p.uniform("u_box"), box.enabled ? 1 : 0);
-      glUniform3f(p.uniform("u_box_origin"), float(box.origin.x), float(box.origin.y),
-                  float(box.origin.z));
-      const float axes[9] = {float(box.axis[0].x), float(box.axis[0].y), float(box.axis[0].z),
-                             float(box.axis[1].x), float(box.axis[1].y), float(box.axis[1].z),
-                             float(box.axis[2].x), float(box.axis[2].y), float(box.axis[2].z)};
-      glUniformMatrix3fv(p.uniform("u_box_axes"), 1, GL_FALSE, axes);
-      glUniform1f(p.uniform("u_box_size"), float(box.size));
+      set_clip_box_uniforms(p, box);
       glUniform1f(p.uniform("u_r_max"), float(rule.r_max));
       glUniform1i(p.uniform("u_max_level"), rule.max_level);
       glUniform1fv(p.uniform("u_radius"), 32, radius);

@@ -12,6 +12,10 @@ void set_grid_uniforms(const Program& prog, const PerspectiveGrid& grid, const C
   glUniform2i(prog.uniform("u_grid"), grid.columns(), grid.rows());
   // tan_x = u at the right image edge (i = columns − ½), tan_y = v at the top edge (j = −½).
   glUniform2f(prog.uniform("u_tan"), float(grid.u(grid.columns() - 0.5)), float(grid.v(-0.5)));
+  set_clip_box_uniforms(prog, clip);
+}
+
+void set_clip_box_uniforms(const Program& prog, const ClipBox& clip) {
   glUniform1i(prog.uniform("u_box"), clip.enabled ? 1 : 0);
   glUniform3f(prog.uniform("u_box_origin"), float(clip.origin.x), float(clip.origin.y),
               float(clip.origin.z));

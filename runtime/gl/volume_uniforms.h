@@ -18,6 +18,9 @@ namespace sphstream::runtime::gl {
 
 // u_grid, u_tan and the box uniforms of common/grid.glsl (the slice depths are an SSBO).
 void set_grid_uniforms(const Program& prog, const PerspectiveGrid& grid, const ClipBox& clip);
+// u_box, u_box_origin, u_box_axes and u_box_size: the periodic box that clips supports (the
+// volume modes' grid.glsl, the column shaders).
+void set_clip_box_uniforms(const Program& prog, const ClipBox& clip);
 // The transfer function's sampler (unit 0), size and range mapping.
 void set_tf_uniforms(const Program& prog, const RenderSettings& s);
 // Depth spacing, emission/absorption, early termination and iso values of a ray caster.

@@ -49,6 +49,15 @@ FrameResult draw(FrameSource& source, const runtime::Camera& cam, const runtime:
 
 const nlohmann::json& cache_of(const FrameResult& r) { return r.render.stats.extra["gpu_cache"]; }
 
+// The resident frame against the host-prepared one: the same particles in view, the image to
+// MatchesTheHostPreparedFrame's bounds (3e-6 rel. L2, 1e-5 of the peak; see there).
+void expect_as_on_the_host(const FrameResult& gpu, const FrameResult& host) {
+  EXPECT_EQ(gpu.particles_in_view, host.particles_in_view);
+  const ImageDiff d = compare(gpu.render.image, host.render.image);
+  EXPECT_LT(d.rel_l2, 3e-6);
+  EXPECT_LT(d.max_rel_peak, 1e-5);
+}
+
 // Resident against host-prepared, the same frame. They differ in
 // - the order of each pixel's float sums: a bucket's splats come in the order their work groups
 //   arrive (Column.PartsAddUpToTheWholeFrame bounds reordering by 1e-6 rel. L2);
@@ -74,12 +83,9 @@ TEST(ResidentColumn, MatchesTheHostPreparedFrame) {
     const FrameResult gpu = draw(*source, cam, column_settings(v.lod), true);
     ASSERT_TRUE(gpu.render.depth.has_value());
     EXPECT_FALSE(host.render.depth.has_value());
-    EXPECT_EQ(gpu.particles_in_view, host.particles_in_view);
+    expect_as_on_the_host(gpu, host);
     EXPECT_NEAR(gpu.depth.z_near, host.depth.z_near, 1e-6 * host.depth.z_far);
     EXPECT_NEAR(gpu.depth.z_far, host.depth.z_far, 1e-6 * host.depth.z_far);
-    const ImageDiff d = compare(gpu.render.image, host.render.image);
-    EXPECT_LT(d.rel_l2, 3e-6);
-    EXPECT_LT(d.max_rel_peak, 1e-5);
     EXPECT_EQ(gpu.render.stats.extra["splat_levels"], host.render.stats.extra["splat_levels"]);
     EXPECT_EQ(gpu.render.stats.extra["splats_clipped"], host.render.stats.extra["splats_clipped"]);
     const double pairs = double(host.render.stats.particle_pixel_pairs);
@@ -158,10 +164,7 @@ TEST(ResidentColumn, APartLargerThanABlockIsDrawnWhole) {
   const FrameResult host = draw(*source, cam, column_settings(16.0), false);
   const FrameResult gpu = draw(*source, cam, column_settings(16.0), true, std::uint64_t(1) << 20);
   EXPECT_EQ(gpu.render.stats.extra["dispatches"], 3 * 2);
-  EXPECT_EQ(gpu.particles_in_view, host.particles_in_view);
-  const ImageDiff d = compare(gpu.render.image, host.render.image);
-  EXPECT_LT(d.rel_l2, 3e-6);
-  EXPECT_LT(d.max_rel_peak, 1e-5);
+  expect_as_on_the_host(gpu, host);
 }
 
 // A frame of several parts (the periodic box's images are a part of their own) and frames split
@@ -182,14 +185,10 @@ TEST(ResidentColumn, PeriodicBoxAndSplattingPartsAsOnTheHost) {
     gl_renderer().set_column_part(runtime::kColumnPart);
     SCOPED_TRACE(::testing::Message() << "parts of " << part);
     EXPECT_EQ(cache_of(gpu)["uploaded_nodes"], 2);  // the snapshot and its images
-    EXPECT_EQ(gpu.particles_in_view, host.particles_in_view);
     if (part < runtime::kColumnPart) {
       EXPECT_GT(gpu.render.stats.extra["prepare_parts"].get<int>(), 30);
     }
-    // Measured 6.3e-7 rel. L2, 1.5e-6 of the peak: MatchesTheHostPreparedFrame's bounds.
-    const ImageDiff d = compare(gpu.render.image, host.render.image);
-    EXPECT_LT(d.rel_l2, 3e-6);
-    EXPECT_LT(d.max_rel_peak, 1e-5);
+    expect_as_on_the_host(gpu, host);  // measured 6.3e-7 rel. L2, 1.5e-6 of the peak
   }
 }
 
@@ -208,10 +207,7 @@ TEST(ResidentColumn, TiledCopiesShareTheirPart) {
   const FrameResult gpu = draw(box, cam, column_settings(16.0), true);
   ASSERT_GT(box.acquire(runtime::ViewTransform(cam), runtime::Fidelity::Exact).box_copies, 3u);
   EXPECT_EQ(cache_of(gpu)["uploaded_nodes"], 1);
-  EXPECT_EQ(gpu.particles_in_view, host.particles_in_view);
-  const ImageDiff d = compare(gpu.render.image, host.render.image);
-  EXPECT_LT(d.rel_l2, 3e-6);
-  EXPECT_LT(d.max_rel_peak, 1e-5);
+  expect_as_on_the_host(gpu, host);
 }
 
 // Nothing in view: a blank image, no particle in view, the depth range empty.
