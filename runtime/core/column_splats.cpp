@@ -330,6 +330,27 @@ void prepare_column_splats(const Frame& frame, std::size_t first, std::size_t la
     prepare(frame, ViewParticleArrays(frame.particles), first, last, out);
 }
 
+void ColumnPartTotals::add(const std::vector<std::size_t>& bucket_begin, std::uint64_t part_pairs,
+                           double part_error2) {
+  ++parts;
+  pairs += part_pairs;
+  lod_error2 += part_error2;
+  const int part_levels = int(bucket_begin.size() - 1) / 2;
+  if (part_levels <= 0 || bucket_begin.back() == bucket_begin.front()) return;
+  if (levels() < part_levels) level_used.resize(part_levels, false);
+  for (int l = 0; l < part_levels; ++l) {
+    clipped += bucket_begin[2 * l + 2] - bucket_begin[2 * l + 1];
+    level_used[l] = level_used[l] || bucket_begin[2 * l] != bucket_begin[2 * l + 2];
+  }
+}
+
+void ColumnPartTotals::record(RenderStats& stats) const {
+  stats.particle_pixel_pairs = pairs;
+  stats.extra["splat_levels"] = levels();
+  stats.extra["splats_clipped"] = clipped;
+  stats.extra["prepare_parts"] = parts;
+}
+
 ColumnPartTotals prepare_column_parts(const Frame& frame, std::size_t part_size, RenderStats& stats,
                                       const std::function<void(const ColumnSplats&)>& splat) {
   ColumnPartTotals totals;
@@ -341,21 +362,11 @@ ColumnPartTotals prepare_column_parts(const Frame& frame, std::size_t part_size,
     const auto t0 = std::chrono::steady_clock::now();
     prepare_column_splats(frame, first, std::min(n, first + part_size), splats);
     seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    ++totals.parts;
-    totals.pairs += splats.pairs;
-    totals.lod_error2 += splats.lod_error2;
-    if (splats.size() == 0) continue;
-    totals.clipped += splats.clipped();
-    if (totals.levels() < splats.levels()) totals.level_used.resize(splats.levels(), false);
-    for (int l = 0; l < splats.levels(); ++l)
-      totals.level_used[l] = totals.level_used[l] || splats.level_used(l);
-    splat(splats);
+    totals.add(splats.bucket_begin, splats.pairs, splats.lod_error2);
+    if (splats.size() > 0) splat(splats);
   }
   stats.stage_seconds["prepare"] += seconds;
-  stats.particle_pixel_pairs = totals.pairs;
-  stats.extra["splat_levels"] = totals.levels();
-  stats.extra["splats_clipped"] = totals.clipped;
-  stats.extra["prepare_parts"] = totals.parts;
+  totals.record(stats);
   return totals;
 }
 

@@ -102,6 +102,12 @@ struct ColumnPartTotals {
   std::size_t clipped = 0, parts = 0;
   std::vector<bool> level_used;  // per level reached by any part: whether a part splatted there
   int levels() const { return int(level_used.size()); }
+  // Adds a part whose splats fill buckets [bucket_begin[b], bucket_begin[b + 1]) (ColumnSplats'
+  // grouping: bucket 2·level + clipped) and cover `pairs` pixels with `lod_error2`'s weight.
+  void add(const std::vector<std::size_t>& bucket_begin, std::uint64_t pairs, double lod_error2);
+  // What every column renderer reports: particle_pixel_pairs, extra["splat_levels"],
+  // extra["splats_clipped"] and extra["prepare_parts"].
+  void record(RenderStats& stats) const;
   // Whether level l or a coarser one holds any splat: the levels to upsample from.
   bool used_from(int l) const {
     for (int k = l; k < levels(); ++k)

@@ -127,4 +127,13 @@ std::vector<double> widened_smoothing(const ViewParticles& p, double kappa, doub
   return h;
 }
 
+DepthRange with_user_depth(DepthRange depth, double z_near, double z_far, std::size_t in_view) {
+  if (z_near > 0.0) depth.z_near = z_near, depth.z_uniform = 0.0;
+  if (z_far > 0.0) depth.z_far = z_far;
+  if ((z_near > 0.0 || z_far > 0.0) && !(depth.z_far > depth.z_near))
+    throw std::invalid_argument("--near must be smaller than --far");
+  if (z_near > 0.0 && z_far > 0.0) depth.empty = in_view == 0;
+  return depth;
+}
+
 }  // namespace sphstream::runtime

@@ -98,5 +98,9 @@ struct DepthRange {
 DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio = 1e-6,
                            double kappa = 0.0, double min_h_cells = 0.0,
                            bool uniform_slices = true);
+// `fitted` with the user's near and far planes where given (> 0; a user's near drops z_uniform),
+// for a frame of `in_view` particles in view. Throws std::invalid_argument "--near must be
+// smaller than --far" when the near plane is not then in front of the far one.
+DepthRange with_user_depth(DepthRange fitted, double z_near, double z_far, std::size_t in_view);
 
 }  // namespace sphstream::runtime

@@ -229,12 +229,7 @@ ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cac
     depth.z_far = std::bit_cast<float>(depth_bits[1]);
     depth.empty = !(depth.z_far > 0.0);
   }
-  const DepthRange& user = frame.depth;
-  if (user.z_near > 0.0) depth.z_near = user.z_near;
-  if (user.z_far > 0.0) depth.z_far = user.z_far;
-  if ((user.z_near > 0.0 || user.z_far > 0.0) && !(depth.z_far > depth.z_near))
-    throw std::invalid_argument("--near must be smaller than --far");
-  if (user.z_near > 0.0 && user.z_far > 0.0) depth.empty = result.in_view == 0;
+  depth = with_user_depth(depth, frame.depth.z_near, frame.depth.z_far, result.in_view);
   result.depth = depth;
   stats.particles_in_view = result.in_view;
   stats.stage_seconds["depth"] = seconds_since(t0);
@@ -268,29 +263,27 @@ ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cac
       glGetNamedBufferSubData(buckets.id(), 0, kBuckets * sizeof(std::uint32_t), counts.data());
       group_figures.resize(2 * groups);
       glGetNamedBufferSubData(partials.id(), 0, GLsizeiptr(8 * groups), group_figures.data());
-      ++totals.parts;
+      std::uint64_t pairs = 0;
+      double error2 = 0.0;
       for (std::size_t g = 0; g < groups; ++g) {
-        totals.pairs += group_figures[2 * g];
-        totals.lod_error2 += double(std::bit_cast<float>(group_figures[2 * g + 1]));
+        pairs += group_figures[2 * g];
+        error2 += double(std::bit_cast<float>(group_figures[2 * g + 1]));
       }
       int used = 0;
       for (int b = 0; b < kBuckets; ++b)
         if (counts[b]) used = b / 2 + 1;
-      if (used == 0) {
-        prepare += seconds_since(t0);
-        continue;
-      }
-      // Each bucket's first place, and pass 2 into them (its cursors start there).
-      bucket_begin.assign(2 * used + 1, 0);
+      // Each bucket's first place (its cursor for pass 2 starts there).
+      bucket_begin.assign(2 * std::max(used, 1) + 1, 0);
       std::vector<std::uint32_t> cursor(kBuckets, 0);
       for (int b = 0; b < 2 * used; ++b) {
         cursor[b] = std::uint32_t(bucket_begin[b]);
         bucket_begin[b + 1] = bucket_begin[b] + counts[b];
       }
-      for (int l = 0; l < used; ++l) totals.clipped += counts[2 * l + 1];
-      if (totals.levels() < used) totals.level_used.resize(used, false);
-      for (int l = 0; l < used; ++l)
-        totals.level_used[l] = totals.level_used[l] || counts[2 * l] + counts[2 * l + 1] > 0;
+      totals.add(bucket_begin, pairs, error2);
+      if (used == 0) {
+        prepare += seconds_since(t0);
+        continue;
+      }
       glNamedBufferSubData(buckets.id(), 0, kBuckets * sizeof(std::uint32_t), cursor.data());
       // The last part's draws read these arrays: its reads end before the writes begin.
       glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
@@ -314,10 +307,7 @@ ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cac
   result.image = levels.finish([&](int l) { return totals.used_from(l); }, stats);
   cache.end_frame();
 
-  stats.particle_pixel_pairs = totals.pairs;
-  stats.extra["splat_levels"] = totals.levels();
-  stats.extra["splats_clipped"] = totals.clipped;
-  stats.extra["prepare_parts"] = totals.parts;
+  totals.record(stats);
   stats.extra["dispatches"] = placer.dispatches();
   stats.extra["lod_error_estimate"] =
       column_lod_error_estimate(totals.lod_error2, fitted, result.image);

@@ -73,11 +73,7 @@ void check_image(const Image& image, const std::string& source, const std::strin
 // The depth range (the fitted one, or the user's near/far) and the resolved settings of a frame.
 PreparedFrame finish(const FrameRequest& r, ViewParticles particles, DepthRange depth,
                      std::size_t in_view, std::chrono::steady_clock::time_point t0) {
-  if (r.z_near > 0.0) depth.z_near = r.z_near, depth.z_uniform = 0.0;  // the user's near
-  if (r.z_far > 0.0) depth.z_far = r.z_far;
-  if ((r.z_near > 0.0 || r.z_far > 0.0) && !(depth.z_far > depth.z_near))
-    throw std::invalid_argument("--near must be smaller than --far");
-  if (r.z_near > 0.0 && r.z_far > 0.0) depth.empty = in_view == 0;
+  depth = with_user_depth(depth, r.z_near, r.z_far, in_view);
   RenderSettings resolved = resolve_settings(r.settings, particles, depth);
   PreparedFrame f{r.view, std::move(particles), depth, std::move(resolved), 0.0, std::nullopt};
   f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -122,8 +118,6 @@ std::optional<PreparedFrame> resident_frame(const FrameRequest& r, const SourceF
                                             std::vector<formats::ParticleColumns> parts) {
   if (!WorldParticles::applies(r.settings.field) || source.keys.size() != parts.size())
     return std::nullopt;
-  if (r.z_near > 0.0 && r.z_far > 0.0 && !(r.z_far > r.z_near))
-    throw std::invalid_argument("--near must be smaller than --far");
   const auto t0 = std::chrono::steady_clock::now();
   WorldParticles world(std::move(parts), r.view, clip_box(source.box, r.view), source.shifts);
   world.set_keys(source.keys);
