@@ -3,34 +3,38 @@
 # FRAMES frames over a LOD store on the GL backend, with the cache (SIZE, default 4G) and without
 # it (every frame prepares its splats on the host and uploads them), ROUNDS alternating rounds.
 # Per run: median and p95 frame time after the first frame, bytes uploaded per frame against the
-# cut's bytes (its particles at 20 B, as they are resident: gpu_node_bytes), host time per frame
-# outside the GL stages (frame time less depth, prepare (resident: compute passes), splat and
-# readback: the cut, the pager, the host preparation and uploads, writing the frame) per 10⁷
-# particles of the cut, nodes loaded per frame, peak RSS and GPU bytes.
+# cut's bytes (its particles at 24 B, as they are resident: gpu_node_bytes), host time per frame
+# outside the GL stages (frame time less the GL stages: column depth, prepare (resident: compute
+# passes), splat and readback; volume resample, raycast, readback, and resident depth and sort
+# (compute passes, the slab buffers) or host setup (the slab buffers); what is left is the cut, the pager, the host preparation and uploads,
+# writing the frame) per 10⁷ particles of the cut, nodes loaded per frame, peak RSS and GPU
+# bytes.
 # Usage: bench/gpu_cache_fly.sh STORE [FRAMES=60] [SIZE=512] [QUALITY=1] [ROUNDS=1]
-#   CACHE=4G BACKEND=gl; extra fly options after the positional ones are not taken.
+#   CACHE=4G BACKEND=gl MODE=column (or dvr, iso, mixed: on --grid full, the resident one);
+#   extra fly options after the positional ones are not taken.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 store=${1:?usage: bench/gpu_cache_fly.sh STORE [FRAMES] [SIZE] [QUALITY] [ROUNDS]}
 frames=${2:-60}; size=${3:-512}; quality=${4:-1}; rounds=${5:-1}
 bin=${BUILD:-build}/sphstream
-cache=${CACHE:-4G}; backend=${BACKEND:-gl}
+cache=${CACHE:-4G}; backend=${BACKEND:-gl}; mode=${MODE:-column}
 out=out/bench-gpu-cache
 mkdir -p "$out"
 run() {  # NAME GPU_CACHE
   local name=$1 gpu=$2
   /usr/bin/time -f "%M" -o "$out/$name.rss" $bin fly "$store" --orbit --frames "$frames" \
     --orbit-radius 12 --look-at 0,0,0 --fov 50 --width "$size" --height "$size" \
-    --quality "$quality" --backend "$backend" --gpu-cache "$gpu" --raw "$out/$name-%03d.npy" \
+    --quality "$quality" --backend "$backend" --mode "$mode" --grid full --gpu-cache "$gpu" \
+    --raw "$out/$name-%03d.npy" \
     --stats "$out/$name.json" > /dev/null 2>&1
 }
 for r in $(seq 1 "$rounds"); do
   run "cached-$r" "$cache"
   run "uncached-$r" 0
 done
-/usr/bin/python3 - "$out" "$rounds" <<'PY'
+/usr/bin/python3 - "$out" "$rounds" "$mode" <<'PY'
 import json, statistics, sys
-out, rounds = sys.argv[1], int(sys.argv[2])
+out, rounds, mode = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 def p95(v):
     v = sorted(v); return v[min(len(v) - 1, int(round(0.95 * (len(v) - 1))))]
 print("| run | frame median s | p95 s | uploaded/frame MB (median, after the 1st) | cut MB | "
@@ -44,8 +48,12 @@ for kind in ("cached", "uncached"):
         later = f[1:] or f
         t = [x["frame_seconds"] for x in later]
         up = [x["extra"].get("uploaded_bytes", 0) for x in later]
-        cut = [20 * x["particles_read"] for x in later]
-        gl_stages = ["depth", "splat", "readback"] + (["prepare"] if kind == "cached" else [])
+        cut = [24 * x["particles_read"] for x in later]
+        if mode == "column":
+            gl_stages = ["depth", "splat", "readback"] + (["prepare"] if kind == "cached" else [])
+        else:
+            gl_stages = ["resample", "raycast", "readback"] + (
+                ["depth", "sort"] if kind == "cached" else ["setup"])
         host = [x["frame_seconds"] - sum(x["stage_seconds"].get(s, 0.0) for s in gl_stages)
                 for x in later]
         per = [h / (x["particles_read"] / 1e7) for h, x in zip(host, later)]

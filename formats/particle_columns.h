@@ -110,12 +110,16 @@ struct ParticleColumns {
   ColumnView x, y, z;  // position, input length unit
   ColumnView h;        // smoothing length; support radius 2h
   ColumnView mass;
+  // Density, where the batch has one (the volume modes' m/ρ and value range over resident
+  // parts, runtime/gl/resident_slabs.h); a default ColumnView (a constant) when it has none.
+  ColumnView density;
   std::size_t size() const { return count; }
+  bool has_density() const { return density.type() != ColumnView::Type::Constant; }
 };
 
 // A batch's columns, borrowed: valid while the batch lives and is not resized.
 ParticleColumns columns_of(const ParticleBatch& batch);
-// The columns copied into a batch (positions, h, masses; no density).
+// The columns copied into a batch (positions, h, masses, and the density where there is one).
 ParticleBatch to_batch(const ParticleColumns& columns);
 
 // validate_particles (validate.h) for columns: finite positions, h > 0 and m > 0, all finite;

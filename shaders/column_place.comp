@@ -16,7 +16,7 @@ layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer Positions { vec4 part_pos_h[]; };  // − origin, h
 #if PASS >= 1
-layout(std430, binding = 1) readonly buffer Masses { float part_mass[]; };
+layout(std430, binding = 1) readonly buffer Masses { vec2 part_mass_density[]; };
 layout(std430, binding = 2) buffer Buckets { uint bucket_count[]; };  // 1: counts, 2: cursors
 #endif
 #if PASS == 0
@@ -223,7 +223,7 @@ void main() {
     atomicAdd(kept, s_kept[0]);
   }
 #else
-  const float q = live ? part_mass[at] : 0.0;
+  const float q = live ? part_mass_density[at].x : 0.0;
   const Splat s = place(v, h, q, in_view);
   if (lane < 2 * kMaxLevels) s_hist[lane] = 0u;
   barrier();

@@ -27,8 +27,8 @@ nlohmann::json RenderStats::to_json() const {
 namespace {
 
 // RenderSettings::coverage for settings with a resolved transfer function and range.
-bool needs_coverage(const RenderSettings& r, const ViewParticles& p) {
-  if (r.mode == RenderMode::Column || p.w.size() != p.size() || p.size() == 0) return false;
+bool needs_coverage(const RenderSettings& r, const FrameFigures& p) {
+  if (r.mode == RenderMode::Column || !p.volumes || p.in_view == 0) return false;
   if (r.field.normalize) return true;
   const bool volume = r.mode == RenderMode::Dvr || r.mode == RenderMode::Mixed;
   if (volume && opacity_at_zero(r) > 0.0) return true;
@@ -60,6 +60,13 @@ DepthRange fit_frame_depth(WorldParticles& w, const ViewTransform& view, const R
 }
 
 RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,
+                                const DepthRange& depth) {
+  const FrameFigures f{p.size(), p.size() > 0 && p.w.size() == p.size(), p.value_min, p.value_max,
+                       [&](const RenderSettings& r) { return max_opacity_length(p, r); }};
+  return resolve_settings(s, f, depth);
+}
+
+RenderSettings resolve_settings(const RenderSettings& s, const FrameFigures& p,
                                 const DepthRange& depth) {
   RenderSettings r = s;
   if (r.mode == RenderMode::Iso && !r.iso_values.empty() && std::isnan(r.range_min) &&
@@ -102,7 +109,7 @@ RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,
   r.coverage = needs_coverage(r, p);
   const bool volume = r.mode == RenderMode::Dvr || r.mode == RenderMode::Mixed;
   if (std::isnan(r.absorption)) {
-    const double lambda = volume ? max_opacity_length(p, r) : std::nan("");
+    const double lambda = volume && p.opacity_length ? p.opacity_length(r) : std::nan("");
     if (lambda > 0.0 && std::isfinite(lambda))
       r.absorption = kDefaultOpticalDepth / lambda;
     else

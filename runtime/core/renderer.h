@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -40,6 +41,9 @@ struct RenderResult {
   // The depth range the renderer fitted itself (Frame::fit_depth), and the particles it found
   // in view then (stats.particles_in_view).
   std::optional<DepthRange> depth;
+  // The settings as the renderer resolved them, where it did (Frame::fit_depth: the frame's
+  // settings are then the user's).
+  std::optional<RenderSettings> settings;
 };
 
 // What a renderer is handed for one frame. `depth` is the fitted or user-given [near, far];
@@ -55,7 +59,8 @@ struct Frame {
   // Set for a renderer that keeps the parts resident (Renderer::keeps_nodes) and `world` keyed
   // (WorldParticles::keys): the depth range is the renderer's to fit, on its device, and
   // `depth` holds only the user's near and far (0: fitted). No pass over the particles was made
-  // on the host; world->in_view is 0.
+  // on the host; world->in_view is 0. In the volume modes `settings` are the user's, unresolved:
+  // the renderer resolves them from what it finds (RenderResult::settings).
   bool fit_depth = false;
   std::size_t in_view() const { return world ? world->in_view : particles.size(); }
   const ClipBox& clip() const { return world ? world->clip() : particles.clip; }
@@ -86,6 +91,19 @@ DepthRange fit_frame_depth(WorldParticles& w, const ViewTransform& view, const R
 // Fills the NaN defaults of `s` (transfer-function range from the particles' values, absorption
 // from the depth range); a log range with min <= 0 becomes [max·1e-6, max].
 RenderSettings resolve_settings(const RenderSettings& s, const ViewParticles& p,
+                                const DepthRange& depth);
+
+// What resolve_settings reads of a frame's particles, for a renderer that finds it on its device
+// (resident_slabs.h): how many are in view, whether they carry volumes w, the range of their
+// values, and max_opacity_length (opacity_length.h) for settings whose transfer function and
+// range are resolved (called only when the absorption is the default's).
+struct FrameFigures {
+  std::size_t in_view = 0;
+  bool volumes = false;
+  double value_min = 0.0, value_max = 0.0;
+  std::function<double(const RenderSettings&)> opacity_length;
+};
+RenderSettings resolve_settings(const RenderSettings& s, const FrameFigures& f,
                                 const DepthRange& depth);
 
 }  // namespace sphstream::runtime

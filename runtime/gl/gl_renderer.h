@@ -4,7 +4,10 @@
 //                     a 2D level of detail; no 3D grid.
 //   dvr, iso, mixed — slab_renderer.h: the perspective grid in slabs front to back; per slab the
 //                     candidate particles are resampled at the true vertex positions, then the
-//                     slab is ray-cast and composited (compositing.h) with early termination.
+//                     slab is ray-cast and composited (compositing.h) with early termination;
+//                     brick_renderer.h on the adaptive grid.
+// With a GPU node cache (set_gpu_cache), frames of a keyed source keep its parts on the GPU
+// (resident_column.h, resident_slabs.h).
 // Particles are uploaded camera-relative in float (ViewParticles is already view space) with
 // their widened smoothing lengths. Results match ReferenceRenderer at the same discretisation
 // up to float precision (tests/gl).
@@ -35,10 +38,10 @@ class GlRenderer : public Renderer {
   RenderResult render(const Frame& frame) override;
   // The column mode prepares its splats from the batches themselves (world_particles.h).
   bool reads_world(const RenderSettings& s) const override { return s.mode == RenderMode::Column; }
-  // With a GPU node cache, column frames of keyed parts draw from it (resident_column.h).
-  bool keeps_nodes(const RenderSettings& s) const override {
-    return cache_ != nullptr && s.mode == RenderMode::Column;
-  }
+  // With a GPU node cache, frames of keyed parts draw from it: the column mode
+  // (resident_column.h), and the volume modes of the density field on the full grid
+  // (resident_slabs.h).
+  bool keeps_nodes(const RenderSettings& s) const override;
   // Keeps frames' parts resident within `bytes` of GPU memory (`--gpu-cache`; 0: none, every
   // frame prepares its splats on the host and uploads them).
   void set_gpu_cache(std::uint64_t bytes);
@@ -54,6 +57,9 @@ class GlRenderer : public Renderer {
   // Particles a column frame prepares and draws at a time (column_splatter.h; tests and
   // benchmarks change it).
   void set_column_part(std::size_t particles) { column_part_ = particles; }
+  // The most candidates a volume frame of resident parts places at a time (resident_slabs.h;
+  // 0: an SSBO block's; tests make it small).
+  void set_slab_candidates(std::size_t particles) { slab_candidates_ = particles; }
 
   EglContext& context() { return *egl_; }
   const std::string& device() const { return egl_->device(); }
@@ -63,6 +69,7 @@ class GlRenderer : public Renderer {
   std::unique_ptr<RenderContext> rc_;
   std::unique_ptr<GpuNodeCache> cache_;  // after rc_: its buffers go before the context's tally
   std::size_t column_part_ = kColumnPart;
+  std::size_t slab_candidates_ = 0;
 };
 
 }  // namespace sphstream::runtime::gl

@@ -61,7 +61,7 @@ GpuExtent GpuArena::allocate(std::uint32_t n) {
   }
   auto block = std::make_unique<Block>();
   block->pos_h = make_buffer(std::size_t(block_particles_) * 16, tally_);
-  block->mass = make_buffer(std::size_t(block_particles_) * 4, tally_);
+  block->mass_density = make_buffer(std::size_t(block_particles_) * 8, tally_);
   if (n < block_particles_) block->free.emplace(n, block_particles_ - n);
   block->used = n;
   auto slot = std::find(blocks_.begin(), blocks_.end(), nullptr);
@@ -111,14 +111,15 @@ GpuNode GpuNodeCache::upload(const formats::ParticleColumns& p) {
   node.origin = origin_of(p);
   node.bytes = gpu_node_bytes(p.size());
   const glm::dvec3 o = node.origin;
-  std::vector<float> pos_h, mass;
+  node.has_density = p.has_density();
+  std::vector<float> pos_h, mass_density;
   for (std::size_t a = 0; a < p.size(); a += arena_.block_particles()) {
     const std::uint32_t n =
         std::uint32_t(std::min<std::size_t>(arena_.block_particles(), p.size() - a));
     GpuExtent e = arena_.allocate(n);
     e.part_first = a;
     pos_h.resize(4 * std::size_t(n));
-    mass.resize(n);
+    mass_density.resize(2 * std::size_t(n));
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain), [&](const auto& r) {
       for (std::size_t k = r.begin(); k != r.end(); ++k) {
         const std::size_t i = a + k;
@@ -126,13 +127,14 @@ GpuNode GpuNodeCache::upload(const formats::ParticleColumns& p) {
         pos_h[4 * k + 1] = float(p.y[i] - o.y);
         pos_h[4 * k + 2] = float(p.z[i] - o.z);
         pos_h[4 * k + 3] = float(p.h[i]);
-        mass[k] = float(p.mass[i]);
+        mass_density[2 * k + 0] = float(p.mass[i]);
+        mass_density[2 * k + 1] = node.has_density ? float(p.density[i]) : 0.0f;
       }
     });
     glNamedBufferSubData(arena_.pos_h(e.block).id(), GLintptr(16 * std::size_t(e.first)),
                          GLsizeiptr(16 * std::size_t(n)), pos_h.data());
-    glNamedBufferSubData(arena_.mass(e.block).id(), GLintptr(4 * std::size_t(e.first)),
-                         GLsizeiptr(4 * std::size_t(n)), mass.data());
+    glNamedBufferSubData(arena_.mass_density(e.block).id(), GLintptr(8 * std::size_t(e.first)),
+                         GLsizeiptr(8 * std::size_t(n)), mass_density.data());
     node.extents.push_back(e);
   }
   return node;
@@ -159,13 +161,16 @@ void GpuNodeCache::evict_back() {
 
 const GpuNode& GpuNodeCache::acquire(std::uint64_t key, const formats::ParticleColumns& part) {
   auto it = entries_.find(key);
-  if (it != entries_.end() && it->second.node.count == part.size()) {
+  // Resident as it is unless the key now names other particles, or the part has a density that
+  // was not uploaded (a column frame's source, then a volume frame's).
+  if (it != entries_.end() && it->second.node.count == part.size() &&
+      (it->second.node.has_density || !part.has_density())) {
     lru_.splice(lru_.begin(), lru_, it->second.at);
     it->second.node.frame = frame_;
     ++stats_.hits;
     return it->second.node;
   }
-  if (it != entries_.end()) erase(it);  // the key names other particles now
+  if (it != entries_.end()) erase(it);
   // Room first (parts of earlier frames only), so that the GPU holds the capacity and one part.
   const std::uint64_t need = gpu_node_bytes(part.size());
   while (!lru_.empty() && bytes_ + need > capacity_ &&

@@ -2,10 +2,11 @@
 // frame to frame, so that a fly-through uploads only the nodes new to its cut (`--gpu-cache`).
 //
 // A part is uploaded once: positions relative to the part's origin (the centre of its bounding
-// box, in double) as float, with h and the mass. A frame applies the camera-relative offset per
-// part on the GPU (resident_column.h): the view transform of the origin is made in double on
-// the host, that of the small relative positions in float on the GPU, so precision holds at
-// offsets of 10⁹ from the world origin, as it does for the host's camera-relative particles.
+// box, in double) as float, with h, the mass and the density (0 where the part has none). A frame
+// applies the camera-relative offset per part on the GPU (resident_column.h): the view transform of
+// the origin is made in double on the host, that of the small relative positions in float on the
+// GPU, so precision holds at offsets of 10⁹ from the world origin, as it does for the host's
+// camera-relative particles.
 //
 // Parts live in a few large blocks (GpuArena below), not a buffer each: a frame's compute
 // passes then take all the parts of a block in one dispatch, over a table of their ranges and
@@ -40,8 +41,8 @@ struct GpuExtent {
   std::size_t part_first = 0;
 };
 
-// Fixed-size blocks of particle storage: a vec4 (position − origin, h) and a float (mass) per
-// particle, each block's arrays small enough to bind as one SSBO (128 MiB is the guaranteed
+// Fixed-size blocks of particle storage: a vec4 (position − origin, h) and a vec2 (mass, density)
+// per particle, each block's arrays small enough to bind as one SSBO (128 MiB is the guaranteed
 // block size; a block's positions take 16 B a particle). Extents are allocated first fit and
 // coalesced when freed; a block wholly free is released.
 class GpuArena {
@@ -53,12 +54,12 @@ class GpuArena {
   GpuExtent allocate(std::uint32_t n);
   void free(const GpuExtent& e);
   const Buffer& pos_h(std::uint32_t block) const { return blocks_[block]->pos_h; }
-  const Buffer& mass(std::uint32_t block) const { return blocks_[block]->mass; }
+  const Buffer& mass_density(std::uint32_t block) const { return blocks_[block]->mass_density; }
   std::size_t blocks() const;  // held
 
  private:
   struct Block {
-    Buffer pos_h, mass;
+    Buffer pos_h, mass_density;
     std::map<std::uint32_t, std::uint32_t> free;  // first -> n, disjoint, not adjacent
     std::uint32_t used = 0;
   };
@@ -72,11 +73,12 @@ struct GpuNode {
   glm::dvec3 origin{0.0};          // world space
   std::size_t count = 0;
   std::uint64_t bytes = 0;
-  std::uint64_t frame = 0;  // the last frame that drew it
+  std::uint64_t frame = 0;   // the last frame that drew it
+  bool has_density = false;  // uploaded with the part's density (else 0)
 };
 
 // Bytes a part of n particles takes on the GPU.
-constexpr std::uint64_t gpu_node_bytes(std::size_t n) { return std::uint64_t(n) * 20; }
+constexpr std::uint64_t gpu_node_bytes(std::size_t n) { return std::uint64_t(n) * 24; }
 
 struct GpuCacheStats {
   std::uint64_t resident_bytes = 0, resident_nodes = 0;
@@ -96,7 +98,7 @@ class GpuNodeCache {
   // Starts a frame: its figures (stats()) count from here.
   void begin_frame();
   // The part resident under `key`, uploaded now if it is not (or if what is resident holds
-  // another number of particles: a key reused for other particles).
+  // another number of particles: a key reused for other particles; or lacks the part's density).
   const GpuNode& acquire(std::uint64_t key, const formats::ParticleColumns& part);
   // Evicts the least recently used parts until the cache holds at most its capacity.
   void end_frame();

@@ -14,6 +14,7 @@
 #include "runtime/core/column_lod_error.h"
 #include "runtime/core/stage_timer.h"
 #include "runtime/gl/column_levels.h"
+#include "runtime/gl/resident_parts.h"
 #include "runtime/gl/volume_uniforms.h"
 
 namespace sphstream::runtime::gl {
@@ -24,88 +25,10 @@ namespace {
 constexpr std::size_t kMaxDispatch = std::size_t(65535) * 64;
 constexpr int kBuckets = 64;  // column_place.comp: 2 · kMaxLevels
 
-// column_place.comp's Range (std430: 32 bytes).
-struct RangeEntry {
-  std::uint32_t first, count, group_begin, pad;
-  float offset[4];
-};
-static_assert(sizeof(RangeEntry) == 32);
-
-// Particles [first, first + n) of arena block `block`, of a part whose origin is at `offset`
-// in view space.
-struct Range {
-  std::uint32_t block, first, n;
-  const float* offset;
-};
-
-// One dispatch: ranges [range_begin, range_begin + ranges) of the frame's table, all in one
-// block, `groups` work groups.
-struct Dispatch {
-  std::uint32_t block;
-  std::size_t range_begin, ranges, groups;
-};
-
-// A splatting part: at most `cap` particles, its dispatches (one per block it reaches).
-struct Part {
-  std::vector<Dispatch> dispatches;
-  std::size_t groups = 0;
-};
-
-// Cuts the ranges into splatting parts of at most cap particles, and writes every part's
-// dispatches' table entries (their ranges by block) into `table`.
-std::vector<Part> make_parts(const std::vector<Range>& ranges, std::size_t cap,
-                             std::vector<RangeEntry>& table) {
-  // A part's work groups, at least one a range, must fit one dispatch (Partials is indexed by
-  // the part's groups, and a block's ranges of the part are one dispatch).
-  constexpr std::size_t kMaxGroups = 65535;
-  std::vector<std::vector<Range>> pieces(1);
-  std::size_t room = cap, groups = 0;
-  for (const Range& r : ranges)
-    for (std::uint32_t i = 0; i < r.n;) {
-      std::uint32_t n = std::uint32_t(std::min<std::size_t>(room, r.n - i));
-      if (n == 0 || groups + (n + 63) / 64 > kMaxGroups) {
-        pieces.emplace_back();
-        room = cap;
-        groups = 0;
-        n = std::uint32_t(std::min<std::size_t>(room, r.n - i));
-      }
-      pieces.back().push_back({r.block, r.first + i, n, r.offset});
-      i += n;
-      room -= n;
-      groups += (n + 63) / 64;
-    }
-  if (pieces.back().empty()) pieces.pop_back();
-  std::vector<Part> parts;
-  for (std::vector<Range>& piece : pieces) {
-    std::stable_sort(piece.begin(), piece.end(),
-                     [](const Range& a, const Range& b) { return a.block < b.block; });
-    Part part;
-    for (const Range& r : piece) {
-      if (part.dispatches.empty() || part.dispatches.back().block != r.block)
-        part.dispatches.push_back({r.block, table.size(), 0, 0});
-      Dispatch& d = part.dispatches.back();
-      table.push_back({r.first,
-                       r.n,
-                       std::uint32_t(d.groups),
-                       0,
-                       {r.offset[0], r.offset[1], r.offset[2], 0.0f}});
-      ++d.ranges;
-      d.groups += (r.n + 63) / 64;
-    }
-    for (const Dispatch& d : part.dispatches) part.groups += d.groups;
-    parts.push_back(std::move(part));
-  }
-  return parts;
-}
-
 class Placer {
  public:
   Placer(RenderContext& rc, const Frame& frame) {
     const ViewTransform& view = frame.view;
-    const glm::dvec3 r = view.right(), u = view.up(), f = view.forward();
-    // Column-major: column j holds the view axes' world component j.
-    const float rot[9] = {float(r.x), float(u.x), float(f.x), float(r.y), float(u.y),
-                          float(f.y), float(r.z), float(u.z), float(f.z)};
     const Camera& cam = frame.view.camera();
     const double tx = view.tan_half_fov_y() * view.aspect(), ty = view.tan_half_fov_y();
     const ColumnLevelRule rule = column_level_rule(frame);
@@ -127,11 +50,9 @@ class Placer {
           &rc.programs().get({"column_place.comp"}, "#define PASS " + std::to_string(pass) + "\n");
       const Program& p = *programs_[pass];
       p.use();
-      glUniformMatrix3fv(p.uniform("u_rot"), 1, GL_FALSE, rot);
+      set_view_uniforms(p, view);
       glUniform2f(p.uniform("u_size"), float(cam.width), float(cam.height));
       glUniform2f(p.uniform("u_slope"), float(0.5 * cam.width / tx), float(0.5 * cam.height / ty));
-      glUniform4f(p.uniform("u_frustum"), float(tx), float(ty),
-                  float(1.0 / std::sqrt(1.0 + tx * tx)), float(1.0 / std::sqrt(1.0 + ty * ty)));
       glUniform1f(p.uniform("u_kappa"), float(view.pixel_angle()));
       glUniform1f(p.uniform("u_min_h_cells"), float(frame.settings.min_h_cells));
       glUniform1f(p.uniform("u_near_ratio"), 1e-6f);
@@ -154,20 +75,8 @@ class Placer {
 
   // Pass `pass` over the part's dispatches; pass 1 writes its work groups' figures into
   // Partials from 0 on.
-  void run(int pass, const Part& part, const GpuArena& arena) {
-    const Program& p = *programs_[pass];
-    p.use();
-    std::size_t group_base = 0;
-    for (const Dispatch& d : part.dispatches) {
-      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, arena.pos_h(d.block).id());
-      if (pass > 0) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, arena.mass(d.block).id());
-      glUniform1ui(p.uniform("u_range_begin"), GLuint(d.range_begin));
-      glUniform1ui(p.uniform("u_range_count"), GLuint(d.ranges));
-      glUniform1ui(p.uniform("u_group_base"), GLuint(group_base));
-      glDispatchCompute(GLuint(d.groups), 1, 1);
-      group_base += d.groups;
-      ++dispatches_;
-    }
+  void run(int pass, const RangePart& part, const GpuArena& arena) {
+    dispatches_ += dispatch_ranges(*programs_[pass], part, arena);
   }
   std::size_t dispatches() const { return dispatches_; }
 
@@ -181,34 +90,13 @@ class Placer {
 ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cache,
                                             const Frame& frame, RenderStats& stats,
                                             std::size_t part_size) {
-  const WorldParticles& world = *frame.world;
-  const ViewTransform& view = frame.view;
-  const glm::dvec3 r = view.right(), u = view.up(), f = view.forward();
-  const glm::dvec3 eye = view.camera().eye;
   ResidentColumnResult result;
-
-  // The frame's parts resident, each with its origin's view-space position in double, and
-  // their extents in the arena as the table's ranges.
   cache.begin_frame();
-  std::vector<std::array<float, 3>> offsets(world.parts());
-  std::vector<Range> ranges;
-  for (std::size_t k = 0; k < world.parts(); ++k) {
-    if (world.part(k).size() == 0) continue;
-    const GpuNode& node = cache.acquire(world.keys()[k], world.part(k));
-    const glm::dvec3 d = (node.origin + world.shift(k)) - eye;
-    offsets[k] = {float(glm::dot(d, r)), float(glm::dot(d, u)), float(glm::dot(d, f))};
-    for (const GpuExtent& e : node.extents)
-      ranges.push_back({e.block, e.first, e.n, offsets[k].data()});
-  }
-  stats.stage_seconds["upload"] = cache.stats().upload_seconds;
-
   const std::size_t cap = std::clamp<std::size_t>(part_size, 64, kMaxDispatch);
-  std::vector<RangeEntry> table;
-  const std::vector<Part> parts = make_parts(ranges, cap, table);
-  const Buffer& table_buf = rc.scratch("resident_ranges", sizeof(RangeEntry) * table.size());
-  glNamedBufferSubData(table_buf.id(), 0, GLsizeiptr(sizeof(RangeEntry) * table.size()),
-                       table.data());
-  glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, table_buf.id());
+  const ResidentParts resident = make_resident_parts(cache, frame, cap);
+  const std::vector<RangePart>& parts = resident.parts;
+  stats.stage_seconds["upload"] = cache.stats().upload_seconds;
+  bind_range_table(rc, resident, 4);
   Placer placer(rc, frame);
 
   // Pass 0: the depth range (depth_fit.h's, in float), then the user's near and far over it.
@@ -218,7 +106,7 @@ ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cac
   const Buffer& depth_buf = rc.scratch("resident_depth", sizeof depth_init);
   glNamedBufferSubData(depth_buf.id(), 0, sizeof depth_init, depth_init);
   glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, depth_buf.id());
-  for (const Part& part : parts) placer.run(0, part, cache.arena());
+  for (const RangePart& part : parts) placer.run(0, part, cache.arena());
   glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
   std::uint32_t depth_bits[3];
   glGetNamedBufferSubData(depth_buf.id(), 0, sizeof depth_bits, depth_bits);
@@ -241,7 +129,7 @@ ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cac
     placer.set_depth(depth);
     const Buffer& buckets = rc.scratch("resident_buckets", kBuckets * sizeof(std::uint32_t));
     std::size_t max_groups = 0;
-    for (const Part& part : parts) max_groups = std::max(max_groups, part.groups);
+    for (const RangePart& part : parts) max_groups = std::max(max_groups, part.groups);
     const Buffer& partials = rc.scratch("resident_partials", 8 * max_groups);
     const Buffer& out_pos = rc.scratch("resident_pos_h", 16 * cap);
     const Buffer& out_box = rc.scratch("resident_box", 16 * cap);
@@ -249,7 +137,7 @@ ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cac
     double prepare = 0.0, splat = 0.0;
     std::vector<std::uint32_t> counts(kBuckets), group_figures;
     std::vector<std::size_t> bucket_begin;
-    for (const Part& part : parts) {
+    for (const RangePart& part : parts) {
       t0 = Clock::now();
       // Pass 1: counts per bucket and the work groups' figures.
       const std::uint32_t zero = 0;
@@ -311,13 +199,7 @@ ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cac
   stats.extra["dispatches"] = placer.dispatches();
   stats.extra["lod_error_estimate"] =
       column_lod_error_estimate(totals.lod_error2, fitted, result.image);
-  const GpuCacheStats& c = cache.stats();
-  stats.extra["uploaded_bytes"] = c.uploaded_bytes;  // host to GPU this frame
-  stats.extra["gpu_cache"] = {
-      {"capacity_bytes", cache.capacity()}, {"resident_bytes", c.resident_bytes},
-      {"resident_nodes", c.resident_nodes}, {"uploaded_bytes", c.uploaded_bytes},
-      {"uploaded_nodes", c.uploaded_nodes}, {"hits", c.hits},
-      {"evicted_nodes", c.evicted_nodes}};
+  record_cache_stats(cache, stats);
   return result;
 }
 

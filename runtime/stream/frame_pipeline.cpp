@@ -118,6 +118,14 @@ std::optional<PreparedFrame> resident_frame(const FrameRequest& r, const SourceF
                                             std::vector<formats::ParticleColumns> parts) {
   if (!WorldParticles::applies(r.settings.field) || source.keys.size() != parts.size())
     return std::nullopt;
+  // The volume modes read each part's density where there is one (m/ρ, the value range): the
+  // parts must agree on having it.
+  const bool column = r.settings.mode == RenderMode::Column;
+  if (!column && !parts.empty() &&
+      std::any_of(parts.begin(), parts.end(), [&](const formats::ParticleColumns& c) {
+        return c.has_density() != parts.front().has_density();
+      }))
+    return std::nullopt;
   const auto t0 = std::chrono::steady_clock::now();
   WorldParticles world(std::move(parts), r.view, clip_box(source.box, r.view), source.shifts);
   world.set_keys(source.keys);
@@ -128,7 +136,8 @@ std::optional<PreparedFrame> resident_frame(const FrameRequest& r, const SourceF
   depth.z_near = r.z_near;
   depth.z_far = r.z_far;
   depth.empty = false;
-  RenderSettings resolved = resolve_settings(r.settings, none, depth);
+  // The column mode's settings need no particle; the volume modes' are the renderer's to resolve.
+  RenderSettings resolved = column ? resolve_settings(r.settings, none, depth) : r.settings;
   PreparedFrame f{r.view, std::move(none), depth, std::move(resolved), 0.0, std::nullopt, true};
   f.world.emplace(std::move(world));
   f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -156,15 +165,16 @@ PreparedFrame prepare_frame(const FrameRequest& request, const formats::Particle
 
 PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& source, bool world,
                             bool resident) {
-  if (world) {
+  if (world || resident) {
     std::vector<formats::ParticleColumns> columns = source.columns;
     for (const auto& b : source.batches) columns.push_back(formats::columns_of(*b));
     if (resident)
       if (std::optional<PreparedFrame> f = resident_frame(request, source, columns))
         return *std::move(f);
     const bool borrowed = !source.columns.empty();
-    if (std::optional<PreparedFrame> f = world_frame(request, source, columns, borrowed))
-      return *std::move(f);
+    if (world)
+      if (std::optional<PreparedFrame> f = world_frame(request, source, columns, borrowed))
+        return *std::move(f);
   }
   std::vector<const formats::ParticleBatch*> parts;
   for (const auto& b : source.batches) parts.push_back(b.get());
@@ -189,6 +199,7 @@ FrameResult render_frame(Renderer& renderer, const FrameRequest& request,
     f.depth = *f.render.depth;
     f.particles_in_view = f.render.stats.particles_in_view;
   }
+  if (f.render.settings) f.resolved = *f.render.settings;
   if (first_non_finite(f.render.image) != f.render.image.pixels.size())
     check_image(f.render.image, request.source_name, overflow_culprit(source, request.view));
   return f;

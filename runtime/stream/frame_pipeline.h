@@ -49,9 +49,10 @@ PreparedFrame prepare_frame(const FrameRequest& request,
 PreparedFrame prepare_frame(const FrameRequest& request, const formats::ParticleBatch& batch);
 // With `world`, a frame that WorldParticles::applies to may come as WorldParticles instead
 // (PreparedFrame::world; for renderers that read them: Renderer::reads_world), when they are the
-// cheaper of the two (see frame_pipeline.cpp). With `resident` too (Renderer::keeps_nodes), a
-// keyed source's frame (SourceFrame::keys) always comes so, keyed, with the depth range left to
-// the renderer (Frame::fit_depth): no pass over its particles on the host.
+// cheaper of the two (see frame_pipeline.cpp). With `resident` (Renderer::keeps_nodes), a
+// keyed source's frame (SourceFrame::keys) always comes so, keyed, with the depth range (and in
+// the volume modes the settings) left to the renderer (Frame::fit_depth): no pass over its
+// particles on the host.
 PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& source,
                             bool world = false, bool resident = false);
 

@@ -96,7 +96,8 @@ TEST(ParticleColumns, ValidationNamesTheColumnAndTheFirstBadIndex) {
                     ColumnView::of(&pos[1], 12),
                     ColumnView::of(&pos[2], 12),
                     ColumnView::of(h.data()),
-                    ColumnView::of(m.data())};
+                    ColumnView::of(m.data()),
+                    ColumnView()};
   auto message = [&] {
     try {
       validate_columns(c, "arrays", labels);

@@ -341,7 +341,7 @@ TEST(GpuArena, FirstFitCoalescesAndReleasesBlocks) {
   EXPECT_EQ(a.block, 0u);
   EXPECT_EQ(b.first, 400u);
   EXPECT_EQ(c.block, 1u);  // 200 left in block 0: too few
-  EXPECT_EQ(tally.current, 2 * 1000 * 20u);
+  EXPECT_EQ(tally.current, 2 * runtime::gl::gpu_node_bytes(1000));
   arena.free(a);
   const auto d = arena.allocate(150);  // first fit: where a was
   EXPECT_EQ(d.block, 0u);
@@ -353,7 +353,7 @@ TEST(GpuArena, FirstFitCoalescesAndReleasesBlocks) {
   arena.free(d);
   arena.free(e);  // block 0 wholly free: released
   EXPECT_EQ(arena.blocks(), 1u);
-  EXPECT_EQ(tally.current, 1000 * 20u);
+  EXPECT_EQ(tally.current, runtime::gl::gpu_node_bytes(1000));
   const auto f = arena.allocate(1000);  // block 0's slot again
   EXPECT_EQ(f.block, 0u);
   EXPECT_THROW(arena.allocate(1001), std::logic_error);
