@@ -77,13 +77,7 @@ DepthRange fit_depth_range_of(const Source& src, double near_floor_ratio, double
           },
           [](double a, double b) { return std::min(a, b); });
     };
-    const double log_ratio = std::log((2.0 + kappa) / (2.0 - kappa));
-    double z_c = range.z_far;
-    for (int it = 0; it < 16; ++it) {
-      const double next = std::min(z_c, 0.25 * h_min_before(z_c) / log_ratio);
-      if (!(next < z_c * (1.0 - 1e-9))) break;
-      z_c = next;
-    }
+    const double z_c = uniform_slices_end(range.z_far, kappa, h_min_before);
     if (z_c > range.z_near) range.z_uniform = z_c;
   }
   return range;

@@ -3,6 +3,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <utility>
@@ -134,6 +135,18 @@ DepthRange with_user_depth(DepthRange depth, double z_near, double z_far, std::s
     throw std::invalid_argument("--near must be smaller than --far");
   if (z_near > 0.0 && z_far > 0.0) depth.empty = in_view == 0;
   return depth;
+}
+
+double uniform_slices_end(double z_far, double kappa,
+                          const std::function<double(double)>& h_min_before) {
+  const double log_ratio = std::log((2.0 + kappa) / (2.0 - kappa));
+  double z_c = z_far;
+  for (int it = 0; it < 16; ++it) {
+    const double next = std::min(z_c, 0.25 * h_min_before(z_c) / log_ratio);
+    if (!(next < z_c * (1.0 - 1e-9))) break;
+    z_c = next;
+  }
+  return z_c;
 }
 
 }  // namespace sphstream::runtime

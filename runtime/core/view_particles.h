@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -98,6 +99,13 @@ struct DepthRange {
 DepthRange fit_depth_range(const ViewParticles& p, double near_floor_ratio = 1e-6,
                            double kappa = 0.0, double min_h_cells = 0.0,
                            bool uniform_slices = true);
+// The end of fit_depth_range's evenly spaced slices, z_uniform (0 < result <= z_far): the
+// fixed point, from z_far down, of z_c = 0.25 h_min(z_c) / log((2 + κ)/(2 − κ)), at most 16
+// steps, with h_min_before(z_c) the smallest smoothing length of the supports reaching in front
+// of z_c. (Shared by the host's fit and the GPU's over resident parts, resident_slabs.h.)
+double uniform_slices_end(double z_far, double kappa,
+                          const std::function<double(double)>& h_min_before);
+
 // `fitted` with the user's near and far planes where given (> 0; a user's near drops z_uniform),
 // for a frame of `in_view` particles in view. Throws std::invalid_argument "--near must be
 // smaller than --far" when the near plane is not then in front of the far one.

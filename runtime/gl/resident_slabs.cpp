@@ -120,13 +120,7 @@ DepthRange fit_depth(RenderContext& rc, VolumePlacer& placer, const Frame& frame
     glGetNamedBufferSubData(buf.id(), 0, 4, &bits);
     return double(std::bit_cast<float>(bits));
   };
-  const double log_ratio = std::log((2.0 + kappa) / (2.0 - kappa));
-  double z_c = depth.z_far;
-  for (int it = 0; it < 16; ++it) {
-    const double next = std::min(z_c, 0.25 * h_min_before(z_c) / log_ratio);
-    if (!(next < z_c * (1.0 - 1e-9))) break;
-    z_c = next;
-  }
+  const double z_c = uniform_slices_end(depth.z_far, kappa, h_min_before);
   if (z_c > depth.z_near) depth.z_uniform = z_c;
   return depth;
 }
@@ -387,20 +381,13 @@ ResidentSlabsResult render_resident_slabs(RenderContext& rc, GpuNodeCache& cache
   stats.stage_seconds["depth"] = seconds_since(t0);
 
   if (!depth.empty && result.in_view > 0) {
-    const bool gradients = s.mode == RenderMode::Iso || s.mode == RenderMode::Mixed;
     const PerspectiveGrid grid(frame.view, depth.z_near, depth.z_far, 0, 0, depth.z_uniform);
-    stats.grid_columns = grid.columns();
-    stats.grid_rows = grid.rows();
-    stats.grid_slices = grid.slices();
-    const int halo = gradients ? 1 : 0;
-    const int S = slab_slices_for(rc, grid, s.slab_slices, halo);
-    const int slabs = grid.slab_count(S);
-    stats.slabs_total = slabs;
-    stats.extra["slab_slices"] = S;
+    SlabMarch march = plan_slabs(rc, grid, s, stats);
+    const int S = march.slab_slices, halo = march.halo, slabs = march.slabs();
     const bool denominator = (s.field.normalize || s.coverage) && weights;
     SlabCaster caster(rc, s, grid, s.field.normalize && weights, s.coverage && denominator);
     CandidatePlacer candidates(rc, placer, grid, s, denominator, max_candidates);
-    double sort_s = 0.0, resample_s = 0.0, raycast_s = 0.0;
+    double sort_s = 0.0;
     std::size_t groups = 0, large = 0;
     std::vector<std::size_t> per_level(kMaxSlabLevel + 1, 0);
     // Groups of slabs whose candidates fit the arrays: all of them, else halved until they do.
@@ -428,23 +415,8 @@ ResidentSlabsResult render_resident_slabs(RenderContext& rc, GpuNodeCache& cache
       SlabResampler resampler(rc, s, weights, frame.clip(), grid, classes, S + halo);
       glFinish();
       sort_s += seconds_since(t0);
-      for (int slab = first; slab <= last; ++slab) {
-        const int k0 = slab * S, k1 = std::min(k0 + S, grid.slices());
-        const int held = std::min(k1 + halo, grid.slices()) - k0;
-        t0 = Clock::now();
-        stats.particles_resampled += resampler.resample(k0, held);
-        glFinish();
-        resample_s += seconds_since(t0);
-        t0 = Clock::now();
-        const GLuint active = caster.cast(resampler, k0, k1);
-        raycast_s += seconds_since(t0);
-        ++stats.slabs_processed;
-        if (active == 0) {
-          stats.slabs_skipped = slabs - slab - 1;
-          done = true;
-          break;
-        }
-      }
+      for (int slab = first; slab <= last && !done; ++slab)
+        done = !march.march(resampler, caster, slab, stats);
       first = last + 1;
     }
     rc.egl().check("resident slab rendering");
@@ -452,8 +424,8 @@ ResidentSlabsResult render_resident_slabs(RenderContext& rc, GpuNodeCache& cache
     caster.read(result.image);
     stats.stage_seconds["readback"] = seconds_since(t0);
     stats.stage_seconds["sort"] = sort_s;
-    stats.stage_seconds["resample"] = resample_s;
-    stats.stage_seconds["raycast"] = raycast_s;
+    stats.stage_seconds["resample"] = march.resample_seconds;
+    stats.stage_seconds["raycast"] = march.raycast_seconds;
     stats.extra["slab_groups"] = groups;
     stats.extra["large_particles"] = large;
     stats.extra["lod_particles"] = per_level;  // candidates placed per level of detail

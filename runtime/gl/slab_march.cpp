@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "runtime/core/stage_timer.h"
 #include "runtime/core/transfer_function.h"
 #include "runtime/gl/volume_uniforms.h"
 
@@ -216,6 +217,34 @@ GLuint SlabCaster::cast(const SlabResampler& resampler, int k0, int k1) {
 }
 
 void SlabCaster::read(Image& image) const { read_ray_image(ray_state_, image); }
+
+SlabMarch plan_slabs(const RenderContext& rc, const PerspectiveGrid& grid, const RenderSettings& s,
+                     RenderStats& stats) {
+  const bool gradients = s.mode == RenderMode::Iso || s.mode == RenderMode::Mixed;
+  SlabMarch m{grid, 1, gradients ? 1 : 0};
+  m.slab_slices = slab_slices_for(rc, grid, s.slab_slices, m.halo);
+  stats.grid_columns = grid.columns();
+  stats.grid_rows = grid.rows();
+  stats.grid_slices = grid.slices();
+  stats.slabs_total = m.slabs();
+  stats.extra["slab_slices"] = m.slab_slices;
+  return m;
+}
+
+bool SlabMarch::march(SlabResampler& resampler, SlabCaster& caster, int slab, RenderStats& stats) {
+  const int k0 = slab * slab_slices, k1 = std::min(k0 + slab_slices, grid.slices());
+  const int held = std::min(k1 + halo, grid.slices()) - k0;
+  auto t0 = Clock::now();
+  stats.particles_resampled += resampler.resample(k0, held);
+  glFinish();
+  resample_seconds += seconds_since(t0);
+  t0 = Clock::now();
+  const GLuint active = caster.cast(resampler, k0, k1);
+  raycast_seconds += seconds_since(t0);
+  ++stats.slabs_processed;
+  if (active == 0) stats.slabs_skipped = grid.slab_count(slab_slices) - slab - 1;
+  return active > 0;
+}
 
 int slab_slices_for(const RenderContext& rc, const PerspectiveGrid& grid, int wanted, int halo) {
   const std::size_t per_slice = std::size_t(grid.columns()) * grid.rows() * sizeof(float);

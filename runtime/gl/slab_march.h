@@ -13,6 +13,7 @@
 #include "runtime/core/periodic.h"
 #include "runtime/core/perspective_grid.h"
 #include "runtime/core/render_settings.h"
+#include "runtime/core/renderer.h"
 #include "runtime/gl/gl_objects.h"
 #include "runtime/gl/render_context.h"
 
@@ -116,6 +117,22 @@ class SlabCaster {
   const Program* program_ = nullptr;
   std::vector<float> iso_;
 };
+
+// The slab loop's figures: seconds resampling and ray casting, and the stats' slab counts.
+struct SlabMarch {
+  const PerspectiveGrid& grid;
+  int slab_slices = 1, halo = 0;  // halo: the gradients' slice behind a slab (iso, mixed)
+  double resample_seconds = 0.0, raycast_seconds = 0.0;
+  int slabs() const { return grid.slab_count(slab_slices); }
+  // Resamples and ray-casts slab `slab`, counting it into stats (particles_resampled,
+  // slabs_processed, slabs_skipped when no ray is left); returns whether any ray is active.
+  bool march(SlabResampler& resampler, SlabCaster& caster, int slab, RenderStats& stats);
+};
+
+// The slabs of `grid` for resolved settings s: the halo slice for iso/mixed gradients, slices
+// per slab as slab_slices_for makes them; the grid's and the slabs' figures go into stats.
+SlabMarch plan_slabs(const RenderContext& rc, const PerspectiveGrid& grid, const RenderSettings& s,
+                     RenderStats& stats);
 
 // Slices per slab such that num/den ([held][rows][columns] floats) fit one SSBO block.
 int slab_slices_for(const RenderContext& rc, const PerspectiveGrid& grid, int wanted, int halo);

@@ -176,18 +176,9 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   if (frame.depth.empty || frame.particles.size() == 0) return image;
   const RenderSettings s = resolve_settings(frame.settings, frame.particles, frame.depth);
   const Frame resolved{frame.view, frame.particles, frame.depth, s, frame.world};
-  const RenderMode mode = s.mode;
-  const bool gradients = mode == RenderMode::Iso || mode == RenderMode::Mixed;
   const PerspectiveGrid grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0,
                              frame.depth.z_uniform);
-  stats.grid_columns = grid.columns();
-  stats.grid_rows = grid.rows();
-  stats.grid_slices = grid.slices();
-  const int halo = gradients ? 1 : 0;
-  const int S = slab_slices_for(rc, grid, s.slab_slices, halo);
-  const int slabs = grid.slab_count(S);
-  stats.slabs_total = slabs;
-  stats.extra["slab_slices"] = S;
+  SlabMarch march = plan_slabs(rc, grid, s, stats);
 
   auto t0 = Clock::now();
   const std::vector<SlabParticles> prepared =
@@ -205,28 +196,12 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   t0 = Clock::now();
   const auto classes = host_classes(rc, prepared, grid);
   SlabResampler resampler(rc, s, !frame.particles.w.empty(), frame.particles.clip, grid,
-                          pointers(classes), S + halo);
+                          pointers(classes), march.slab_slices + march.halo);
   SlabCaster caster(rc, s, grid, resampler.normalize(), s.coverage && resampler.denominator());
   glFinish();
-  double setup = seconds_since(t0), resample_s = 0.0, raycast_s = 0.0;
-
-  for (int slab = 0; slab < slabs; ++slab) {
-    const int k0 = slab * S, k1 = std::min(k0 + S, grid.slices());
-    const int held = std::min(k1 + halo, grid.slices()) - k0;
-    t0 = Clock::now();
-    stats.particles_resampled += resampler.resample(k0, held);
-    glFinish();
-    resample_s += seconds_since(t0);
-
-    t0 = Clock::now();
-    const GLuint active = caster.cast(resampler, k0, k1);
-    raycast_s += seconds_since(t0);
-    ++stats.slabs_processed;
-    if (active == 0) {
-      stats.slabs_skipped = slabs - slab - 1;
-      break;
-    }
-  }
+  const double setup = seconds_since(t0);
+  for (int slab = 0; slab < march.slabs(); ++slab)
+    if (!march.march(resampler, caster, slab, stats)) break;
   rc.egl().check("slab rendering");
 
   t0 = Clock::now();
@@ -234,8 +209,8 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   stats.stage_seconds["readback"] = seconds_since(t0);
   stats.stage_seconds["upload"] = resampler.upload_seconds();
   stats.stage_seconds["setup"] = setup;
-  stats.stage_seconds["resample"] = resample_s - resampler.upload_seconds();
-  stats.stage_seconds["raycast"] = raycast_s;
+  stats.stage_seconds["resample"] = march.resample_seconds - resampler.upload_seconds();
+  stats.stage_seconds["raycast"] = march.raycast_seconds;
   return image;
 }
 

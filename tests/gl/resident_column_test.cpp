@@ -11,8 +11,7 @@
 
 #include "formats/snapshot_reader.h"
 #include "gl/gl_fixture.h"
-#include "preprocess/particles_fixture.h"
-#include "preprocess/store_build_fixture.h"
+#include "gl/resident_fixture.h"
 #include "runtime/gl/gpu_node_cache.h"
 #include "runtime/reference/reference_renderer.h"
 #include "runtime/stream/frame_pipeline.h"
@@ -24,30 +23,15 @@ namespace {
 using runtime::FrameResult;
 using runtime::FrameSource;
 
-constexpr std::uint64_t kCache = std::uint64_t(256) << 20;
-
-// A snapshot held in memory, served as a file is (its parts keyed: SourceFrame::keys).
 std::unique_ptr<FrameSource> snapshot_source(const formats::ParticleBatch& batch) {
-  runtime::SourceOptions o;
-  o.density = false;
-  return std::make_unique<FrameSource>(std::make_shared<const formats::ParticleBatch>(batch),
-                                       formats::SnapshotInfo{}, o);
+  return keyed_snapshot(batch, false);  // the column mode reads no density
 }
 
-// One frame of `source` as render_frame draws it, with a GPU node cache of `cache` bytes or
-// without one.
+// The frame with a GPU node cache of `cache` bytes (resident), or without one.
 FrameResult draw(FrameSource& source, const runtime::Camera& cam, const runtime::RenderSettings& s,
-                 bool resident, std::uint64_t cache = kCache) {
-  gl_renderer().set_gpu_cache(resident ? cache : 0);
-  const runtime::ViewTransform view(cam);
-  const runtime::FrameRequest request{view, s, cam.z_near, cam.z_far, "test"};
-  FrameResult r =
-      runtime::render_frame(gl_renderer(), request, source.acquire(view, runtime::Fidelity::Exact));
-  gl_renderer().set_gpu_cache(0);
-  return r;
+                 bool resident, std::uint64_t cache = kResidentCache) {
+  return draw_frame(source, cam, s, resident ? cache : 0);
 }
-
-const nlohmann::json& cache_of(const FrameResult& r) { return r.render.stats.extra["gpu_cache"]; }
 
 // The resident frame against the host-prepared one: the same particles in view, the image to
 // MatchesTheHostPreparedFrame's bounds (3e-6 rel. L2, 1e-5 of the peak; see there).
@@ -134,20 +118,8 @@ TEST(ResidentColumn, NearAndFarPlanesClipAsOnTheHost) {
 // float rounding. (Positions made float as they are would be 64 units apart at 10⁹, 16 times
 // the whole sphere.)
 TEST(ResidentColumn, PrecisionHoldsAtOffsetsOf1e9) {
-  const glm::dvec3 offset(1e9, -2e9, 1e9);
-  formats::ParticleBatch far = plummer(20000);
-  for (std::size_t i = 0; i < far.size(); ++i) {
-    far.x[i] += offset.x;
-    far.y[i] += offset.y;
-    far.z[i] += offset.z;
-  }
-  const auto near_source = snapshot_source(plummer(20000));
-  const auto far_source = snapshot_source(far);
-  const runtime::Camera cam = make_camera(128, 96, {0.5, 0.2, 6.0}, {0, 0, 0}, 45.0);
-  const runtime::Camera moved =
-      make_camera(128, 96, cam.eye + offset, cam.look_at + offset, cam.fov_y_deg);
-  const FrameResult at_origin = draw(*near_source, cam, column_settings(16.0), true);
-  const FrameResult far_away = draw(*far_source, moved, column_settings(16.0), true);
+  FrameResult at_origin, far_away;
+  draw_at_origin_and_far_away(128, 96, false, column_settings(16.0), at_origin, far_away);
   // The particles' positions themselves round to 1e9·2^-53 ≈ 1e-7 in double, 3e-8 of a
   // smoothing length in the sphere's core. Measured 2.6e-7 rel. L2: the bounds of
   // MatchesTheHostPreparedFrame.
@@ -220,69 +192,30 @@ TEST(ResidentColumn, EmptyFrustumGivesABlankImage) {
   for (const float v : gpu.render.image.pixels) ASSERT_EQ(v, 0.0f);
 }
 
-class ResidentStore : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new ScratchDir;
-    preprocess::PreprocessConfig cfg;
-    cfg.tree.leaf_capacity = 256;
-    build_from_batch(make_particles({.n = 30000, .seed = 5}), store(), cfg);
-  }
-  static void TearDownTestSuite() { delete dir_; }
-  static std::string store() { return dir_->file("s.store"); }
-  static std::unique_ptr<FrameSource> source() {
-    runtime::SourceOptions o;
-    o.density = false;
-    o.quality = 0.5;
-    o.frame_bytes = std::uint64_t(1) << 30;
-    o.cache_bytes = std::uint64_t(1) << 30;
-    return std::make_unique<FrameSource>(std::vector<std::string>{store()}, o);
-  }
-  static runtime::Camera camera(double turn) {
-    const formats::StoreReader s(store());
-    const auto& h = s.header();
-    const glm::dvec3 lo(h.data_lo[0], h.data_lo[1], h.data_lo[2]);
-    const glm::dvec3 hi(h.data_hi[0], h.data_hi[1], h.data_hi[2]);
-    const glm::dvec3 c = 0.5 * (lo + hi);
-    const double r = 1.6 * glm::length(hi - lo);
-    return make_camera(128, 128, c + r * glm::dvec3(std::sin(turn), 0.3, std::cos(turn)), c, 40.0);
-  }
-  static ScratchDir* dir_;
-};
-ScratchDir* ResidentStore::dir_ = nullptr;
+using ResidentStore = ResidentStoreTest;
 
 // A fly-through's frames: the first uploads its cut, the same view again uploads nothing and
 // finds every node resident, a view turned a little uploads only the nodes new to it; each frame
 // is the host-prepared one's.
 TEST_F(ResidentStore, AFrameUploadsOnlyTheNodesNewToIt) {
-  const auto src = source();
+  const auto src = source(false);
   const auto s = column_settings(16.0);
-  gl_renderer().set_gpu_cache(kCache);
-  auto frame = [&](double turn) {
-    const runtime::Camera cam = camera(turn);
-    const runtime::ViewTransform view(cam);
-    const runtime::FrameRequest request{view, s, 0.0, 0.0, "test"};
-    return runtime::render_frame(gl_renderer(), request,
-                                 src->acquire(view, runtime::Fidelity::Exact));
-  };
-  const FrameResult first = frame(0.0);
+  gl_renderer().set_gpu_cache(kResidentCache);
+  const FrameResult first = frame(*src, 0.0, 128, s);
   const std::uint64_t nodes = first.render.stats.extra["gpu_cache"]["uploaded_nodes"];
   ASSERT_GT(nodes, 20u);
   EXPECT_EQ(cache_of(first)["hits"], 0);
-  const FrameResult again = frame(0.0);
+  const FrameResult again = frame(*src, 0.0, 128, s);
   EXPECT_EQ(cache_of(again)["uploaded_bytes"], 0);
   EXPECT_EQ(cache_of(again)["hits"], nodes);
   EXPECT_LT(compare(again.render.image, first.render.image).rel_l2, 1e-6);  // sums reordered
-  const FrameResult turned = frame(0.3);
+  const FrameResult turned = frame(*src, 0.3, 128, s);
   const std::uint64_t cut_bytes =
       runtime::gl::gpu_node_bytes(turned.render.stats.particles_in_view);
   EXPECT_GT(cache_of(turned)["hits"].get<std::uint64_t>(), 0u);
   EXPECT_LT(cache_of(turned)["uploaded_bytes"].get<std::uint64_t>(), cut_bytes);
   gl_renderer().set_gpu_cache(0);
-  const runtime::Camera cam = camera(0.3);
-  const runtime::ViewTransform view(cam);
-  const FrameResult host = runtime::render_frame(gl_renderer(), {view, s, 0.0, 0.0, "test"},
-                                                 src->acquire(view, runtime::Fidelity::Exact));
+  const FrameResult host = frame(*src, 0.3, 128, s);
   const ImageDiff d = compare(turned.render.image, host.render.image);
   EXPECT_LT(d.rel_l2, 3e-6);  // measured 2.1e-7
 }

@@ -9,8 +9,7 @@
 
 #include "formats/snapshot_reader.h"
 #include "gl/gl_fixture.h"
-#include "preprocess/particles_fixture.h"
-#include "preprocess/store_build_fixture.h"
+#include "gl/resident_fixture.h"
 #include "runtime/gl/gpu_node_cache.h"
 #include "runtime/stream/frame_pipeline.h"
 #include "runtime/stream/frame_source.h"
@@ -22,25 +21,14 @@ using runtime::FrameResult;
 using runtime::FrameSource;
 using runtime::RenderMode;
 
-constexpr std::uint64_t kCache = std::uint64_t(256) << 20;
-
-// A snapshot held in memory, with its densities, served as a file is (keyed parts).
 std::unique_ptr<FrameSource> snapshot_source(const formats::ParticleBatch& batch) {
-  runtime::SourceOptions o;
-  o.density = true;
-  return std::make_unique<FrameSource>(std::make_shared<const formats::ParticleBatch>(batch),
-                                       formats::SnapshotInfo{}, o);
+  return keyed_snapshot(batch, true);  // m/ρ and the value range
 }
 
+// The frame with a GPU node cache (resident), or without one.
 FrameResult draw(FrameSource& source, const runtime::Camera& cam, const runtime::RenderSettings& s,
                  bool resident) {
-  gl_renderer().set_gpu_cache(resident ? kCache : 0);
-  const runtime::ViewTransform view(cam);
-  const runtime::FrameRequest request{view, s, cam.z_near, cam.z_far, "test"};
-  FrameResult r =
-      runtime::render_frame(gl_renderer(), request, source.acquire(view, runtime::Fidelity::Exact));
-  gl_renderer().set_gpu_cache(0);
-  return r;
+  return draw_frame(source, cam, s, resident ? kResidentCache : 0);
 }
 
 runtime::RenderSettings volume_settings(RenderMode mode, double lod_cells) {
@@ -52,8 +40,6 @@ runtime::RenderSettings volume_settings(RenderMode mode, double lod_cells) {
   s.resample_max_radius_cells = lod_cells;
   return s;
 }
-
-const nlohmann::json& cache_of(const FrameResult& r) { return r.render.stats.extra["gpu_cache"]; }
 
 // The frame of `source` prepared on the host, drawn with the resident frame's depth range and
 // resolved settings: the rendering's differences alone.
@@ -194,21 +180,9 @@ TEST(ResidentSlabs, WithoutDensitiesAsOnTheHost) {
 // rounding (ResidentColumn.PrecisionHoldsAtOffsetsOf1e9 says why; made float as they are, the
 // positions would be 64 units apart).
 TEST(ResidentSlabs, PrecisionHoldsAtOffsetsOf1e9) {
-  const glm::dvec3 offset(1e9, -2e9, 1e9);
-  formats::ParticleBatch far = plummer(20000);
-  for (std::size_t i = 0; i < far.size(); ++i) {
-    far.x[i] += offset.x;
-    far.y[i] += offset.y;
-    far.z[i] += offset.z;
-  }
-  const auto near_source = snapshot_source(plummer(20000));
-  const auto far_source = snapshot_source(far);
-  const runtime::Camera cam = make_camera(96, 72, {0.5, 0.2, 6.0}, {0, 0, 0}, 45.0);
-  const runtime::Camera moved =
-      make_camera(96, 72, cam.eye + offset, cam.look_at + offset, cam.fov_y_deg);
-  const auto s = volume_settings(RenderMode::Mixed, 8.0);
-  const FrameResult at_origin = draw(*near_source, cam, s, true);
-  const FrameResult far_away = draw(*far_source, moved, s, true);
+  FrameResult at_origin, far_away;
+  draw_at_origin_and_far_away(96, 72, true, volume_settings(RenderMode::Mixed, 8.0), at_origin,
+                              far_away);
   EXPECT_NEAR(far_away.depth.z_near, at_origin.depth.z_near, 1e-6 * at_origin.depth.z_far);
   const ImageDiff d = compare(far_away.render.image, at_origin.render.image);
   EXPECT_LT(d.rel_l2, 3e-6);  // expect_as_on_the_host's bounds
@@ -286,61 +260,26 @@ TEST(ResidentSlabs, EmptyFrustumGivesABlankImage) {
 
 // A store's fly-through in dvr: the same view again uploads nothing and finds every node
 // resident; a turned view uploads only the nodes new to it; each frame is the host-prepared one.
-class ResidentVolumeStore : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new ScratchDir;
-    preprocess::PreprocessConfig cfg;
-    cfg.tree.leaf_capacity = 256;
-    build_from_batch(make_particles({.n = 30000, .seed = 5}), store(), cfg);
-  }
-  static void TearDownTestSuite() { delete dir_; }
-  static std::string store() { return dir_->file("s.store"); }
-  static std::unique_ptr<FrameSource> source() {
-    runtime::SourceOptions o;
-    o.density = true;
-    o.quality = 0.5;
-    o.frame_bytes = std::uint64_t(1) << 30;
-    o.cache_bytes = std::uint64_t(1) << 30;
-    return std::make_unique<FrameSource>(std::vector<std::string>{store()}, o);
-  }
-  static runtime::Camera camera(double turn) {
-    const formats::StoreReader s(store());
-    const auto& h = s.header();
-    const glm::dvec3 lo(h.data_lo[0], h.data_lo[1], h.data_lo[2]);
-    const glm::dvec3 hi(h.data_hi[0], h.data_hi[1], h.data_hi[2]);
-    const glm::dvec3 c = 0.5 * (lo + hi);
-    const double r = 1.6 * glm::length(hi - lo);
-    return make_camera(96, 96, c + r * glm::dvec3(std::sin(turn), 0.3, std::cos(turn)), c, 40.0);
-  }
-  static ScratchDir* dir_;
-};
-ScratchDir* ResidentVolumeStore::dir_ = nullptr;
+using ResidentVolumeStore = ResidentStoreTest;
 
 TEST_F(ResidentVolumeStore, AFrameUploadsOnlyTheNodesNewToIt) {
-  const auto src = source();
+  const auto src = source(true);
   const auto s = volume_settings(RenderMode::Dvr, 8.0);
-  auto frame = [&](double turn, const runtime::RenderSettings& settings) {
-    const runtime::Camera cam = camera(turn);
-    const runtime::ViewTransform view(cam);
-    const runtime::FrameRequest request{view, settings, 0.0, 0.0, "test"};
-    return runtime::render_frame(gl_renderer(), request,
-                                 src->acquire(view, runtime::Fidelity::Exact));
-  };
-  gl_renderer().set_gpu_cache(kCache);
-  const FrameResult first = frame(0.0, s);
+  gl_renderer().set_gpu_cache(kResidentCache);
+  const FrameResult first = frame(*src, 0.0, 96, s);
   const std::uint64_t nodes = cache_of(first)["uploaded_nodes"];
   ASSERT_GT(nodes, 20u);
   EXPECT_EQ(cache_of(first)["hits"], 0);
-  const FrameResult again = frame(0.0, s);
+  const FrameResult again = frame(*src, 0.0, 96, s);
   EXPECT_EQ(cache_of(again)["uploaded_bytes"], 0);
   EXPECT_EQ(cache_of(again)["hits"], nodes);
   EXPECT_LT(compare(again.render.image, first.render.image).rel_l2, 1e-6);  // sums reordered
-  const FrameResult turned = frame(0.3, s);
+  const FrameResult turned = frame(*src, 0.3, 96, s);
   EXPECT_GT(cache_of(turned)["hits"].get<std::uint64_t>(), 0u);
   EXPECT_LT(cache_of(turned)["uploaded_nodes"].get<std::uint64_t>(), nodes);
   gl_renderer().set_gpu_cache(0);
-  expect_as_on_the_host(turned, frame(0.3, s), on_the_host_as(*src, camera(0.3), turned));
+  expect_as_on_the_host(turned, frame(*src, 0.3, 96, s),
+                        on_the_host_as(*src, camera(0.3, 96), turned));
 }
 
 }  // namespace

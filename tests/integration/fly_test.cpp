@@ -45,6 +45,14 @@ class Fly : public ::testing::Test {
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return nlohmann::json::parse(std::ifstream(js));
   }
+  // Relative L2 distance of frame k of two --raw patterns (of one %d each).
+  static double raw_difference(const char* a, const char* b, int k) {
+    char fa[32], fb[32];
+    std::snprintf(fa, sizeof fa, a, k);
+    std::snprintf(fb, sizeof fb, b, k);
+    return runtime::relative_l2(runtime::read_npy(dir_->file(fa)),
+                                runtime::read_npy(dir_->file(fb)));
+  }
   static std::string vec(const nlohmann::json& v) {
     char buf[128];
     std::snprintf(buf, sizeof buf, "%.17g,%.17g,%.17g", v[0].get<double>(), v[1].get<double>(),
@@ -231,13 +239,7 @@ TEST_F(Fly, GpuCacheKeepsNodesOnTheGpu) {
   const nlohmann::json host = fly(orbit + " --gpu-cache 0 --raw '" + dir_->file("h%d.npy") + "'");
   for (int k = 0; k < 3; ++k) {
     EXPECT_GT(host["frames"][k]["extra"]["uploaded_bytes"].get<std::uint64_t>(), 0u) << k;
-    char r[16], h[16];
-    std::snprintf(r, sizeof r, "r%d.npy", k);
-    std::snprintf(h, sizeof h, "h%d.npy", k);
-    EXPECT_LT(
-        runtime::relative_l2(runtime::read_npy(dir_->file(r)), runtime::read_npy(dir_->file(h))),
-        3e-6)
-        << "frame " << k;
+    EXPECT_LT(raw_difference("r%d.npy", "h%d.npy", k), 3e-6) << "frame " << k;
   }
   // The default, auto: a quarter of the GPU's memory as its driver reports it, else (llvmpipe)
   // 1 GiB.
@@ -276,15 +278,8 @@ TEST_F(Fly, GpuCacheKeepsNodesInTheVolumeModes) {
       "--absorption 1";
   fly(orbit + " --gpu-cache 64M --raw '" + dir_->file("vr%d.npy") + "'");
   fly(orbit + " --gpu-cache 0 --raw '" + dir_->file("vh%d.npy") + "'");
-  for (int k = 0; k < 2; ++k) {
-    char r[16], h[16];
-    std::snprintf(r, sizeof r, "vr%d.npy", k);
-    std::snprintf(h, sizeof h, "vh%d.npy", k);
-    EXPECT_LT(
-        runtime::relative_l2(runtime::read_npy(dir_->file(r)), runtime::read_npy(dir_->file(h))),
-        3e-6)
-        << "frame " << k;
-  }
+  for (int k = 0; k < 2; ++k)  // measured 2.4e-7, 3.2e-7
+    EXPECT_LT(raw_difference("vr%d.npy", "vh%d.npy", k), 3e-6) << "frame " << k;
 }
 
 }  // namespace
