@@ -92,6 +92,12 @@ SlabResampler::SlabResampler(RenderContext& rc, const RenderSettings& s, bool we
 
 SlabResampler::~SlabResampler() = default;
 
+std::uint64_t SlabResampler::uploaded_bytes() const {
+  std::uint64_t n = 0;
+  for (const Class& c : classes_) n += c.particles->uploaded_particles();
+  return 24 * n;
+}
+
 double SlabResampler::upload_seconds() const {
   double s = 0;
   for (const Class& c : classes_) s += c.particles->upload_seconds();

@@ -54,6 +54,8 @@ class SlabClass {
   // view x, y, z, h_eff) and weights (binding 1: q, w); returns the index of a there.
   virtual std::size_t bind(std::size_t a, std::size_t b) = 0;
   virtual double upload_seconds() const { return 0.0; }
+  // Particles uploaded host to GPU for it (24 B each: pos_h and weights).
+  virtual std::size_t uploaded_particles() const { return 0; }
 
  private:
   int level_;
@@ -75,6 +77,7 @@ class SlabResampler {
   GLuint num() const { return num_.id(); }
   GLuint den() const { return den_.id(); }
   double upload_seconds() const;
+  std::uint64_t uploaded_bytes() const;  // the classes' uploads, host to GPU
 
   // Zeroes num/den and resamples held slices [k0, k0 + held), the coarse levels included (then
   // interpolated into num/den); returns the candidate count.

@@ -109,6 +109,7 @@ class HostSlabClass : public SlabClass {
   std::size_t capacity() const override { return window_.capacity(); }
   std::size_t bind(std::size_t a, std::size_t b) override { return window_.bind(a, b); }
   double upload_seconds() const override { return window_.upload_seconds(); }
+  std::size_t uploaded_particles() const override { return window_.uploaded_particles(); }
   void set_grid(const PerspectiveGrid& grid) { grid_ = &grid; }
 
  private:
@@ -208,6 +209,7 @@ Image render_slabs(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   caster.read(image);
   stats.stage_seconds["readback"] = seconds_since(t0);
   stats.stage_seconds["upload"] = resampler.upload_seconds();
+  stats.extra["uploaded_bytes"] = resampler.uploaded_bytes();  // as resident_slabs.h reports
   stats.stage_seconds["setup"] = setup;
   stats.stage_seconds["resample"] = march.resample_seconds - resampler.upload_seconds();
   stats.stage_seconds["raycast"] = march.raycast_seconds;

@@ -277,9 +277,11 @@ TEST_F(Fly, GpuCacheKeepsNodesInTheVolumeModes) {
       " --backend gl --mode dvr --grid full --orbit --frames 2 --orbit-radius 12 --quality 0.5 "
       "--absorption 1";
   fly(orbit + " --gpu-cache 64M --raw '" + dir_->file("vr%d.npy") + "'");
-  fly(orbit + " --gpu-cache 0 --raw '" + dir_->file("vh%d.npy") + "'");
-  for (int k = 0; k < 2; ++k)  // measured 2.4e-7, 3.2e-7
+  const nlohmann::json host = fly(orbit + " --gpu-cache 0 --raw '" + dir_->file("vh%d.npy") + "'");
+  for (int k = 0; k < 2; ++k) {  // measured 2.4e-7, 3.2e-7
+    EXPECT_GT(host["frames"][k]["extra"]["uploaded_bytes"].get<std::uint64_t>(), 0u) << k;
     EXPECT_LT(raw_difference("vr%d.npy", "vh%d.npy", k), 3e-6) << "frame " << k;
+  }
 }
 
 }  // namespace
