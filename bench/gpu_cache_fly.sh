@@ -10,21 +10,21 @@
 # writing the frame) per 10⁷ particles of the cut, nodes loaded per frame, peak RSS and GPU
 # bytes.
 # Usage: bench/gpu_cache_fly.sh STORE [FRAMES=60] [SIZE=512] [QUALITY=1] [ROUNDS=1]
-#   CACHE=4G BACKEND=gl MODE=column (or dvr, iso, mixed: on --grid full, the resident one);
+#   CACHE=4G BACKEND=gl MODE=column (or dvr, iso, mixed) GRID=full (or adaptive);
 #   extra fly options after the positional ones are not taken.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 store=${1:?usage: bench/gpu_cache_fly.sh STORE [FRAMES] [SIZE] [QUALITY] [ROUNDS]}
 frames=${2:-60}; size=${3:-512}; quality=${4:-1}; rounds=${5:-1}
 bin=${BUILD:-build}/sphstream
-cache=${CACHE:-4G}; backend=${BACKEND:-gl}; mode=${MODE:-column}
+cache=${CACHE:-4G}; backend=${BACKEND:-gl}; mode=${MODE:-column}; grid=${GRID:-full}
 out=out/bench-gpu-cache
 mkdir -p "$out"
 run() {  # NAME GPU_CACHE
   local name=$1 gpu=$2
   /usr/bin/time -f "%M" -o "$out/$name.rss" $bin fly "$store" --orbit --frames "$frames" \
     --orbit-radius 12 --look-at 0,0,0 --fov 50 --width "$size" --height "$size" \
-    --quality "$quality" --backend "$backend" --mode "$mode" --grid full --gpu-cache "$gpu" \
+    --quality "$quality" --backend "$backend" --mode "$mode" --grid "$grid" --gpu-cache "$gpu" \
     --raw "$out/$name-%03d.npy" \
     --stats "$out/$name.json" > /dev/null 2>&1
 }
@@ -51,9 +51,9 @@ for kind in ("cached", "uncached"):
         cut = [24 * x["particles_read"] for x in later]
         if mode == "column":
             gl_stages = ["depth", "splat", "readback"] + (["prepare"] if kind == "cached" else [])
-        else:
-            gl_stages = ["resample", "raycast", "readback"] + (
-                ["depth", "sort"] if kind == "cached" else ["setup"])
+        else:  # the adaptive grid's stitching too; with the cache its bricks are GPU passes
+            gl_stages = ["resample", "raycast", "readback", "stitch"] + (
+                ["depth", "sort", "bricks"] if kind == "cached" else ["setup"])
         host = [x["frame_seconds"] - sum(x["stage_seconds"].get(s, 0.0) for s in gl_stages)
                 for x in later]
         per = [h / (x["particles_read"] / 1e7) for h, x in zip(host, later)]

@@ -24,5 +24,13 @@ source scripts/sanitizer_env.sh
 slow='^(CameraInside\.EvenlySpacedZone|VolumeModes\.(Dvr|IsoAndMixed)Match(es)?Reference|'
 slow+='VolumeModes\.(EarlyTermination|CoverageOfASignedField)|AdaptiveGrid\.|Lod\.(Dvr|IsoAndMixed|ResampledField)|'
 slow+='GlPeriodic\.DvrMatches|CpuVolume\.(Dvr|IsoAndMixed)Match(es)?AdaptiveReference|'
-slow+='ExtremeVolume\.CoordinatesOffsetByABillion)'
+slow+='ExtremeVolume\.CoordinatesOffsetByABillion|'
+# The resident volume frames' comparisons with the host-prepared ones (40-70 s each here: three
+# frames each, the host's preparation instrumented) and the fly-through's over both grids (2 min):
+# the resident paths' host code runs instrumented in ResidentSlabs.SlabGroupsAsOneFrame (groups
+# of slabs, the candidate arrays), ResidentVolumeStore.* (a store's flight on both grids: the
+# cache, the passes' set-up, the brick grid from the GPU's minima), ResidentBricks.Entries* and
+# ResidentSlabs.EmptyFrustum*.
+slow+='ResidentSlabs\.(MatchesTheHost|UserDepth|WithoutDensities|PrecisionHolds|PeriodicBox|APart)|'
+slow+='ResidentBricks\.(MatchesTheHost|PeriodicBox)|Fly\.GpuCacheKeepsNodesInTheVolumeModes)'
 ctest --test-dir build-asan --output-on-failure -j2 --timeout 900 -E "$slow"

@@ -13,7 +13,15 @@
 //      slab_renderer.cpp's prepare_particles makes them, bucket the number of slice depths at or
 //      in front of the support's front; the count, and the farthest support back of each;
 //   4  the candidates written to their places (cursors from the host's prefix of pass 3): view
-//      position and widened h, q and w, as slab_march.h's classes hold them.
+//      position and widened h, q and w, as slab_march.h's classes hold them;
+// and on the adaptive grid (runtime/gl/resident_bricks.cpp), BrickGrid's construction from the
+// particles (runtime/core/brick_grid.cpp), in float:
+//   5  every particle's reach (tiles, slabs, particle level P): the smallest widened h of the
+//      supports reaching each brick;
+//   6  with the bricks' levels from those: the particle's entries, one per class it joins
+//      ((lod·5 + level)·2 + large, brick_march.h) in the bucket of its first slab; the count and
+//      the last slab reached of each, and how many particles are interpolated somewhere;
+//   7  the entries written to their places (cursors from the host's prefix of pass 6).
 #if PASS == 2 && ATOMIC_FLOAT
 #extension GL_NV_shader_atomic_float : require
 #endif
@@ -45,13 +53,21 @@ layout(std430, binding = 2) buffer Bins { float bins[]; };
 #else
 layout(std430, binding = 2) buffer Bins { uint bins[]; };
 #endif
-#elif PASS == 3
+#elif PASS == 3 || PASS == 6
 layout(std430, binding = 2) buffer Counts { uint bucket_count[]; };
-layout(std430, binding = 5) buffer Backs { uint bucket_back_bits[]; };
+layout(std430, binding = 5) buffer Backs { uint bucket_back_bits[]; };  // 6: the last slab
+#elif PASS == 5
+layout(std430, binding = 2) buffer BrickHMin { uint brick_h_bits[]; };
 #else
 layout(std430, binding = 2) buffer Cursors { uint bucket_cursor[]; };
 layout(std430, binding = 6) writeonly buffer OutPositions { vec4 out_pos_h[]; };
 layout(std430, binding = 7) writeonly buffer OutWeights { vec2 out_weight[]; };
+#endif
+#if PASS >= 6
+layout(std430, binding = 8) readonly buffer BrickLevels { int brick_level[]; };
+#endif
+#if PASS == 6
+layout(std430, binding = 9) buffer Interpolated { uint interpolated_count; };
 #endif
 
 uniform uint u_range_begin, u_range_count;  // this dispatch's ranges of the table
@@ -59,7 +75,7 @@ uniform mat3 u_rot;        // world → view rotation (columns: the view axes' w
 uniform vec4 u_frustum;    // tan_x, tan_y, 1/√(1 + tan_x²), 1/√(1 + tan_y²)
 uniform int u_density;     // 1: the parts carry their densities
 uniform float u_min_h_cells;
-uniform float u_kappa;       // pass 0: the view's pixel angle (depth_fit); 3, 4: the grid's κ
+uniform float u_kappa;       // pass 0: the view's pixel angle (depth_fit); 3-7: the grid's κ
 uniform float u_near_ratio;  // pass 0
 uniform float u_zc;          // pass 1
 uniform vec4 u_extent;       // pass 2: u0, u1, v0, v1
@@ -69,10 +85,10 @@ uniform float u_f0;          // pass 2: the kernel's column through its centre, 
 uniform int u_k_lo, u_k_hi;  // passes 3, 4: the slices whose candidates are placed
 uniform int u_depths;        // passes 3, 4: slice depths held (slices + 2^kMaxLevel)
 uniform float u_max_cells;   // passes 3, 4: resample_max_radius_cells (<= 0: no LOD)
-uniform int u_weights;       // pass 4: 1: w = m/ρ is summed (else 0)
+uniform int u_weights;       // passes 4, 7: 1: w = m/ρ is summed (else 0)
 
 const int kMaxLevel = 8;             // slab_march.h
-const float kLargeRadiusCells = 4.0;  // slab_march.h
+const float kSlabLargeRadiusCells = 4.0;  // slab_march.h
 
 shared float s_lo[5 * 64];  // near, front, value, u, v: minima
 shared float s_hi[4 * 64];  // far, value, u, v: maxima
@@ -114,7 +130,85 @@ bool outside_box(vec3 v, float r) {
 #define ADD_BIN(idx, value) atomicAdd(bins[idx], value)
 #endif
 
-#if PASS >= 3
+#if PASS >= 5
+// The adaptive grid (BrickGrid's layout and PerspectiveGrid's slices).
+uniform ivec2 u_tiles;
+uniform int u_slabs, u_slab_slices, u_max_level;
+uniform vec2 u_brick_tan;    // tan_x = u(columns − ½), tan_y = v(−½)
+uniform vec2 u_size;         // columns, rows
+uniform float u_padded_k;    // slabs · slab slices
+uniform float u_z_near, u_z_uniform, u_delta, u_k_uniform, u_log_ratio, u_last_depth;
+uniform float u_lod_cells;   // BrickGridOptions::particle_lod_cells (<= 0: none)
+const float kBrickLargeRadiusCells = 16.0;  // brick_march.h
+const int kBrickLevels = 5;
+const int kTile = 16;
+
+float slice_of_depth(float z) {
+  if (z <= u_z_uniform && u_delta > 0.0) return (z - u_z_near) / u_delta;
+  return u_k_uniform + log(z / u_z_uniform) / u_log_ratio;
+}
+
+// brick_grid.h's disc_slope_range.
+bool disc_slope_range(float a, float z, float r, out float lo, out float hi) {
+  const float den = z * z - r * r;
+  lo = 0.0;
+  hi = 0.0;
+  if (!(z > r) || !(den > 0.0)) return false;
+  const float disc = sqrt(max(0.0, a * a + den));
+  lo = (a * z - r * disc) / den;
+  hi = (a * z + r * disc) / den;
+  return true;
+}
+
+// brick_grid.cpp's tile_range: t0 > t1 when none.
+ivec2 tile_range(float a, float b, int tiles) {
+  const float k = float(kTile);
+  ivec2 t = ivec2(int(clamp(floor((a - 1.0) / k), 0.0, float(tiles - 1))),
+                  int(clamp(floor((b + 1.0) / k), 0.0, float(tiles - 1))));
+  if (b + 1.0 < 0.0 || a - 1.0 > k * float(tiles)) t.y = t.x - 1;
+  return t;
+}
+
+// BrickGrid's Reach of a support of widened h: tiles (x0, x1, y0, y1) and slabs (lo, hi), all
+// inclusive, and the particle level; false when it reaches no brick.
+bool reach_of(vec3 v, float h, out ivec4 tiles, out ivec2 slabs, out int level) {
+  const float rad = 2.0 * h, z = v.z;
+  tiles = ivec4(0, -1, 0, -1);
+  slabs = ivec2(0, -1);
+  level = 0;
+  if (!(z + rad > 0.0)) return false;
+  if (u_lod_cells > 0.0) {
+    const float far = max(min(z + rad, u_last_depth), u_z_near);
+    const float cells = rad / (u_kappa * far);
+    while (level < u_max_level && cells > u_lod_cells * float(1 << level)) ++level;
+  }
+  // One index of slack, plus one level-P cell for an interpolated particle.
+  const float slack = 1.0 + (level > 0 ? float(1 << level) : 0.0);
+  const float klo = z - rad > u_z_near ? slice_of_depth(z - rad) : 0.0;
+  const float khi = slice_of_depth(max(z + rad, u_z_near));
+  if (klo - slack > u_padded_k) return false;
+  const float S = float(u_slab_slices), last = float(u_slabs - 1);
+  slabs = ivec2(int(clamp(floor((klo - slack) / S), 0.0, last)),
+                int(clamp(floor((khi + slack) / S), 0.0, last)));
+  float lo, hi, ia = -1e9, ib = 1e9, ja = -1e9, jb = 1e9;
+  if (disc_slope_range(v.x, z, rad, lo, hi)) {
+    ia = (lo / u_brick_tan.x + 1.0) * 0.5 * u_size.x - 0.5;
+    ib = (hi / u_brick_tan.x + 1.0) * 0.5 * u_size.x - 0.5;
+  }
+  if (disc_slope_range(v.y, z, rad, lo, hi)) {
+    ja = (1.0 - hi / u_brick_tan.y) * 0.5 * u_size.y - 0.5;  // rows grow downwards
+    jb = (1.0 - lo / u_brick_tan.y) * 0.5 * u_size.y - 0.5;
+  }
+  const ivec2 tx = tile_range(ia - (slack - 1.0), ib + (slack - 1.0), u_tiles.x);
+  const ivec2 ty = tile_range(ja - (slack - 1.0), jb + (slack - 1.0), u_tiles.y);
+  tiles = ivec4(tx, ty);
+  return tx.y >= tx.x && ty.y >= ty.x;
+}
+
+int brick_of(int tx, int ty, int s) { return (s * u_tiles.y + ty) * u_tiles.x + tx; }
+#endif
+
+#if PASS >= 3 && PASS <= 4
 // slab_march.h's level_of and is_large, in float.
 int level_of(float z, float h) {
   if (!(u_max_cells > 0.0)) return 0;
@@ -128,7 +222,7 @@ int level_of(float z, float h) {
 
 bool is_large(float z, float h, int level) {
   const float nearest = max(z - 2.0 * h, slice_depth[0].x);
-  return 2.0 * h > kLargeRadiusCells * float(1 << level) * u_kappa * nearest;
+  return 2.0 * h > kSlabLargeRadiusCells * float(1 << level) * u_kappa * nearest;
 }
 
 // The number of slice depths at or in front of z.
@@ -260,7 +354,7 @@ void main() {
   ADD_BIN(b.y * u_bins + i1, add * f.x * (1.0 - f.y));
   ADD_BIN(j1 * u_bins + b.x, add * (1.0 - f.x) * f.y);
   ADD_BIN(j1 * u_bins + i1, add * f.x * f.y);
-#else
+#elif PASS <= 4
   if (!in_view) return;
   const float he = widened_h(h, v.z);
   const int e = entry_of(v, he);
@@ -272,6 +366,52 @@ void main() {
   const uint k = atomicAdd(bucket_cursor[e], 1u);
   out_pos_h[k] = vec4(v, he);
   out_weight[k] = vec2(md.x, u_weights != 0 ? md.x / md.y : 0.0);
+#endif
+#else
+  if (!in_view) return;
+  const float he = widened_h(h, v.z);
+  ivec4 t;
+  ivec2 sl;
+  int P;
+  if (!reach_of(v, he, t, sl, P)) return;
+#if PASS == 5
+  const uint bits = floatBitsToUint(he);  // > 0: bits order as the values do
+  for (int s = sl.x; s <= sl.y; ++s)
+    for (int ty = t.z; ty <= t.w; ++ty)
+      for (int tx = t.x; tx <= t.y; ++tx) atomicMin(brick_h_bits[brick_of(tx, ty, s)], bits);
+#else
+  // The levels of the bricks it reaches (none empty: it set their h_min).
+  uint mask = 0u;
+  for (int s = sl.x; s <= sl.y; ++s)
+    for (int ty = t.z; ty <= t.w; ++ty)
+      for (int tx = t.x; tx <= t.y; ++tx) {
+        const int l = brick_level[brick_of(tx, ty, s)];
+        if (l >= 0) mask |= 1u << uint(l);
+      }
+  const float nearest = max(v.z - 2.0 * he, u_z_near);
+  const bool finer = (mask & ((1u << uint(P)) - 1u)) != 0u;  // reaches bricks finer than P
+#if PASS == 6
+  if (P > 0 && finer) atomicAdd(interpolated_count, 1u);
+#endif
+  for (int c = 0; c <= kBrickLevels; ++c) {
+    // c < kBrickLevels: exact in the bricks of level c >= P; c = kBrickLevels: the LOD lattice
+    // of level P, for the finer bricks it reaches.
+    const bool lod = c == kBrickLevels;
+    const int level = lod ? P : c;
+    if (lod ? !finer : (level < P || (mask & (1u << uint(level))) == 0u)) continue;
+    const bool large =
+        2.0 * he > kBrickLargeRadiusCells * float(1 << level) * u_kappa * nearest;
+    const int cls = ((lod ? kBrickLevels : 0) + level) * 2 + (large ? 1 : 0);
+    const int e = cls * u_slabs + sl.x;
+#if PASS == 6
+    atomicAdd(bucket_count[e], 1u);
+    atomicMax(bucket_back_bits[e], uint(sl.y));
+#else
+    const uint k = atomicAdd(bucket_cursor[e], 1u);
+    out_pos_h[k] = vec4(v, he);
+    out_weight[k] = vec2(md.x, u_weights != 0 ? md.x / md.y : 0.0);
+#endif
+  }
 #endif
 #endif
 }

@@ -116,11 +116,10 @@ void add_look_options(CLI::App* c, RenderOptions& o) {
       ->capture_default_str();
   c->add_option("--gpu-cache", o.gpu_cache,
                 "GPU memory for the particles kept from frame to frame (like 2G; 0: none; "
-                "auto: a quarter of what the driver says the GPU has, else 1G). Column frames, "
-                "and dvr/iso/mixed frames on --grid full, on GL draw from the nodes resident on "
-                "the GPU, upload only those new to them (least recently used out first) and "
-                "place their footprints or bin their particles to slabs on the GPU: host work "
-                "per frame follows the nodes, not their particles")
+                "auto: a quarter of what the driver says the GPU has, else 1G). Frames on GL draw "
+                "from the nodes resident on the GPU, upload only those new to them (least "
+                "recently used out first) and place their footprints, slabs or bricks on the "
+                "GPU: host work per frame follows the nodes, not their particles")
       ->capture_default_str();
 }
 

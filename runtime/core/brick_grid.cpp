@@ -55,11 +55,10 @@ void tile_range(double a, double b, int tiles, int& t0, int& t1) {
 
 }  // namespace
 
-BrickGrid::BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p,
-                     const std::vector<double>& h_eff, int slab_slices,
-                     const BrickGridOptions& options)
-    : grid_(grid) {
-  if (h_eff.size() != p.size()) throw std::invalid_argument("BrickGrid: one h per particle");
+BrickGrid::BrickGrid(const PerspectiveGrid& grid, int slab_slices, const BrickGridOptions& options)
+    : grid_(grid),
+      cell_factor_(options.cell_factor),
+      particle_lod_cells_(options.particle_lod_cells) {
   tiles_x_ = (grid.columns() + kTile - 1) / kTile;
   tiles_y_ = (grid.rows() + kTile - 1) / kTile;
   max_level_ = std::clamp(options.max_level, 0, kMaxLevel);
@@ -84,7 +83,13 @@ BrickGrid::BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p,
   }
   // Slab s spans slices [sS, sS + S]; the last one reaches slices − 1.
   slabs_ = std::max(1, (grid.slices() - 1 + slab_slices_ - 1) / slab_slices_);
-  const int max_level = max_level_;
+}
+
+BrickGrid::BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p,
+                     const std::vector<double>& h_eff, int slab_slices,
+                     const BrickGridOptions& options)
+    : BrickGrid(grid, slab_slices, options) {
+  if (h_eff.size() != p.size()) throw std::invalid_argument("BrickGrid: one h per particle");
   const std::size_t bricks = std::size_t(tile_count()) * slabs_;
   const double tan_x = grid.u(grid.columns() - 0.5), tan_y = grid.v(-0.5);
   const double cols = grid.columns(), rows = grid.rows();
@@ -147,24 +152,7 @@ BrickGrid::BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p,
   h_min_.assign(bricks, std::numeric_limits<float>::infinity());
   for (const auto& hm : local)
     for (std::size_t b = 0; b < bricks; ++b) h_min_[b] = std::min(h_min_[b], hm[b]);
-
-  // Levels: the coarsest lattice resolving h_min, then never coarser behind a non-empty brick.
-  levels_.assign(bricks, std::int8_t(kEmpty));
-  for (int s = 0; s < slabs_; ++s) {
-    const double k_end = std::min(double((s + 1) * slab_slices_), double(grid.slices() - 1));
-    const double cell =
-        std::max(grid.kappa() * grid.slice_depth(k_end), grid.depth_derivative(k_end));
-    for (int t = 0; t < tile_count(); ++t) {
-      const std::size_t b = std::size_t(s) * tile_count() + t;
-      if (!std::isfinite(h_min_[b])) continue;
-      int level = 0;
-      while (level < max_level && double(2 << level) * cell <= options.cell_factor * h_min_[b])
-        ++level;
-      if (s > 0 && levels_[b - tile_count()] != kEmpty)
-        level = std::min<int>(level, levels_[b - tile_count()]);
-      levels_[b] = std::int8_t(level);
-    }
-  }
+  set_levels();
 
   // Tile lists (ascending particle order) and level masks.
   offsets_.assign(std::size_t(tile_count()) + 1, 0);
@@ -186,6 +174,34 @@ BrickGrid::BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p,
     for (int ty = re.ty0; ty <= re.ty1; ++ty)
       for (int tx = re.tx0; tx <= re.tx1; ++tx)
         items_[fill[ty * tiles_x_ + tx]++] = std::uint32_t(m);
+  }
+  for (const Reach& re : reach_)
+    interpolated_ += re.level > 0 && (re.mask & ((1u << re.level) - 1u)) != 0;
+}
+
+void BrickGrid::set_brick_h_min(std::vector<float> h_min) {
+  if (h_min.size() != std::size_t(tile_count()) * slabs_)
+    throw std::invalid_argument("BrickGrid: one h_min per brick");
+  h_min_ = std::move(h_min);
+  set_levels();
+}
+
+// Levels: the coarsest lattice resolving h_min, then never coarser behind a non-empty brick.
+void BrickGrid::set_levels() {
+  levels_.assign(h_min_.size(), std::int8_t(kEmpty));
+  for (int s = 0; s < slabs_; ++s) {
+    const double k_end = std::min(double((s + 1) * slab_slices_), double(grid_.slices() - 1));
+    const double cell =
+        std::max(grid_.kappa() * grid_.slice_depth(k_end), grid_.depth_derivative(k_end));
+    for (int t = 0; t < tile_count(); ++t) {
+      const std::size_t b = std::size_t(s) * tile_count() + t;
+      if (!std::isfinite(h_min_[b])) continue;
+      int level = 0;
+      while (level < max_level_ && double(2 << level) * cell <= cell_factor_ * h_min_[b]) ++level;
+      if (s > 0 && levels_[b - tile_count()] != kEmpty)
+        level = std::min<int>(level, levels_[b - tile_count()]);
+      levels_[b] = std::int8_t(level);
+    }
   }
 }
 
@@ -219,13 +235,7 @@ void describe_brick_grid(const BrickGrid& bg, RenderStats& stats) {
   j["slab_slices"] = bg.slab_slices();
   j["max_level"] = bg.max_level();
   j["depth_finer"] = bg.depth_finer();
-  // Particles interpolated from their level-P lattice in some finer brick (particle LOD).
-  std::uint64_t interpolated = 0;
-  for (std::uint32_t n = 0; n < bg.particle_count(); ++n) {
-    const int P = bg.particle_level(n);
-    interpolated += P > 0 && (bg.level_mask(n) & ((1u << P) - 1u)) != 0;
-  }
-  j["interpolated_particles"] = interpolated;
+  j["interpolated_particles"] = bg.interpolated_particles();
   stats.extra["grid"] = j;
 }
 

@@ -75,6 +75,16 @@ class BrickGrid {
   // lattices of every level fit kSlabBytes, the SSBO size every GL 4.5 implementation supports.
   BrickGrid(const PerspectiveGrid& grid, const ViewParticles& p, const std::vector<double>& h_eff,
             int slab_slices, const BrickGridOptions& options);
+  // The layout alone (tiles, slabs, levels of detail), for a renderer that finds the particles'
+  // reach on its device (runtime/gl/resident_bricks.h): set_brick_h_min() then sets the levels;
+  // the per-particle figures (tile lists, reach) stay empty.
+  BrickGrid(const PerspectiveGrid& grid, int slab_slices, const BrickGridOptions& options);
+  // The smallest widened h reaching each brick (brick_index order; +inf: none), and the levels
+  // from them.
+  void set_brick_h_min(std::vector<float> h_min);
+  void set_interpolated_particles(std::uint64_t n) { interpolated_ = n; }
+  double cell_factor() const { return cell_factor_; }
+  double particle_lod_cells() const { return particle_lod_cells_; }
 
   const PerspectiveGrid& grid() const { return grid_; }
   int tiles_x() const { return tiles_x_; }
@@ -140,6 +150,9 @@ class BrickGrid {
   // from (the coarser side's interpolant).
   int coarsest_tile_containing(int s, int i, int j) const;
 
+  // Particles interpolated from their level-P lattice in some finer brick (particle LOD).
+  std::uint64_t interpolated_particles() const { return interpolated_; }
+
   // Bricks per level (index 0 … kMaxLevel) and empty bricks; lattice vertices of all bricks.
   std::vector<std::uint64_t> bricks_per_level() const;
   std::uint64_t empty_bricks() const;
@@ -153,9 +166,13 @@ class BrickGrid {
     int level = 0;  // particle level P
   };
 
+  void set_levels();
+
   const PerspectiveGrid& grid_;
   int tiles_x_ = 0, tiles_y_ = 0, slabs_ = 0, slab_slices_ = 0, max_level_ = kMaxLevel;
   int depth_finer_ = 1;
+  double cell_factor_ = 1.0, particle_lod_cells_ = 0.0;
+  std::uint64_t interpolated_ = 0;
   std::vector<std::int8_t> levels_;
   std::vector<float> h_min_;
   std::vector<Reach> reach_;

@@ -18,16 +18,14 @@
 #include "runtime/core/perspective_grid.h"
 #include "runtime/core/stage_timer.h"
 #include "runtime/core/transfer_function.h"
+#include "runtime/gl/brick_march.h"
 #include "runtime/gl/particle_window.h"
 #include "runtime/gl/volume_uniforms.h"
 
 namespace sphstream::runtime::gl {
 namespace {
 
-constexpr int kLevels = BrickGrid::kMaxLevel + 1;
-// Supports wider than this many cells of their level take the work-group-per-(particle, slice)
-// variant of resample_scatter.comp (as in slab_renderer.cpp).
-constexpr double kLargeRadiusCells = 16.0;
+constexpr int kLevels = kBrickLevels;
 
 // The particles reaching bricks of one level, in one size class, ordered by their first slab:
 // the candidates of slab s are the contiguous range whose slab_lo <= s and running maximum of
@@ -57,15 +55,15 @@ std::vector<LevelParticles> level_particles(const Frame& frame, const BrickGrid&
   const PerspectiveGrid& grid = bg.grid();
   // Class (lod·kLevels + level)·2 + large: exact in the bricks of each level L >= P it reaches,
   // and in the LOD lattice of level P when it also reaches bricks finer than P.
-  std::vector<std::vector<std::tuple<int, float, std::uint32_t>>> order(4 * kLevels);
+  std::vector<std::vector<std::tuple<int, float, std::uint32_t>>> order(kBrickClasses);
   for (std::size_t n = 0; n < p.size(); ++n) {
     const std::uint32_t mask = bg.level_mask(std::uint32_t(n));
     if (!mask) continue;
     const int P = bg.particle_level(std::uint32_t(n));
     const double nearest = std::max(p.z[n] - kKernelSupport * h[n], grid.z_near());
     auto add = [&](int level, bool lod) {
-      const bool large =
-          kKernelSupport * h[n] > kLargeRadiusCells * double(1 << level) * grid.kappa() * nearest;
+      const bool large = kKernelSupport * h[n] >
+                         kBrickLargeRadiusCells * double(1 << level) * grid.kappa() * nearest;
       order[(int(lod) * kLevels + level) * 2 + large].emplace_back(bg.slab_lo(std::uint32_t(n)),
                                                                    float(p.z[n]), std::uint32_t(n));
     };
@@ -73,8 +71,8 @@ std::vector<LevelParticles> level_particles(const Frame& frame, const BrickGrid&
       if (mask & (1u << level)) add(level, false);
     if (mask & ((1u << P) - 1u)) add(P, true);
   }
-  std::vector<LevelParticles> out(4 * kLevels);
-  for (int c = 0; c < 4 * kLevels; ++c) {
+  std::vector<LevelParticles> out(kBrickClasses);
+  for (int c = 0; c < kBrickClasses; ++c) {
     auto& o = order[c];
     tbb::parallel_sort(o.begin(), o.end());
     LevelParticles& lp = out[c];
@@ -99,6 +97,28 @@ std::vector<LevelParticles> level_particles(const Frame& frame, const BrickGrid&
   }
   return out;
 }
+
+// A class's particles as the host prepared them, uploaded through a window.
+class HostBrickClass : public SlabClass {
+ public:
+  HostBrickClass(RenderContext& rc, const LevelParticles& p)
+      : SlabClass(p.level, p.large, p.lod),
+        p_(p),
+        window_(std::vector<HostArray>{{0, 4, p.pos_h.data()}, {1, 2, p.weights.data()}}, p.size(),
+                &rc.tally(), p.large ? 65535 : ParticleWindow::kMaxCapacity) {}
+  std::size_t size() const override { return p_.size(); }
+  std::pair<std::size_t, std::size_t> candidates(int slab, int) const override {
+    return p_.candidates(slab);
+  }
+  std::size_t capacity() const override { return window_.capacity(); }
+  std::size_t bind(std::size_t a, std::size_t b) override { return window_.bind(a, b); }
+  double upload_seconds() const override { return window_.upload_seconds(); }
+  std::size_t uploaded_particles() const override { return window_.uploaded_particles(); }
+
+ private:
+  const LevelParticles& p_;
+  ParticleWindow window_;
+};
 
 void set_brick_uniforms(const Program& prog, const BrickGrid& bg, const GLint* offsets) {
   glUniform2i(prog.uniform("u_tiles"), bg.tiles_x(), bg.tiles_y());
@@ -138,23 +158,39 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   if (frame.depth.empty || frame.particles.size() == 0) return image;
   const RenderSettings s = resolve_settings(frame.settings, frame.particles, frame.depth);
   const ViewParticles& p = frame.particles;
-  const bool normalize = s.field.normalize && !p.w.empty();
   const bool denominator = (s.field.normalize || s.coverage) && !p.w.empty();
-  const bool coverage = s.coverage && denominator;
-  auto t0 = Clock::now();
+  const auto t0 = Clock::now();
   const PerspectiveGrid grid(frame.view, frame.depth.z_near, frame.depth.z_far, 0, 0,
                              frame.depth.z_uniform);
   const std::vector<double> h = widened_smoothing(p, grid.kappa(), s.min_h_cells);
   const BrickGrid bg(grid, p, h, s.slab_slices, brick_grid_options(s));
-  const std::vector<LevelParticles> classes = level_particles(frame, bg, h, denominator);
+  const std::vector<LevelParticles> prepared = level_particles(frame, bg, h, denominator);
   stats.stage_seconds["bricks"] = seconds_since(t0);
+  describe_brick_grid(bg, stats);
+  std::vector<std::unique_ptr<HostBrickClass>> classes;
+  std::vector<SlabClass*> pointers;
+  for (const LevelParticles& lp : prepared) {
+    if (lp.size() == 0) continue;
+    classes.push_back(std::make_unique<HostBrickClass>(rc, lp));
+    pointers.push_back(classes.back().get());
+  }
+  return march_bricks(rc, s, bg, pointers, !p.w.empty(), p.clip, cam, stats);
+}
+
+Image march_bricks(RenderContext& rc, const RenderSettings& s, const BrickGrid& bg,
+                   const std::vector<SlabClass*>& classes, bool weights, const ClipBox& clip,
+                   const Camera& cam, RenderStats& stats) {
+  Image image(cam.width, cam.height, 4);
+  const PerspectiveGrid& grid = bg.grid();
+  const bool normalize = s.field.normalize && weights;
+  const bool denominator = (s.field.normalize || s.coverage) && weights;
+  const bool coverage = s.coverage && denominator;
   stats.grid_columns = grid.columns();
   stats.grid_rows = grid.rows();
   stats.grid_slices = grid.slices();
   stats.slabs_total = bg.slabs();
-  describe_brick_grid(bg, stats);
 
-  t0 = Clock::now();
+  auto t0 = Clock::now();
   // Lattices only for the levels some brick of the frame has (level 0 alone is the size of a
   // full-grid slab).
   const std::vector<std::uint64_t> per_level = bg.bricks_per_level();
@@ -171,8 +207,8 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
         "--slab or use --grid full)");
   // LOD lattices (levels 1 … 4) for the interpolated particles, laid out as the brick lattices.
   bool lod_level[kLevels] = {};
-  for (const LevelParticles& lp : classes)
-    if (lp.lod && lp.size() > 0) lod_level[lp.level] = true;
+  for (const SlabClass* c : classes)
+    if (c->lod() && c->size() > 0) lod_level[c->level()] = true;
   int lod_top = 0;  // coarsest LOD level
   for (int level = 1; level < kLevels; ++level)
     if (lod_level[level]) lod_top = level;
@@ -237,21 +273,17 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
                                       define("DENOMINATOR", denominator) +
                                       define("ATOMIC_FLOAT", rc.atomic_float());
   struct Scatter {
-    const LevelParticles* particles;
-    std::unique_ptr<ParticleWindow> window;
+    SlabClass* particles;
     const Program* program;
   };
   std::vector<Scatter> scatters;
-  for (const LevelParticles& lp : classes) {
-    if (lp.size() == 0) continue;
+  for (SlabClass* c : classes) {
+    if (c->size() == 0) continue;
     scatters.push_back(
-        {&lp,
-         std::make_unique<ParticleWindow>(
-             std::vector<HostArray>{{0, 4, lp.pos_h.data()}, {1, 2, lp.weights.data()}}, lp.size(),
-             &rc.tally(), lp.large ? 65535 : ParticleWindow::kMaxCapacity),
+        {c,
          &rc.programs().get({"resample_scatter.comp"},
-                            scatter_defines + define("LARGE", lp.large) +
-                                (lp.lod ? std::string() : std::string("#define CULL_LEVEL\n")))});
+                            scatter_defines + define("LARGE", c->large()) +
+                                (c->lod() ? std::string() : std::string("#define CULL_LEVEL\n")))});
   }
   const Program& upsample =
       rc.programs().get({"lod_upsample.comp"}, define("DENOMINATOR", denominator));
@@ -340,16 +372,16 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
     }
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     for (Scatter& sc : scatters) {
-      const int level = sc.particles->level;
-      if (!sc.particles->lod && !present[level]) continue;
-      const auto [lo, hi] = sc.particles->candidates(slab);
+      const int level = sc.particles->level();
+      if (!sc.particles->lod() && !present[level]) continue;
+      const auto [lo, hi] = sc.particles->candidates(slab, slab);
       if (lo == hi) continue;
       candidates += hi - lo;
-      const bool lod = sc.particles->lod;
+      const bool lod = sc.particles->lod();
       const glm::ivec3 d = lod ? bg.lod_lattice_dims(level) : bg.slab_lattice_dims(level);
       const Program& prog = *sc.program;
       prog.use();
-      set_grid_uniforms(prog, grid, p.clip);
+      set_grid_uniforms(prog, grid, clip);
       glUniform1i(prog.uniform("u_k0"), k0);
       glUniform1i(prog.uniform("u_step"), 1 << level);
       glUniform1i(prog.uniform("u_step_z"), lod ? 1 << level : bg.depth_step(level));
@@ -361,12 +393,12 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
       }
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, lod ? lod_num.id() : num.id());
       glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, lod ? lod_den.id() : den.id());
-      for (std::size_t a = lo; a < hi; a += sc.window->capacity()) {
-        const std::size_t b = std::min(hi, a + sc.window->capacity());
-        const std::size_t first = sc.window->bind(a, b);
+      for (std::size_t a = lo; a < hi; a += sc.particles->capacity()) {
+        const std::size_t b = std::min(hi, a + sc.particles->capacity());
+        const std::size_t first = sc.particles->bind(a, b);
         glUniform1i(prog.uniform("u_first"), GLint(first));
         glUniform1i(prog.uniform("u_count"), GLint(b - a));
-        const GLuint groups = sc.particles->large ? GLuint(b - a) : groups_for(b - a);
+        const GLuint groups = sc.particles->large() ? GLuint(b - a) : groups_for(b - a);
         glDispatchCompute(groups, GLuint(d.z), 1);
       }
     }
@@ -450,7 +482,7 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
         if (range[uniform] == range[uniform + 1]) continue;
         const Program& prog = *cast[uniform];
         prog.use();
-        set_grid_uniforms(prog, grid, p.clip);
+        set_grid_uniforms(prog, grid, clip);
         set_brick_uniforms(prog, bg, offsets);
         set_tf_uniforms(prog, s);
         glUniform1i(prog.uniform("u_k0"), k0);
@@ -489,7 +521,12 @@ Image render_bricks(RenderContext& rc, const Frame& frame, RenderStats& stats) {
   stats.extra["bricks_marched_at_seams"] = tiles_mixed;
   stats.extra["bricks_retired"] = bricks_retired;
   double upload = 0.0;
-  for (const Scatter& sc : scatters) upload += sc.window->upload_seconds();
+  std::uint64_t uploaded = 0;
+  for (const Scatter& sc : scatters) {
+    upload += sc.particles->upload_seconds();
+    uploaded += sc.particles->uploaded_particles();
+  }
+  stats.extra["uploaded_bytes"] = 24 * uploaded;  // pos_h and weights, as slab_march.h counts
   stats.stage_seconds["readback"] = seconds_since(t0);
   stats.stage_seconds["upload"] = upload;
   stats.stage_seconds["setup"] = setup;

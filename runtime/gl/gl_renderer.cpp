@@ -9,6 +9,7 @@
 #include "runtime/gl/column_splatter.h"
 #include "runtime/gl/gpu_node_cache.h"
 #include "runtime/gl/render_context.h"
+#include "runtime/gl/resident_bricks.h"
 #include "runtime/gl/resident_column.h"
 #include "runtime/gl/resident_slabs.h"
 #include "runtime/gl/slab_renderer.h"
@@ -38,7 +39,7 @@ std::uint64_t GlRenderer::auto_gpu_cache_bytes() const {
 bool GlRenderer::keeps_nodes(const RenderSettings& s) const {
   if (!cache_) return false;
   if (s.mode == RenderMode::Column) return true;
-  return s.grid == GridKind::Full && s.field.is_density() && !s.field.normalize;
+  return s.field.is_density() && !s.field.normalize;
 }
 
 void GlRenderer::set_gpu_cache(std::uint64_t bytes) {
@@ -66,11 +67,13 @@ RenderResult GlRenderer::render(const Frame& frame) {
     } else {
       result.image = render_column(*rc_, frame, stats, column_part_);
     }
-  } else if (frame.fit_depth) {  // keyed parts (keeps_nodes): the full grid
-    if (!cache_ || !frame.world || frame.world->keys().empty() ||
-        frame.settings.grid != GridKind::Full)
-      throw std::logic_error("GlRenderer: a volume frame of resident parts it cannot draw");
-    ResidentSlabsResult r = render_resident_slabs(*rc_, *cache_, frame, stats, slab_candidates_);
+  } else if (frame.fit_depth) {  // keyed parts (keeps_nodes)
+    if (!cache_ || !frame.world || frame.world->keys().empty())
+      throw std::logic_error("GlRenderer: a volume frame of resident parts without a cache");
+    ResidentSlabsResult r =
+        frame.settings.grid == GridKind::Full
+            ? render_resident_slabs(*rc_, *cache_, frame, stats, slab_candidates_)
+            : render_resident_bricks(*rc_, *cache_, frame, stats, slab_candidates_);
     result.image = std::move(r.image);
     result.depth = r.depth;
     result.settings = std::move(r.settings);

@@ -7,7 +7,7 @@
 //                     slab is ray-cast and composited (compositing.h) with early termination;
 //                     brick_renderer.h on the adaptive grid.
 // With a GPU node cache (set_gpu_cache), frames of a keyed source keep its parts on the GPU
-// (resident_column.h, resident_slabs.h).
+// (resident_column.h, resident_slabs.h, resident_bricks.h).
 // Particles are uploaded camera-relative in float (ViewParticles is already view space) with
 // their widened smoothing lengths. Results match ReferenceRenderer at the same discretisation
 // up to float precision (tests/gl).
@@ -39,8 +39,8 @@ class GlRenderer : public Renderer {
   // The column mode prepares its splats from the batches themselves (world_particles.h).
   bool reads_world(const RenderSettings& s) const override { return s.mode == RenderMode::Column; }
   // With a GPU node cache, frames of keyed parts draw from it: the column mode
-  // (resident_column.h), and the volume modes of the density field on the full grid
-  // (resident_slabs.h).
+  // (resident_column.h), and the volume modes of the density field (resident_slabs.h on the
+  // full grid, resident_bricks.h on the adaptive one).
   bool keeps_nodes(const RenderSettings& s) const override;
   // Keeps frames' parts resident within `bytes` of GPU memory (`--gpu-cache`; 0: none, every
   // frame prepares its splats on the host and uploads them).
@@ -57,8 +57,8 @@ class GlRenderer : public Renderer {
   // Particles a column frame prepares and draws at a time (column_splatter.h; tests and
   // benchmarks change it).
   void set_column_part(std::size_t particles) { column_part_ = particles; }
-  // The most candidates a volume frame of resident parts places at a time (resident_slabs.h;
-  // 0: an SSBO block's; tests make it small).
+  // The most candidates a volume frame of resident parts places at a time (resident_slabs.h,
+  // resident_bricks.h; 0: an SSBO block's; tests make it small).
   void set_slab_candidates(std::size_t particles) { slab_candidates_ = particles; }
 
   EglContext& context() { return *egl_; }

@@ -192,7 +192,16 @@ const GpuNode& GpuNodeCache::acquire(std::uint64_t key, const formats::ParticleC
 }
 
 void GpuNodeCache::end_frame() {
-  while (!lru_.empty() && bytes_ > capacity_) evict_back();
+  // Parts of earlier frames first, least recently used first. Then, where the frame's own parts
+  // exceed the capacity, its most recently acquired: the next frame of a cut larger than the
+  // cache then finds the same first parts resident and uploads only the rest, where evicting
+  // the frame's least recent (its first) would make every part of that cut a miss again.
+  while (!lru_.empty() && bytes_ > capacity_ && entries_.at(lru_.back()).node.frame != frame_)
+    evict_back();
+  while (!lru_.empty() && bytes_ > capacity_) {
+    erase(entries_.find(lru_.front()));
+    ++stats_.evicted_nodes;
+  }
   stats_.resident_bytes = bytes_;
   stats_.resident_nodes = entries_.size();
 }

@@ -15,7 +15,9 @@
 //
 // Least recently used out first, like the host NodeCache (runtime/pager). Parts of the frame
 // being drawn are not evicted while it is: a cut larger than the capacity is held for its frame
-// and cut back to the capacity by end_frame().
+// and cut back to the capacity by end_frame(), which then keeps the parts the frame acquired
+// first, so that the next frame of that cut uploads only what exceeds the capacity (plain LRU
+// would evict exactly the parts the next frame asks for first, and upload the whole cut).
 #pragma once
 
 #include <cstddef>
@@ -100,7 +102,8 @@ class GpuNodeCache {
   // The part resident under `key`, uploaded now if it is not (or if what is resident holds
   // another number of particles: a key reused for other particles; or lacks the part's density).
   const GpuNode& acquire(std::uint64_t key, const formats::ParticleColumns& part);
-  // Evicts the least recently used parts until the cache holds at most its capacity.
+  // Evicts parts until the cache holds at most its capacity: those of earlier frames least
+  // recently used first, then this frame's most recently acquired.
   void end_frame();
   const GpuCacheStats& stats() const { return stats_; }
 

@@ -40,7 +40,7 @@ int slab_level_of(double z, double h, const PerspectiveGrid& grid, double max_ce
 
 bool is_large_support(double z, double h, const PerspectiveGrid& grid, int level) {
   const double nearest = std::max(z - 2.0 * h, grid.z_near());
-  return 2.0 * h > kLargeRadiusCells * double(1 << level) * grid.kappa() * nearest;
+  return 2.0 * h > kSlabLargeRadiusCells * double(1 << level) * grid.kappa() * nearest;
 }
 
 std::vector<float> slice_depth_table(const PerspectiveGrid& grid) {

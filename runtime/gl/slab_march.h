@@ -21,7 +21,7 @@ namespace sphstream::runtime::gl {
 
 // Supports wider than this many cells (radius, at their nearest depth, in cells of their level)
 // take the work-group-per-(particle, slice) shader variant (resample_scatter.comp, LARGE).
-inline constexpr double kLargeRadiusCells = 4.0;
+inline constexpr double kSlabLargeRadiusCells = 4.0;
 // Coarsest level of detail: lattice step 2^kMaxSlabLevel.
 inline constexpr int kMaxSlabLevel = 8;
 // Classes of particles: 2·level + large.
@@ -38,15 +38,19 @@ bool is_large_support(double z, double h, const PerspectiveGrid& grid, int level
 // 2^kMaxSlabLevel beyond the last slice for the coarse lattices' extra layer.
 std::vector<float> slice_depth_table(const PerspectiveGrid& grid);
 
-// The particles of one class on the GPU, ordered so that those a slab needs are one range.
+// The particles of one class on the GPU, ordered so that those a slab needs are one range. The
+// adaptive grid's classes (brick_march.h) are slabs' too: theirs are keyed by slab, not slice.
 class SlabClass {
  public:
-  SlabClass(int level, bool large) : level_(level), large_(large) {}
+  SlabClass(int level, bool large, bool lod = false) : level_(level), large_(large), lod_(lod) {}
   virtual ~SlabClass() = default;
   int level() const { return level_; }  // lattice step 2^level
   bool large() const { return large_; }
+  // Adaptive grid: scattered into the level's LOD lattice, interpolated into finer bricks.
+  bool lod() const { return lod_; }
   virtual std::size_t size() const = 0;
-  // [lo, hi): every particle whose support overlaps the depths of slices (ka, kb) lies in it.
+  // [lo, hi): every particle whose support overlaps the depths of slices (ka, kb) lies in it;
+  // on the adaptive grid, every particle reaching slab ka (= kb).
   virtual std::pair<std::size_t, std::size_t> candidates(int ka, int kb) const = 0;
   // The most particles one bind() takes.
   virtual std::size_t capacity() const = 0;
@@ -59,7 +63,7 @@ class SlabClass {
 
  private:
   int level_;
-  bool large_;
+  bool large_, lod_;
 };
 
 // GPU side of the resampling: slice depths, the num/den slab buffers and the coarse level

@@ -250,22 +250,41 @@ TEST(GpuNodeCache, LeastRecentlyUsedOutFirst) {
   EXPECT_EQ(cache.stats().uploaded_nodes, 1u);
   EXPECT_EQ(cache.stats().evicted_nodes, 0u);  // over capacity within the frame
   cache.end_frame();
-  EXPECT_EQ(cache.stats().resident_nodes, 2u);  // 2 (least recent of the frame) out
+  EXPECT_EQ(cache.stats().resident_nodes, 2u);  // 1, the frame's most recent, out
+  EXPECT_EQ(cache.stats().evicted_nodes, 1u);
   EXPECT_EQ(cache.stats().resident_bytes, 2 * runtime::gl::gpu_node_bytes(100));
   cache.begin_frame();
+  cache.acquire(2, cb);
   cache.acquire(3, cc);
-  cache.acquire(1, ca);
-  EXPECT_EQ(cache.stats().hits, 2u);
+  EXPECT_EQ(cache.stats().hits, 2u);      // what the last frame acquired first stayed
   EXPECT_EQ(cache.arena().blocks(), 1u);  // the parts share one block
   formats::ParticleBatch fewer = plummer(100, 10);
   fewer.resize(50);
-  EXPECT_EQ(cache.acquire(1, formats::columns_of(fewer)).count, 50u);
+  EXPECT_EQ(cache.acquire(3, formats::columns_of(fewer)).count, 50u);
   EXPECT_EQ(cache.stats().uploaded_nodes, 1u);
   cache.end_frame();
 }
 
-// The arena's blocks: extents first fit, freed extents coalesced with their neighbours, a block
-// wholly free released and its slot reused; a part larger than a block is cut into extents.
+// A cut larger than the cache, frame after frame: the first frame uploads it all, each later
+// one only what exceeds the capacity (plain LRU would miss every part: the next frame asks
+// first for the parts it evicted first).
+TEST(GpuNodeCache, ACutLargerThanTheCacheUploadsOnlyItsExcess) {
+  gl_renderer();  // a current context
+  std::vector<formats::ParticleBatch> parts;
+  for (std::uint64_t k = 0; k < 5; ++k) parts.push_back(plummer(100, 20 + k));
+  runtime::gl::GpuMemoryTally tally;
+  runtime::gl::GpuNodeCache cache(3 * runtime::gl::gpu_node_bytes(100), &tally);
+  for (int frame = 0; frame < 3; ++frame) {
+    cache.begin_frame();
+    for (std::uint64_t k = 0; k < parts.size(); ++k)
+      cache.acquire(k, formats::columns_of(parts[k]));
+    EXPECT_EQ(cache.stats().uploaded_nodes, frame == 0 ? 5u : 2u) << frame;
+    EXPECT_EQ(cache.stats().hits, frame == 0 ? 0u : 3u) << frame;
+    cache.end_frame();
+    EXPECT_EQ(cache.stats().resident_nodes, 3u) << frame;
+  }
+}
+
 TEST(GpuArena, FirstFitCoalescesAndReleasesBlocks) {
   gl_renderer();  // a current context
   runtime::gl::GpuMemoryTally tally;

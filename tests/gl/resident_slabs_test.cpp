@@ -1,6 +1,7 @@
-// Volume-mode frames drawn from parts resident on the GPU (runtime/gl/resident_slabs.h) against
-// the same frames prepared on the host (slab_renderer.h): the same depth range, settings and
-// image up to float rounding, nothing uploaded for a part already resident.
+// Volume-mode frames drawn from parts resident on the GPU, on the full grid
+// (runtime/gl/resident_slabs.h) and the adaptive one (resident_bricks.h), against the same
+// frames prepared on the host (slab_renderer.h, brick_renderer.h): the same depth range,
+// settings, bricks and image up to float rounding, nothing uploaded for a part already resident.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -31,9 +32,11 @@ FrameResult draw(FrameSource& source, const runtime::Camera& cam, const runtime:
   return draw_frame(source, cam, s, resident ? kResidentCache : 0);
 }
 
-runtime::RenderSettings volume_settings(RenderMode mode, double lod_cells) {
+runtime::RenderSettings volume_settings(RenderMode mode, double lod_cells,
+                                        runtime::GridKind grid = runtime::GridKind::Full) {
   runtime::RenderSettings s;
   s.mode = mode;
+  s.grid = grid;
   s.iso_values = {0.02, 0.2};
   s.iso_opacity = 0.6;
   s.log_scale = true;
@@ -103,6 +106,12 @@ void expect_as_on_the_host(const FrameResult& gpu, const FrameResult& host,
   EXPECT_EQ(a.coverage, b.coverage);
   EXPECT_EQ(a.tf, b.tf);
   EXPECT_GT(gpu.render.stats.particles_resampled, 0u);
+  if (a.grid == runtime::GridKind::Adaptive) {  // the same bricks, levels and LOD particles
+    const nlohmann::json &ga = gpu.render.stats.extra["grid"],
+                         &gb = host.render.stats.extra["grid"];
+    EXPECT_EQ(ga["bricks_per_level"], gb["bricks_per_level"]);
+    EXPECT_EQ(ga["interpolated_particles"], gb["interpolated_particles"]);
+  }
   const ImageDiff d = compare(gpu.render.image, matched.render.image);
   EXPECT_LT(d.rel_l2, 3e-6);
   EXPECT_LT(d.max_rel_peak, 1e-4);
@@ -118,7 +127,7 @@ FrameResult expect_frame_as_on_the_host(FrameSource& source, const runtime::Came
   return gpu;
 }
 
-TEST(ResidentSlabs, MatchesTheHostPreparedFrame) {
+void expect_views_as_on_the_host(runtime::GridKind grid_kind) {
   const auto source = snapshot_source(plummer(20000));
   struct View {
     glm::dvec3 eye, look_at;
@@ -133,12 +142,22 @@ TEST(ResidentSlabs, MatchesTheHostPreparedFrame) {
     SCOPED_TRACE(::testing::Message()
                  << "eye z " << v.eye.z << ", mode " << int(v.mode) << ", LOD " << v.lod);
     const runtime::Camera cam = make_camera(96, 72, v.eye, v.look_at, 50.0);
-    const auto s = volume_settings(v.mode, v.lod);
+    const auto s = volume_settings(v.mode, v.lod, grid_kind);
     const FrameResult gpu = expect_frame_as_on_the_host(*source, cam, s);
     if (v.eye.z < 0.5) {
       EXPECT_GT(gpu.depth.z_uniform, 0.0);  // inside: evenly spaced slices near the eye
     }
   }
+}
+
+TEST(ResidentSlabs, MatchesTheHostPreparedFrame) {
+  expect_views_as_on_the_host(runtime::GridKind::Full);
+}
+
+// The adaptive grid: the bricks' levels from the GPU's reach of every particle, the same as the
+// host's BrickGrid (bricks per level, interpolated particles), and the image as on the host.
+TEST(ResidentBricks, MatchesTheHostPreparedFrame) {
+  expect_views_as_on_the_host(runtime::GridKind::Adaptive);
 }
 
 // The user's near and far planes, and settings the user gave (range, absorption): as on the host.
@@ -190,11 +209,10 @@ TEST(ResidentSlabs, PrecisionHoldsAtOffsetsOf1e9) {
 }
 
 // Candidate arrays smaller than the frame's candidates: the slabs in groups, each group's
-// candidates placed in turn, the image the one-group frame's. A part larger than an arena block
-// (a 1 MiB cache has blocks of 2^16 particles) is drawn from its two extents.
-TEST(ResidentSlabs, SlabGroupsAndBlocksAsOneFrame) {
-  const auto source = snapshot_source(plummer(70000));
-  const runtime::Camera cam = make_camera(96, 72, {0.3, 0.2, 6.0}, {0, 0, 0}, 45.0);
+// candidates placed in turn, the image the one-group frame's.
+TEST(ResidentSlabs, SlabGroupsAsOneFrame) {
+  const auto source = snapshot_source(plummer(20000));
+  const runtime::Camera cam = make_camera(64, 48, {0.3, 0.2, 6.0}, {0, 0, 0}, 45.0);
   auto s = volume_settings(RenderMode::Dvr, 8.0);
   s.slab_slices = 8;
   const FrameResult host = draw(*source, cam, s, false);
@@ -212,7 +230,7 @@ TEST(ResidentSlabs, SlabGroupsAndBlocksAsOneFrame) {
       throw;
     }
   };
-  const FrameResult grouped = grouped_draw(40000);
+  const FrameResult grouped = grouped_draw(16000);
   EXPECT_GT(grouped.render.stats.extra["slab_groups"].get<int>(), 2);
   expect_as_on_the_host(grouped, host, on_the_host_as(*source, cam, grouped));
   EXPECT_LT(compare(grouped.render.image, whole.render.image).rel_l2, 1e-6);  // sums reordered
@@ -223,12 +241,18 @@ TEST(ResidentSlabs, SlabGroupsAndBlocksAsOneFrame) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("candidates of one slab"), std::string::npos);
   }
-  gl_renderer().set_gpu_cache(std::uint64_t(1) << 20);
-  const runtime::ViewTransform view(cam);
-  const FrameResult blocks = runtime::render_frame(gl_renderer(), {view, s, 0.0, 0.0, "test"},
-                                                   source->acquire(view, runtime::Fidelity::Exact));
-  gl_renderer().set_gpu_cache(0);
+}
+
+// A part larger than an arena block (a 1 MiB cache has blocks of 2^16 particles) is drawn from
+// its two extents.
+TEST(ResidentSlabs, APartLargerThanABlockIsDrawnWhole) {
+  const auto source = snapshot_source(plummer(70000));
+  const runtime::Camera cam = make_camera(64, 48, {0.3, 0.2, 6.0}, {0, 0, 0}, 45.0);
+  const auto s = volume_settings(RenderMode::Dvr, 8.0);
+  const FrameResult host = draw(*source, cam, s, false);
+  const FrameResult blocks = draw_frame(*source, cam, s, std::uint64_t(1) << 20);
   EXPECT_EQ(blocks.render.stats.extra["gpu_cache"]["uploaded_nodes"], 1);
+  EXPECT_EQ(blocks.render.stats.extra["dispatches"], 2 * 4);  // 2 blocks × passes 0, 2, 3, 4
   expect_as_on_the_host(blocks, host, on_the_host_as(*source, cam, blocks));
 }
 
@@ -248,6 +272,33 @@ TEST(ResidentSlabs, PeriodicBoxAsOnTheHost) {
   EXPECT_EQ(cache_of(gpu)["uploaded_nodes"], 2);  // the snapshot and its images
 }
 
+// The box on the adaptive grid.
+TEST(ResidentBricks, PeriodicBoxAsOnTheHost) {
+  runtime::SourceOptions o;
+  o.density = true;
+  FrameSource box({std::string(SPHSTREAM_SHARED_DATA) + "/gadget2-lcdm-gas-z0.hdf5"}, o);
+  const double side = box.periodic_box().size;
+  const glm::dvec3 centre = box.periodic_box().lo + glm::dvec3(0.5 * side);
+  const runtime::Camera cam =
+      make_camera(96, 96, centre + glm::dvec3(0.2, 0.1, 0.7) * side, centre, 45.0);
+  expect_frame_as_on_the_host(box, cam,
+                              volume_settings(RenderMode::Mixed, 8.0, runtime::GridKind::Adaptive));
+}
+
+// Entries past the arrays: refused, naming why.
+TEST(ResidentBricks, EntriesPastTheArraysAreRefused) {
+  const auto source = snapshot_source(plummer(20000));
+  gl_renderer().set_slab_candidates(100);
+  try {
+    draw(*source, make_camera(64, 64),
+         volume_settings(RenderMode::Dvr, 8.0, runtime::GridKind::Adaptive), true);
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("exceed the candidate arrays"), std::string::npos);
+  }
+  gl_renderer().set_slab_candidates(0);
+}
+
 // Nothing in view: a blank image, the depth range empty.
 TEST(ResidentSlabs, EmptyFrustumGivesABlankImage) {
   const auto source = snapshot_source(plummer(20000));
@@ -258,28 +309,37 @@ TEST(ResidentSlabs, EmptyFrustumGivesABlankImage) {
   for (const float v : gpu.render.image.pixels) ASSERT_EQ(v, 0.0f);
 }
 
-// A store's fly-through in dvr: the same view again uploads nothing and finds every node
-// resident; a turned view uploads only the nodes new to it; each frame is the host-prepared one.
-using ResidentVolumeStore = ResidentStoreTest;
+// A store's fly-through in dvr, on either grid: the same view again uploads nothing and finds
+// every node resident; a turned view uploads only the nodes new to it; each frame is the
+// host-prepared one.
+class ResidentVolumeStore : public ResidentStoreTest {
+ protected:
+  static void fly_over_the_store(runtime::GridKind grid) {
+    const auto src = source(true);
+    const auto s = volume_settings(RenderMode::Dvr, 8.0, grid);
+    gl_renderer().set_gpu_cache(kResidentCache);
+    const FrameResult first = frame(*src, 0.0, 96, s);
+    const std::uint64_t nodes = cache_of(first)["uploaded_nodes"];
+    ASSERT_GT(nodes, 20u);
+    EXPECT_EQ(cache_of(first)["hits"], 0);
+    const FrameResult again = frame(*src, 0.0, 96, s);
+    EXPECT_EQ(cache_of(again)["uploaded_bytes"], 0);
+    EXPECT_EQ(cache_of(again)["hits"], nodes);
+    EXPECT_LT(compare(again.render.image, first.render.image).rel_l2, 1e-6);  // sums reordered
+    const FrameResult turned = frame(*src, 0.3, 96, s);
+    EXPECT_GT(cache_of(turned)["hits"].get<std::uint64_t>(), 0u);
+    EXPECT_LT(cache_of(turned)["uploaded_nodes"].get<std::uint64_t>(), nodes);
+    gl_renderer().set_gpu_cache(0);
+    expect_as_on_the_host(turned, frame(*src, 0.3, 96, s),
+                          on_the_host_as(*src, camera(0.3, 96), turned));
+  }
+};
 
 TEST_F(ResidentVolumeStore, AFrameUploadsOnlyTheNodesNewToIt) {
-  const auto src = source(true);
-  const auto s = volume_settings(RenderMode::Dvr, 8.0);
-  gl_renderer().set_gpu_cache(kResidentCache);
-  const FrameResult first = frame(*src, 0.0, 96, s);
-  const std::uint64_t nodes = cache_of(first)["uploaded_nodes"];
-  ASSERT_GT(nodes, 20u);
-  EXPECT_EQ(cache_of(first)["hits"], 0);
-  const FrameResult again = frame(*src, 0.0, 96, s);
-  EXPECT_EQ(cache_of(again)["uploaded_bytes"], 0);
-  EXPECT_EQ(cache_of(again)["hits"], nodes);
-  EXPECT_LT(compare(again.render.image, first.render.image).rel_l2, 1e-6);  // sums reordered
-  const FrameResult turned = frame(*src, 0.3, 96, s);
-  EXPECT_GT(cache_of(turned)["hits"].get<std::uint64_t>(), 0u);
-  EXPECT_LT(cache_of(turned)["uploaded_nodes"].get<std::uint64_t>(), nodes);
-  gl_renderer().set_gpu_cache(0);
-  expect_as_on_the_host(turned, frame(*src, 0.3, 96, s),
-                        on_the_host_as(*src, camera(0.3, 96), turned));
+  for (const auto grid : {runtime::GridKind::Full, runtime::GridKind::Adaptive}) {
+    SCOPED_TRACE(::testing::Message() << "grid " << int(grid));
+    fly_over_the_store(grid);
+  }
 }
 
 }  // namespace

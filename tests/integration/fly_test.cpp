@@ -261,26 +261,29 @@ TEST_F(Fly, GpuCacheKeepsNodesOnTheGpu) {
   EXPECT_NE(bad.err.find("--gpu-cache"), std::string::npos) << bad.err;
 }
 
-// The volume modes on the full grid keep their nodes on the GPU too: a still camera's dvr frames
+// The volume modes keep their nodes on the GPU too, on either grid: a still camera's dvr frames
 // after the first upload nothing, an orbit's are those without the cache (ResidentSlabs' bounds,
 // 3e-6 rel. L2, at the same absorption: the default one is estimated in float, to 1e-5).
 TEST_F(Fly, GpuCacheKeepsNodesInTheVolumeModes) {
-  const std::string still = " --backend gl --mode dvr --grid full --path '" +
-                            dir_->file("still.json") + "' --frames 2 --quality 0.5 " +
-                            "--gpu-cache 64M -o '" + dir_->file("v%d.png") + "'";
-  const nlohmann::json s = fly(still);
-  const auto& f = s["frames"];
-  EXPECT_GT(f[0]["extra"]["gpu_cache"]["uploaded_bytes"].get<std::uint64_t>(), 0u);
-  EXPECT_EQ(f[1]["extra"]["uploaded_bytes"].get<std::uint64_t>(), 0u);
-  EXPECT_EQ(f[1]["extra"]["gpu_cache"]["hits"], f[1]["lod"]["pager"]["nodes_served"]);
-  const std::string orbit =
-      " --backend gl --mode dvr --grid full --orbit --frames 2 --orbit-radius 12 --quality 0.5 "
-      "--absorption 1";
-  fly(orbit + " --gpu-cache 64M --raw '" + dir_->file("vr%d.npy") + "'");
-  const nlohmann::json host = fly(orbit + " --gpu-cache 0 --raw '" + dir_->file("vh%d.npy") + "'");
-  for (int k = 0; k < 2; ++k) {  // measured 2.4e-7, 3.2e-7
-    EXPECT_GT(host["frames"][k]["extra"]["uploaded_bytes"].get<std::uint64_t>(), 0u) << k;
-    EXPECT_LT(raw_difference("vr%d.npy", "vh%d.npy", k), 3e-6) << "frame " << k;
+  for (const std::string grid : {"full", "adaptive"}) {
+    SCOPED_TRACE(grid);
+    const std::string still = " --backend gl --mode dvr --grid " + grid + " --path '" +
+                              dir_->file("still.json") + "' --frames 2 --quality 0.5 " +
+                              "--gpu-cache 64M -o '" + dir_->file("v%d.png") + "'";
+    const nlohmann::json s = fly(still);
+    const auto& f = s["frames"];
+    EXPECT_GT(f[0]["extra"]["gpu_cache"]["uploaded_bytes"].get<std::uint64_t>(), 0u);
+    EXPECT_EQ(f[1]["extra"]["uploaded_bytes"].get<std::uint64_t>(), 0u);
+    EXPECT_EQ(f[1]["extra"]["gpu_cache"]["hits"], f[1]["lod"]["pager"]["nodes_served"]);
+    const std::string orbit = " --backend gl --mode dvr --grid " + grid +
+                              " --orbit --frames 2 --orbit-radius 12 --quality 0.5 --absorption 1";
+    fly(orbit + " --gpu-cache 64M --raw '" + dir_->file("vr%d.npy") + "'");
+    const nlohmann::json host =
+        fly(orbit + " --gpu-cache 0 --raw '" + dir_->file("vh%d.npy") + "'");
+    for (int k = 0; k < 2; ++k) {  // full grid: measured 2.4e-7, 3.2e-7
+      EXPECT_GT(host["frames"][k]["extra"]["uploaded_bytes"].get<std::uint64_t>(), 0u) << k;
+      EXPECT_LT(raw_difference("vr%d.npy", "vh%d.npy", k), 3e-6) << "frame " << k;
+    }
   }
 }
 
