@@ -22,8 +22,6 @@ namespace sphstream::runtime::gl {
 
 namespace {
 
-constexpr std::size_t kMaxDispatch = std::size_t(65535) * 64;
-
 // A class's entries as passes 6 and 7 placed them, bucketed by their first slab.
 class ResidentBrickClass : public ResidentClass {
  public:
@@ -83,7 +81,7 @@ ResidentSlabsResult render_resident_bricks(RenderContext& rc, GpuNodeCache& cach
   result.image = Image(cam.width, cam.height, 4);
   const bool density = parts_have_density(*frame.world);
   cache.begin_frame();
-  const ResidentParts resident = make_resident_parts(cache, frame, kMaxDispatch);
+  const ResidentParts resident = make_resident_parts(cache, frame, kMaxDispatchParticles);
   stats.stage_seconds["upload"] = cache.stats().upload_seconds;
   VolumePlacer placer(rc, frame, resident, cache.arena(), density);
   const VolumeFrame v = resolve_volume_frame(rc, placer, frame, density, stats);

@@ -21,8 +21,6 @@ namespace sphstream::runtime::gl {
 
 namespace {
 
-// One work group count's worth of particles: the most one dispatch takes.
-constexpr std::size_t kMaxDispatch = std::size_t(65535) * 64;
 constexpr int kBuckets = 64;  // column_place.comp: 2 · kMaxLevels
 
 class Placer {
@@ -92,7 +90,7 @@ ResidentColumnResult render_resident_column(RenderContext& rc, GpuNodeCache& cac
                                             std::size_t part_size) {
   ResidentColumnResult result;
   cache.begin_frame();
-  const std::size_t cap = std::clamp<std::size_t>(part_size, 64, kMaxDispatch);
+  const std::size_t cap = std::clamp<std::size_t>(part_size, 64, kMaxDispatchParticles);
   const ResidentParts resident = make_resident_parts(cache, frame, cap);
   const std::vector<RangePart>& parts = resident.parts;
   stats.stage_seconds["upload"] = cache.stats().upload_seconds;

@@ -18,6 +18,10 @@
 
 namespace sphstream::runtime::gl {
 
+// One dispatch's most particles: 65 535 work groups of 64 (the resident passes and the
+// classes' resampling windows over the candidate arrays).
+inline constexpr std::size_t kMaxDispatchParticles = std::size_t(65535) * 64;
+
 // The shaders' Range (std430: 32 bytes): particles [first, first + count) of the block, from
 // work group group_begin of the dispatch on, 64 a group, of a part whose origin is at `offset`
 // in view space (its periodic shift included).

@@ -2,32 +2,22 @@
 #include "runtime/gl/resident_slabs.h"
 
 #include <algorithm>
-#include <array>
 #include <bit>
-#include <cmath>
 #include <cstdint>
-#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "runtime/core/line_integral.h"
-#include "runtime/core/opacity_length.h"
 #include "runtime/core/perspective_grid.h"
 #include "runtime/core/stage_timer.h"
-#include "runtime/core/transfer_function.h"
 #include "runtime/gl/resident_parts.h"
 #include "runtime/gl/slab_march.h"
 #include "runtime/gl/volume_placer.h"
-#include "runtime/gl/volume_uniforms.h"
 
 namespace sphstream::runtime::gl {
 
 namespace {
-
-// One work group count's worth of particles: the most one dispatch takes.
-constexpr std::size_t kMaxDispatch = std::size_t(65535) * 64;
 
 // A class's candidates as passes 3 and 4 placed them. Bucket b holds the supports whose front
 // has b slice depths at or in front of it.
@@ -138,7 +128,7 @@ ResidentSlabsResult render_resident_slabs(RenderContext& rc, GpuNodeCache& cache
   result.image = Image(cam.width, cam.height, 4);
   const bool density = parts_have_density(world);
   cache.begin_frame();
-  const ResidentParts resident = make_resident_parts(cache, frame, kMaxDispatch);
+  const ResidentParts resident = make_resident_parts(cache, frame, kMaxDispatchParticles);
   stats.stage_seconds["upload"] = cache.stats().upload_seconds;
   VolumePlacer placer(rc, frame, resident, cache.arena(), density);
   VolumeFrame v = resolve_volume_frame(rc, placer, frame, density, stats);

@@ -245,7 +245,7 @@ ResidentClass::ResidentClass(int level, bool large, bool lod, const EntryArrays&
       pos_(arrays.pos_h()),
       weights_(arrays.weights()),
       align_(arrays.align()),
-      capacity_(std::min(large ? std::size_t(65535) : std::size_t(65535) * 64,
+      capacity_(std::min(large ? std::size_t(65535) : kMaxDispatchParticles,
                          arrays.max_block() / 16 - arrays.align())) {}
 
 std::size_t ResidentClass::bind(std::size_t a, std::size_t b) {

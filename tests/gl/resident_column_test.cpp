@@ -142,14 +142,9 @@ TEST(ResidentColumn, APartLargerThanABlockIsDrawnWhole) {
 // A frame of several parts (the periodic box's images are a part of their own) and frames split
 // into splatting parts: the real cosmological box, drawn resident and on the host.
 TEST(ResidentColumn, PeriodicBoxAndSplattingPartsAsOnTheHost) {
-  runtime::SourceOptions o;
-  o.density = false;
-  FrameSource box({std::string(SPHSTREAM_SHARED_DATA) + "/gadget2-lcdm-gas-z0.hdf5"}, o);
+  FrameSource box = cosmological_box(false);
   ASSERT_TRUE(box.periodic_box().enabled());
-  const double side = box.periodic_box().size;
-  const glm::dvec3 centre = box.periodic_box().lo + glm::dvec3(0.5 * side);
-  const runtime::Camera cam =
-      make_camera(128, 128, centre + glm::dvec3(0.2, 0.1, 0.7) * side, centre, 45.0);
+  const runtime::Camera cam = box_camera(box, 128);
   const FrameResult host = draw(box, cam, column_settings(16.0), false);
   for (const std::size_t part : {runtime::kColumnPart, std::size_t(997)}) {
     gl_renderer().set_column_part(part);

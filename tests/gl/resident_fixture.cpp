@@ -50,6 +50,19 @@ void draw_at_origin_and_far_away(int width, int height, bool density,
   far_away = draw_frame(*keyed_snapshot(far, density), moved, s, kResidentCache);
 }
 
+runtime::FrameSource cosmological_box(bool density) {
+  runtime::SourceOptions o;
+  o.density = density;
+  return runtime::FrameSource({std::string(SPHSTREAM_SHARED_DATA) + "/gadget2-lcdm-gas-z0.hdf5"},
+                              o);
+}
+
+runtime::Camera box_camera(const runtime::FrameSource& box, int size) {
+  const double side = box.periodic_box().size;
+  const glm::dvec3 centre = box.periodic_box().lo + glm::dvec3(0.5 * side);
+  return make_camera(size, size, centre + glm::dvec3(0.2, 0.1, 0.7) * side, centre, 45.0);
+}
+
 ScratchDir* ResidentStoreTest::dir_ = nullptr;
 
 void ResidentStoreTest::SetUpTestSuite() {

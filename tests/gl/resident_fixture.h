@@ -39,6 +39,11 @@ void draw_at_origin_and_far_away(int width, int height, bool density,
                                  const runtime::RenderSettings& s, runtime::FrameResult& at_origin,
                                  runtime::FrameResult& far_away);
 
+// The shared data's cosmological box (GADGET-2, 32³ gas, periodic) with its densities or
+// without, and a camera at (0.2, 0.1, 0.7) of its side from its centre, looking at it.
+runtime::FrameSource cosmological_box(bool density);
+runtime::Camera box_camera(const runtime::FrameSource& box, int size);
+
 // A store of 30 000 particles (leaves of 256) built once for the suite, flown over from outside.
 class ResidentStoreTest : public ::testing::Test {
  protected:

@@ -259,14 +259,9 @@ TEST(ResidentSlabs, APartLargerThanABlockIsDrawnWhole) {
 // The real cosmological box, its periodic images a part of their own: the box clips the
 // supports on the GPU as on the host.
 TEST(ResidentSlabs, PeriodicBoxAsOnTheHost) {
-  runtime::SourceOptions o;
-  o.density = true;
-  FrameSource box({std::string(SPHSTREAM_SHARED_DATA) + "/gadget2-lcdm-gas-z0.hdf5"}, o);
+  FrameSource box = cosmological_box(true);
   ASSERT_TRUE(box.periodic_box().enabled());
-  const double side = box.periodic_box().size;
-  const glm::dvec3 centre = box.periodic_box().lo + glm::dvec3(0.5 * side);
-  const runtime::Camera cam =
-      make_camera(96, 96, centre + glm::dvec3(0.2, 0.1, 0.7) * side, centre, 45.0);
+  const runtime::Camera cam = box_camera(box, 96);
   const auto s = volume_settings(RenderMode::Dvr, 8.0);
   const FrameResult gpu = expect_frame_as_on_the_host(box, cam, s);
   EXPECT_EQ(cache_of(gpu)["uploaded_nodes"], 2);  // the snapshot and its images
@@ -274,13 +269,8 @@ TEST(ResidentSlabs, PeriodicBoxAsOnTheHost) {
 
 // The box on the adaptive grid.
 TEST(ResidentBricks, PeriodicBoxAsOnTheHost) {
-  runtime::SourceOptions o;
-  o.density = true;
-  FrameSource box({std::string(SPHSTREAM_SHARED_DATA) + "/gadget2-lcdm-gas-z0.hdf5"}, o);
-  const double side = box.periodic_box().size;
-  const glm::dvec3 centre = box.periodic_box().lo + glm::dvec3(0.5 * side);
-  const runtime::Camera cam =
-      make_camera(96, 96, centre + glm::dvec3(0.2, 0.1, 0.7) * side, centre, 45.0);
+  FrameSource box = cosmological_box(true);
+  const runtime::Camera cam = box_camera(box, 96);
   expect_frame_as_on_the_host(box, cam,
                               volume_settings(RenderMode::Mixed, 8.0, runtime::GridKind::Adaptive));
 }
