@@ -11,6 +11,8 @@
 # bytes.
 # Usage: bench/gpu_cache_fly.sh STORE [FRAMES=60] [SIZE=512] [QUALITY=1] [ROUNDS=1]
 #   CACHE=4G BACKEND=gl MODE=column (or dvr, iso, mixed) GRID=full (or adaptive);
+#   RUNS="cached uncached" (either alone: a 10⁸ store's flight takes half an hour a run here);
+#   OUT=out/bench-gpu-cache (where the frames and figures go);
 #   extra fly options after the positional ones are not taken.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,7 +20,7 @@ store=${1:?usage: bench/gpu_cache_fly.sh STORE [FRAMES] [SIZE] [QUALITY] [ROUNDS
 frames=${2:-60}; size=${3:-512}; quality=${4:-1}; rounds=${5:-1}
 bin=${BUILD:-build}/sphstream
 cache=${CACHE:-4G}; backend=${BACKEND:-gl}; mode=${MODE:-column}; grid=${GRID:-full}
-out=out/bench-gpu-cache
+out=${OUT:-out/bench-gpu-cache}; runs=${RUNS:-"cached uncached"}
 mkdir -p "$out"
 run() {  # NAME GPU_CACHE
   local name=$1 gpu=$2
@@ -29,19 +31,19 @@ run() {  # NAME GPU_CACHE
     --stats "$out/$name.json" > /dev/null 2>&1
 }
 for r in $(seq 1 "$rounds"); do
-  run "cached-$r" "$cache"
-  run "uncached-$r" 0
+  [[ " $runs " == *" cached "* ]] && run "cached-$r" "$cache"
+  [[ " $runs " == *" uncached "* ]] && run "uncached-$r" 0
 done
-/usr/bin/python3 - "$out" "$rounds" "$mode" <<'PY'
+/usr/bin/python3 - "$out" "$rounds" "$mode" "$runs" <<'PY'
 import json, statistics, sys
-out, rounds, mode = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+out, rounds, mode, runs = sys.argv[1], int(sys.argv[2]), sys.argv[3], sys.argv[4].split()
 def p95(v):
     v = sorted(v); return v[min(len(v) - 1, int(round(0.95 * (len(v) - 1))))]
 print("| run | frame median s | p95 s | uploaded/frame MB (median, after the 1st) | cut MB | "
       "uploaded / cut | host s/frame | host s per 10⁷ cut particles | cut particles | "
       "nodes loaded/frame | peak RSS MB | GPU MB |")
 print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-for kind in ("cached", "uncached"):
+for kind in runs:
     for r in range(1, rounds + 1):
         name = f"{kind}-{r}"
         d = json.load(open(f"{out}/{name}.json")); f = d["frames"]

@@ -168,7 +168,8 @@ void run_fly(FlyCommand& c) {
                       {"predicted_seconds", budget->predict(particles.particles)},
                       {"measured_seconds", pipeline_seconds},
                       {"quality", particles.quality},
-                      {"resting", resting}};
+                      {"resting", resting},
+                      {"error_estimate", error_estimate_json(out, particles)}};
       if (k > 0) budget->observe(particles.particles, pipeline_seconds);  // frame 0: warm-up
       budget_stats["model"] = {{"fixed_seconds", budget->fixed_seconds()},
                                {"seconds_per_particle", budget->seconds_per_particle()}};

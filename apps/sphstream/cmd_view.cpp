@@ -202,6 +202,13 @@ class RenderThread {
         double(out.particles_in_view));
     if (source.is_store()) {
       add("LOD quality %.3g (asked %.3g)", particles.quality, r.quality);
+      // How far the cut moves the mass in view (lod_cut.h's CutDisplacement): the cut's own
+      // error estimate, 0 px for the leaves.
+      if (particles.lod) {
+        const runtime::CutDisplacement& d = particles.lod->displacement;
+        add("cut error: mass moved %.2g px RMS (max %.2g), %.0f%% coarse", d.rms(), d.max_delta,
+            100.0 * d.coarse_fraction());
+      }
       const auto p = source.pager_stats();
       const std::uint64_t loading = particles.lod ? particles.lod->missing : 0;
       add("nodes: %llu resident, %llu cached (%.0f MB), %llu loading",
@@ -222,9 +229,9 @@ class RenderThread {
     // The column frames' own estimate of their 2D level-of-detail error (column_lod_error.h);
     // the volume modes have none yet.
     if (const auto e = extra.find("lod_error_estimate"); e != extra.end() && e->is_number())
-      add("LOD error %.2g rel. L2 (estimate)", e->get<double>());
+      add("2D LOD error %.2g rel. L2 (estimate)", e->get<double>());
     else
-      add("LOD error: no estimate for %s", runtime::mode_name(r.settings.mode));
+      add("2D LOD error: no estimate for %s", runtime::mode_name(r.settings.mode));
     return lines;
   }
   static std::string fmt(double v) {
@@ -317,6 +324,7 @@ void run_view(ViewCommand& c) {
     std::size_t step = 0;
     std::uint64_t shown_exact = 0;  // id of the last exact frame shown
     runtime::Image last_grab;
+    std::vector<std::string> last_hud;  // the HUD's lines of the last exact frame shown
     bool waiting = false;
     while (!glfwWindowShouldClose(window)) {
       glfwWaitEventsTimeout(0.05);
@@ -339,6 +347,8 @@ void run_view(ViewCommand& c) {
             press_key(in, glfw_key(st.arg), window);
           else if (st.verb == "grab")
             runtime::write_npy(st.arg, last_grab);
+          else if (st.verb == "hud")
+            write_lines(st.arg, last_hud);
           else
             waiting = true;
         }
@@ -369,14 +379,14 @@ void run_view(ViewCommand& c) {
         int fw, fh;
         glfwGetFramebufferSize(window, &fw, &fh);
         blit.draw(fw, fh);
+        std::vector<std::string> lines = hud_text;
+        char rate[64];
+        if (fps > 0.0)
+          std::snprintf(rate, sizeof rate, "%.1f frames/s shown", fps);
+        else
+          std::snprintf(rate, sizeof rate, "frames/s: - (one frame shown)");
+        lines.insert(lines.begin(), rate);
         if (in.hud && !hud_text.empty()) {
-          std::vector<std::string> lines = hud_text;
-          char rate[64];
-          if (fps > 0.0)
-            std::snprintf(rate, sizeof rate, "%.1f frames/s shown", fps);
-          else
-            std::snprintf(rate, sizeof rate, "frames/s: - (one frame shown)");
-          lines.insert(lines.begin(), rate);
           const Shown panel = hud_panel(lines, fw >= 640 ? 2 : 1);
           hud_blit.upload(panel);
           hud_blit.draw_corner(fh, panel.width, panel.height);
@@ -385,6 +395,7 @@ void run_view(ViewCommand& c) {
         if (exact) {
           if (s) ++exact_frames, shown_exact = s->id;
           last_grab = grab_window(fw, fh);
+          last_hud = lines;
           if (!c.grab.empty()) runtime::write_npy(c.grab, last_grab);
         }
         glfwSwapBuffers(window);
@@ -447,7 +458,8 @@ void add_view_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--script", c->script,
                   "Drive the window from a file: lines `orbit DX DY`, `dolly DY`, `pan DX DY`, "
-                  "`key C`, `wait`, `grab FILE.npy`; it closes after the last");
+                  "`key C`, `wait`, `grab FILE.npy`, `hud FILE.txt` (the heads-up display's text); "
+                  "it closes after the last");
   cmd->add_option("--grab", c->grab,
                   "Write what the window shows after each full-resolution frame as (H,W,3) "
                   "0-255 .npy");

@@ -10,7 +10,10 @@ nlohmann::json lod_json(const runtime::LodFrameStats& lod) {
                       {"particle_budget", lod.particle_budget},
                       {"nodes_selected", lod.nodes_selected},
                       {"particles_selected", lod.particles_selected},
-                      {"nodes_skipped", lod.nodes_skipped}};
+                      {"nodes_skipped", lod.nodes_skipped},
+                      {"displacement_px_rms", lod.displacement.rms()},
+                      {"displacement_px_max", lod.displacement.max_delta},
+                      {"coarse_mass_fraction", lod.displacement.coarse_fraction()}};
   if (lod.box_copies > 0) {
     j["box_copies"] = lod.box_copies;
     return j;
@@ -41,6 +44,22 @@ nlohmann::json pager_json(const runtime::FrameSource& source) {
           {"cache_nodes", s->cache_nodes},
           {"resident_nodes", s->resident_nodes},
           {"resident_bytes", s->resident_bytes_used}};
+}
+
+nlohmann::json error_estimate_json(const runtime::FrameResult& f,
+                                   const runtime::SourceFrame& source) {
+  nlohmann::json e = {{"cut_displacement_px_rms", nullptr},
+                      {"cut_displacement_px_max", nullptr},
+                      {"coarse_mass_fraction", nullptr},
+                      {"lod_2d_rel_l2", nullptr}};
+  if (source.lod) {
+    e["cut_displacement_px_rms"] = source.lod->displacement.rms();
+    e["cut_displacement_px_max"] = source.lod->displacement.max_delta;
+    e["coarse_mass_fraction"] = source.lod->displacement.coarse_fraction();
+  }
+  const auto& extra = f.render.stats.extra;
+  if (const auto l = extra.find("lod_error_estimate"); l != extra.end()) e["lod_2d_rel_l2"] = *l;
+  return e;
 }
 
 nlohmann::json frame_stats(const runtime::FrameResult& f, const runtime::SourceFrame& source,

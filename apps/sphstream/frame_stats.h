@@ -13,6 +13,10 @@ namespace sphstream::app {
 nlohmann::json frame_stats(const runtime::FrameResult& f, const runtime::SourceFrame& source,
                            const runtime::ViewTransform& view);
 nlohmann::json lod_json(const runtime::LodFrameStats& lod);
+// A frame's error estimates: the cut's displacement in pixels (stores, lod_cut.h) and the 2D
+// levels' rel. L2 (column frames, column_lod_error.h); null where a frame has none.
+nlohmann::json error_estimate_json(const runtime::FrameResult& f,
+                                   const runtime::SourceFrame& source);
 // The pager's totals over all frames (null for a snapshot).
 nlohmann::json pager_json(const runtime::FrameSource& source);
 

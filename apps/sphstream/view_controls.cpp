@@ -179,7 +179,7 @@ std::vector<ScriptStep> load_script(const std::string& path) {
       ok = bool(ls >> s.a >> s.b);
     else if (s.verb == "dolly")
       ok = bool(ls >> s.a);
-    else if (s.verb == "key" || s.verb == "grab")
+    else if (s.verb == "key" || s.verb == "grab" || s.verb == "hud")
       ok = bool(ls >> s.arg);
     else if (s.verb != "wait")
       ok = false;
@@ -187,6 +187,12 @@ std::vector<ScriptStep> load_script(const std::string& path) {
     steps.push_back(s);
   }
   return steps;
+}
+
+void write_lines(const std::string& path, const std::vector<std::string>& lines) {
+  std::ofstream out(path);
+  for (const std::string& l : lines) out << l << '\n';
+  if (!out) throw std::runtime_error(path + ": cannot write the HUD's text");
 }
 
 int glfw_key(const std::string& k) {

@@ -93,6 +93,7 @@ void on_scroll(GLFWwindow* w, double, double dy);
 //   key C                                (a key: one of 1234wasdqerlh+-)
 //   wait                                 (until the exact frame of the current camera is shown)
 //   grab FILE.npy                        (what the window shows, as --grab)
+//   hud FILE.txt                         (the heads-up display's lines, shown or not)
 // The window closes after the last step.
 struct ScriptStep {
   std::string verb, arg;
@@ -100,6 +101,8 @@ struct ScriptStep {
 };
 
 std::vector<ScriptStep> load_script(const std::string& path);
+// `hud FILE`: the lines, one per line of FILE.
+void write_lines(const std::string& path, const std::vector<std::string>& lines);
 
 int glfw_key(const std::string& k);
 

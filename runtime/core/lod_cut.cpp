@@ -141,6 +141,21 @@ double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes,
   });
 }
 
+void CutDisplacement::add(const formats::NodeRecord& node, const ViewTransform& view,
+                          const glm::dvec3& shift) {
+  mass += node.mass;
+  if (node.leaf() || node.displacement <= 0.0) return;
+  coarse_mass += node.mass;
+  const glm::dvec3 centre(0.5 * (node.lo[0] + node.hi[0]), 0.5 * (node.lo[1] + node.hi[1]),
+                          0.5 * (node.lo[2] + node.hi[2]));
+  // The centre's depth is the typical one of the node's mass; a node around the camera (only
+  // ever a stand-in: cuts refine those) has its mass at about half its side from the eye.
+  const double z = std::max(view.to_view(centre + shift).z, 0.5 * (node.hi[0] - node.lo[0]));
+  const double delta = node.displacement / (view.pixel_angle() * z);
+  sum_m_delta2 += node.mass * delta * delta;
+  max_delta = std::max(max_delta, delta);
+}
+
 bool is_store_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   char magic[sizeof formats::kStoreMagic] = {};

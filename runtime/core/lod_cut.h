@@ -11,6 +11,7 @@
 // λ → 0 selects the leaves in view, i.e. all original particles there.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -48,6 +49,24 @@ double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes, const View
 double fit_lod_quality(const std::vector<formats::NodeRecord>& nodes,
                        std::span<const ViewTransform> views, double lambda,
                        std::uint64_t max_particles);
+
+// How far a cut moves the mass in view, in pixels: per node n its displacement D_n (the
+// mass-weighted RMS distance of its subtree's originals from their representatives,
+// lod_merge.h; 0 for leaves) over the pixel's size at its depth, κ·z_n (z_n the depth of the
+// cell's centre, at least half the cell's side).
+// The projected displacement is what a coarse cut costs an image: mass sitting δ pixels from
+// where the originals are, blurred over the representatives' wider kernels (which keep the
+// second moment). δ_rms ≪ 1 px: the cut is as good as the leaves at this resolution.
+struct CutDisplacement {
+  double mass = 0.0;          // of the nodes added
+  double coarse_mass = 0.0;   // of those that are not leaves (representatives)
+  double sum_m_delta2 = 0.0;  // Σ M_n δ_n²
+  double max_delta = 0.0;     // max δ_n
+  void add(const formats::NodeRecord& node, const ViewTransform& view,
+           const glm::dvec3& shift = glm::dvec3(0.0));
+  double rms() const { return mass > 0.0 ? std::sqrt(sum_m_delta2 / mass) : 0.0; }
+  double coarse_fraction() const { return mass > 0.0 ? coarse_mass / mass : 0.0; }
+};
 
 // True when the file at `path` starts with the store magic.
 bool is_store_file(const std::string& path);

@@ -289,11 +289,13 @@ SourceFrame FrameSource::acquire_tiled(const ViewTransform& view, Fidelity fidel
   std::sort(all.begin(), all.end());
   all.erase(std::unique(all.begin(), all.end()), all.end());
   std::vector<std::uint32_t> skipped;
+  LodFrameStats lod;
   if (fidelity == Fidelity::Available) {
     // Stand-ins differ per copy (each cut is covered by its own resident ancestors), so each
     // copy is served on its own; the union's loads were requested by the first call.
     for (std::size_t c = 0; c < copies.size(); ++c) {
       const FrameNodes got = serve(cuts[c], fidelity);
+      for (std::uint32_t n : got.nodes) lod.displacement.add(store_->nodes()[n], view, copies[c]);
       for (std::size_t k = 0; k < got.batches.size(); ++k) {
         f.batches.push_back(got.batches[k]);
         f.shifts.push_back(copies[c]);
@@ -307,13 +309,13 @@ SourceFrame FrameSource::acquire_tiled(const ViewTransform& view, Fidelity fidel
     for (std::size_t k = 0; k < got.nodes.size(); ++k) by_node[got.nodes[k]] = got.batches[k];
     for (std::size_t c = 0; c < copies.size(); ++c)
       for (std::uint32_t n : cuts[c]) {
+        lod.displacement.add(store_->nodes()[n], view, copies[c]);
         f.batches.push_back(by_node.at(n));
         f.shifts.push_back(copies[c]);
         f.keys.push_back(key(n));
       }
   }
   for (const auto& b : f.batches) f.particles += b->size();
-  LodFrameStats lod;
   lod.quality = f.quality;
   lod.quality_asked = options_.quality;
   lod.memory_budget_bytes = options_.frame_bytes;
@@ -359,7 +361,10 @@ SourceFrame FrameSource::acquire(const ViewTransform& view, Fidelity fidelity) {
   f.quality = lod.quality;
   const FrameNodes got = serve(nodes, fidelity);
   f.batches = got.batches;
-  for (std::uint32_t n : got.nodes) f.keys.push_back(key(n));
+  for (std::uint32_t n : got.nodes) {
+    f.keys.push_back(key(n));
+    lod.displacement.add(store_->nodes()[n], view);
+  }
   f.particles = got.particles();
   if (box_.enabled()) {
     std::vector<const formats::ParticleBatch*> parts;

@@ -15,6 +15,7 @@
 #include "formats/snapshot_reader.h"
 #include "formats/store_reader.h"
 #include "runtime/core/camera.h"
+#include "runtime/core/lod_cut.h"
 #include "runtime/core/periodic.h"
 #include "runtime/pager/pager.h"
 
@@ -60,6 +61,8 @@ struct LodFrameStats {
   std::uint64_t leaves_selected = 0, particles_selected = 0;
   std::uint64_t box_copies = 0;  // tiling: one cut per copy (visited/culled/leaves not summed)
   std::vector<std::uint32_t> nodes_skipped;  // failed their checksum (--skip-bad-nodes)
+  // The nodes served (stand-ins included): how far they move the mass in view (lod_cut.h).
+  CutDisplacement displacement;
   bool paged = false;  // the pager figures below are this frame's (not for tiled frames)
   std::uint64_t hits = 0, loaded = 0, missing = 0, stand_ins = 0, dropped = 0, nodes_served = 0;
   double wait_seconds = 0.0;

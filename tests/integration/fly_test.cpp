@@ -190,11 +190,28 @@ TEST_F(Fly, FrameTimeTargetChoosesTheLevelOfDetail) {
     EXPECT_DOUBLE_EQ(f["budget"]["target_seconds"].get<double>(), 1000.0);
     EXPECT_GT(f["budget"]["measured_seconds"].get<double>(), 0.0);
     EXPECT_GT(f["budget"]["predicted_seconds"].get<double>(), 0.0);
+    // The error estimates (frame_stats.h): the cut's displacement and the column frame's 2D
+    // levels' estimate.
+    const auto& e = f["budget"]["error_estimate"];
+    EXPECT_GE(e["cut_displacement_px_rms"].get<double>(), 0.0);
+    EXPECT_GE(e["cut_displacement_px_max"].get<double>(),
+              e["cut_displacement_px_rms"].get<double>());
+    EXPECT_GE(e["coarse_mass_fraction"].get<double>(), 0.0);
+    EXPECT_LE(e["coarse_mass_fraction"].get<double>(), 1.0);
+    EXPECT_TRUE(e["lod_2d_rel_l2"].is_number());
   }
   const nlohmann::json tight = fly(path + " --target-ms 0.001");
   for (int k = 2; k < 6; ++k) {
     const auto& f = tight["frames"][k];
     EXPECT_GT(f["budget"]["quality"].get<double>(), 1.0) << "frame " << k;
+    // A coarser cut moves more of the mass, and further.
+    const auto& e = f["budget"]["error_estimate"];
+    const auto& le = loose["frames"][k]["budget"]["error_estimate"];
+    EXPECT_GT(e["cut_displacement_px_rms"].get<double>(),
+              le["cut_displacement_px_rms"].get<double>())
+        << "frame " << k;
+    EXPECT_GT(e["coarse_mass_fraction"].get<double>(), le["coarse_mass_fraction"].get<double>())
+        << "frame " << k;
     EXPECT_LT(f["particles_read"].get<double>(), loose["frames"][k]["particles_read"].get<double>())
         << "frame " << k;
     EXPECT_FALSE(f["budget"]["resting"].get<bool>());
@@ -209,6 +226,15 @@ TEST_F(Fly, FrameTimeTargetChoosesTheLevelOfDetail) {
   }
   EXPECT_EQ(frames[7]["budget"]["quality"].get<double>(), 1.0);
   EXPECT_EQ(frames[7]["particles_read"], loose["frames"][0]["particles_read"]);
+  EXPECT_DOUBLE_EQ(
+      frames[7]["budget"]["error_estimate"]["cut_displacement_px_rms"].get<double>(),
+      loose["frames"][0]["budget"]["error_estimate"]["cut_displacement_px_rms"].get<double>());
+  // The leaves (λ = 0) move nothing.
+  const nlohmann::json exact = fly(path + " --quality 0 --target-ms 1e6");
+  for (const auto& f : exact["frames"]) {
+    EXPECT_EQ(f["budget"]["error_estimate"]["cut_displacement_px_rms"].get<double>(), 0.0);
+    EXPECT_EQ(f["budget"]["error_estimate"]["coarse_mass_fraction"].get<double>(), 0.0);
+  }
 }
 
 TEST_F(Fly, FrameTimeTargetNeedsAStore) {

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -235,6 +236,63 @@ TEST(View, HudShowsTheGpuNodeCache) {
   const HudPanel p = hud_panel_of("--backend gl --gpu-cache 64M");
   EXPECT_TRUE(p.hidden_again);
   EXPECT_EQ(p.bottom, 8 * 12 + 2 * 4);
+}
+
+// The HUD's text (script `hud FILE`) of a store's frames: the LOD quality asked and used, the
+// cut's error estimate (lod_cut.h's displacement), the nodes and memory; two − keys (λ ×2)
+// coarsen the cut, which then moves more of the mass further, and λ = 0 moves none.
+int lines_starting(const std::vector<std::string>& lines, const std::string& start) {
+  return int(std::count_if(lines.begin(), lines.end(),
+                           [&](const std::string& l) { return l.rfind(start, 0) == 0; }));
+}
+TEST(View, HudTextNamesTheCutAndItsError) {
+  if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
+  TempDir dir;
+  const std::string snap = dir.file("p.hdf5"), store = dir.file("p.store");
+  ASSERT_EQ(run_sphstream("generate plummer --n 20000 --truncate 5 -o '" + snap + "'").exit_code,
+            0);
+  ASSERT_EQ(
+      run_sphstream("preprocess '" + snap + "' -o '" + store + "' --leaf-capacity 256").exit_code,
+      0);
+  auto hud_after = [&](const std::string& keys, const std::string& quality) {
+    std::ofstream(dir.file("script")) << "wait\n"
+                                      << keys << "wait\nhud " << dir.file("h.txt") << "\n";
+    const std::string cmd =
+        "xvfb-run -a -s '-screen 0 640x480x24' " SPHSTREAM_BINARY " view '" + store +
+        "' --width 96 --height 96 --eye 0,0,12 --look-at 0,0,0 --quality " + quality +
+        " --script '" + dir.file("script") + "' > '" + dir.file("log") + "' 2>&1";
+    EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    std::vector<std::string> lines;
+    std::ifstream in(dir.file("h.txt"));
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+    return lines;
+  };
+  // "cut error: mass moved R px RMS (max M), P% coarse" → {R, M, P}
+  auto cut_error = [](const std::vector<std::string>& lines) {
+    std::array<double, 3> v{-1, -1, -1};
+    for (const std::string& l : lines)
+      if (std::sscanf(l.c_str(), "cut error: mass moved %lf px RMS (max %lf), %lf%% coarse", &v[0],
+                      &v[1], &v[2]) == 3)
+        return v;
+    ADD_FAILURE() << "no cut error line";
+    return v;
+  };
+  const auto base = hud_after("", "1");
+  ASSERT_GE(base.size(), 8u);
+  EXPECT_NE(base[0].find("frames/s"), std::string::npos) << base[0];
+  EXPECT_EQ(lines_starting(base, "LOD quality 1 (asked 1)"), 1);
+  EXPECT_EQ(lines_starting(base, "nodes: "), 1);
+  EXPECT_EQ(lines_starting(base, "memory: host "), 1);
+  EXPECT_EQ(lines_starting(base, "2D LOD error "), 1);  // the column frame's estimate
+  const auto coarse = hud_after("key -\nkey -\n", "1");
+  EXPECT_EQ(lines_starting(coarse, "LOD quality 2 (asked 2)"), 1);
+  const auto b = cut_error(base), c = cut_error(coarse);
+  EXPECT_GT(c[0], b[0]);
+  EXPECT_GE(c[1], b[1]);
+  EXPECT_GT(c[2], b[2]);
+  const auto e = cut_error(hud_after("", "0"));
+  EXPECT_EQ(e[0], 0.0);
+  EXPECT_EQ(e[2], 0.0);
 }
 
 // The frame `view` shows at rest after a scripted Ctrl + left drag of (0.25, 0.1) (`range`),
