@@ -77,6 +77,13 @@ struct RenderSettings {
   bool log_scale = false;
   double range_min = std::numeric_limits<double>::quiet_NaN();
   double range_max = std::numeric_limits<double>::quiet_NaN();
+  // The field's range over the original particles that a frame's representatives stand for (a
+  // LOD store's coarse nodes in view, SourceFrame::coarse_value_min/max; NaN: none). A fitted
+  // range spans it too: representatives average their originals' values (a Plummer core's
+  // density is 2.5 times lower at λ = 4), and a range fitted to them alone would colour a coarse
+  // cut, or a frame-time target's frame, unlike the exact one.
+  double lod_value_min = std::numeric_limits<double>::quiet_NaN();
+  double lod_value_max = std::numeric_limits<double>::quiet_NaN();
   // Emission-absorption (compositing.h): ε(s) = emission · α(t) · rgb(t), σ(s) = absorption · α(t),
   // σ in 1/length of the input. NaN absorption: the densest ray in view reaches optical depth
   // kDefaultOpticalDepth (opacity_length.h), estimated from the particles' volumes m/ρ and

@@ -84,9 +84,17 @@ RenderSettings resolve_settings(const RenderSettings& s, const FrameFigures& p,
   // The column mode classifies no particle value: its image's colours span a range of column
   // density (image.h's column_colour_range), the user's or the image's own, not the particles'.
   if (r.mode != RenderMode::Column) {
-    if (std::isnan(r.range_max)) r.range_max = std::isnan(p.value_max) ? 1.0 : p.value_max;
+    // The particles' values and the originals' their representatives stand for.
+    const auto widened = [](double v, double lod, bool is_max) {
+      if (std::isnan(lod)) return v;
+      if (std::isnan(v)) return lod;
+      return is_max ? std::max(v, lod) : std::min(v, lod);
+    };
+    const double value_max = widened(p.value_max, r.lod_value_max, true);
+    const double value_min = widened(p.value_min, r.lod_value_min, false);
+    if (std::isnan(r.range_max)) r.range_max = std::isnan(value_max) ? 1.0 : value_max;
     if (std::isnan(r.range_min)) {
-      r.range_min = std::isnan(p.value_min) ? 0.0 : p.value_min;
+      r.range_min = std::isnan(value_min) ? 0.0 : value_min;
       // Log scale: at most four decades below the maximum. A fitted minimum reaching further
       // (the diffuse outskirts of a halo or a Plummer sphere span ten decades) would make all
       // but the emptiest space opaque under the linear opacity ramp.

@@ -163,8 +163,12 @@ PreparedFrame prepare_frame(const FrameRequest& request, const formats::Particle
       make_view_particles(batch, request.view, request.settings.field, request.source_name), t0);
 }
 
-PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& source, bool world,
+PreparedFrame prepare_frame(const FrameRequest& asked, const SourceFrame& source, bool world,
                             bool resident) {
+  // A fitted range spans the values of the originals under the cut's coarse nodes too.
+  FrameRequest request = asked;
+  request.settings.lod_value_min = source.coarse_value_min;
+  request.settings.lod_value_max = source.coarse_value_max;
   if (world || resident) {
     std::vector<formats::ParticleColumns> columns = source.columns;
     for (const auto& b : source.batches) columns.push_back(formats::columns_of(*b));

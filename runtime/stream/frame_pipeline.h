@@ -52,7 +52,8 @@ PreparedFrame prepare_frame(const FrameRequest& request, const formats::Particle
 // cheaper of the two (see frame_pipeline.cpp). With `resident` (Renderer::keeps_nodes), a
 // keyed source's frame (SourceFrame::keys) always comes so, keyed, with the depth range (and in
 // the volume modes the settings) left to the renderer (Frame::fit_depth): no pass over its
-// particles on the host.
+// particles on the host. A fitted transfer-function range spans the values of the originals
+// under the source's coarse nodes (SourceFrame::coarse_value_min/max) as well as the particles'.
 PreparedFrame prepare_frame(const FrameRequest& request, const SourceFrame& source,
                             bool world = false, bool resident = false);
 

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <optional>
 #include <stdexcept>
@@ -18,6 +19,31 @@
 #include "runtime/core/view_particles.h"
 
 namespace sphstream::runtime {
+namespace {
+
+// Per node, {min, max} of range `r` (lod_cut.h's record ranges: x, y, z, then the columns from 1)
+// over its subtree's leaves: children come after their parent in the table (store_validate.cpp),
+// so one pass from the end visits them first.
+std::vector<std::array<double, 2>> subtree_ranges(const std::vector<formats::NodeRecord>& nodes,
+                                                  int r) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::vector<std::array<double, 2>> out(nodes.size(), {kInf, -kInf});
+  for (std::size_t i = nodes.size(); i-- > 0;) {
+    const formats::NodeRecord& n = nodes[i];
+    if (n.leaf()) {
+      if (n.count > 0 && std::size_t(r) < n.ranges.size())
+        out[i] = {n.ranges[r].min, n.ranges[r].max};
+      continue;
+    }
+    for (int c = 0; c < n.child_count(); ++c) {
+      const auto& sub = out[n.first_child + std::uint32_t(c)];
+      out[i] = {std::min(out[i][0], sub[0]), std::max(out[i][1], sub[1])};
+    }
+  }
+  return out;
+}
+
+}  // namespace
 
 std::uint64_t FrameSource::next_serial() {
   static std::atomic<std::uint64_t> serial{0};
@@ -62,6 +88,9 @@ FrameSource::FrameSource(const std::vector<std::string>& inputs, const SourceOpt
     support_lo_ = glm::dvec3(hd.data_lo[0], hd.data_lo[1], hd.data_lo[2]) - reach_;
     support_hi_ = glm::dvec3(hd.data_hi[0], hd.data_hi[1], hd.data_hi[2]) + reach_;
     check_tiling();
+    const int field_column =
+        store_->column_index(FieldSpec{o.field}.is_density() ? "Density" : o.field);
+    if (field_column >= 1) subtree_values_ = subtree_ranges(store_->nodes(), field_column + 2);
     return;
   }
   formats::ReadOptions read_options;
@@ -295,7 +324,10 @@ SourceFrame FrameSource::acquire_tiled(const ViewTransform& view, Fidelity fidel
     // copy is served on its own; the union's loads were requested by the first call.
     for (std::size_t c = 0; c < copies.size(); ++c) {
       const FrameNodes got = serve(cuts[c], fidelity);
-      for (std::uint32_t n : got.nodes) lod.displacement.add(store_->nodes()[n], view, copies[c]);
+      for (std::uint32_t n : got.nodes) {
+        lod.displacement.add(store_->nodes()[n], view, copies[c]);
+        coarse_values(store_->nodes()[n], n, f);
+      }
       for (std::size_t k = 0; k < got.batches.size(); ++k) {
         f.batches.push_back(got.batches[k]);
         f.shifts.push_back(copies[c]);
@@ -310,6 +342,7 @@ SourceFrame FrameSource::acquire_tiled(const ViewTransform& view, Fidelity fidel
     for (std::size_t c = 0; c < copies.size(); ++c)
       for (std::uint32_t n : cuts[c]) {
         lod.displacement.add(store_->nodes()[n], view, copies[c]);
+        coarse_values(store_->nodes()[n], n, f);
         f.batches.push_back(by_node.at(n));
         f.shifts.push_back(copies[c]);
         f.keys.push_back(key(n));
@@ -364,6 +397,7 @@ SourceFrame FrameSource::acquire(const ViewTransform& view, Fidelity fidelity) {
   for (std::uint32_t n : got.nodes) {
     f.keys.push_back(key(n));
     lod.displacement.add(store_->nodes()[n], view);
+    coarse_values(store_->nodes()[n], n, f);
   }
   f.particles = got.particles();
   if (box_.enabled()) {
@@ -386,6 +420,15 @@ SourceFrame FrameSource::acquire(const ViewTransform& view, Fidelity fidelity) {
   f.lod = std::move(lod);
   f.seconds = seconds_since(t0);
   return f;
+}
+
+void FrameSource::coarse_values(const formats::NodeRecord& node, std::uint32_t id,
+                                SourceFrame& f) const {
+  if (node.leaf() || subtree_values_.empty() || !(subtree_values_[id][0] <= subtree_values_[id][1]))
+    return;
+  const auto [lo, hi] = subtree_values_[id];
+  f.coarse_value_min = std::isnan(f.coarse_value_min) ? lo : std::min(f.coarse_value_min, lo);
+  f.coarse_value_max = std::isnan(f.coarse_value_max) ? hi : std::max(f.coarse_value_max, hi);
 }
 
 void FrameSource::prefetch(const ViewTransform& view) {

@@ -5,7 +5,9 @@
 // structs (SourceFrame::lod, pager_stats()); the program turns them into JSON.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -77,8 +79,13 @@ struct SourceFrame {
   std::uint64_t particles = 0;
   double quality = 0.0;              // the λ used (stores); quality asked if it fit
   std::optional<LodFrameStats> lod;  // stores only
-  double seconds = 0.0;              // time to get the particles (cut, reads, decoding, waiting)
-  PeriodicBox box;                   // enabled: the batches include the periodic images
+  // The field's range over the original particles under the frame's coarse nodes (stores; NaN
+  // without coarse nodes or without the field in the store): render_frame widens a fitted
+  // transfer-function range by it (RenderSettings::lod_value_min/max).
+  double coarse_value_min = std::numeric_limits<double>::quiet_NaN();
+  double coarse_value_max = std::numeric_limits<double>::quiet_NaN();
+  double seconds = 0.0;  // time to get the particles (cut, reads, decoding, waiting)
+  PeriodicBox box;       // enabled: the batches include the periodic images
   std::uint64_t periodic_images = 0;
   // Tiling: a world-space shift per batch (the box copy it stands for); empty otherwise.
   std::vector<glm::dvec3> shifts;
@@ -150,6 +157,10 @@ class FrameSource {
   double reach_ = 0.0;  // the largest support radius 2h (tiling culls copies grown by it)
   glm::dvec3 support_lo_{0.0}, support_hi_{0.0};  // bounds of the kernel supports
   std::unique_ptr<formats::StoreReader> store_;
+  // Per node, the field's {min, max} over its subtree's original particles (the leaves' ranges;
+  // empty when the store lacks the field's column).
+  std::vector<std::array<double, 2>> subtree_values_;
+  void coarse_values(const formats::NodeRecord& node, std::uint32_t id, SourceFrame& f) const;
   std::unique_ptr<Pager> pager_;
   // SourceFrame::keys: this source's serial number in the high half, a node or part below.
   // Keys with the top bit set name batches made for one frame (never used again).

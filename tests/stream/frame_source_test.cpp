@@ -7,6 +7,7 @@
 // behind the far one.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
@@ -105,6 +106,46 @@ TEST_F(StoreSource, FrameBudgetCoarsensTheCut) {
   EXPECT_EQ(f.lod->quality_asked, 1.0);
   EXPECT_LE(f.particles, full / 4);
   EXPECT_GT(f.particles, full / 16);  // not coarsened further than needed
+}
+
+// A coarse cut's representatives average their originals' densities away (m/ρ adds up), yet the
+// frame's fitted transfer-function range spans the originals' values (SourceFrame's
+// coarse_value_min/max: the leaves' ranges under its coarse nodes), so that a coarse frame is
+// coloured as the exact one; the exact cut has no coarse nodes and its particles' range alone.
+TEST_F(StoreSource, CoarseFrameSpansTheOriginalsValues) {
+  const formats::ParticleBatch input = test::make_particles({.n = 30000, .seed = 5});
+  const auto [lo, hi] = std::minmax_element(input.density.begin(), input.density.end());
+  const formats::StoreReader reader(store());
+  ViewTransform v = view(reader);
+  Camera cam = v.camera();
+  cam.eye = cam.look_at + 2.0 * (cam.eye - cam.look_at);  // all of the data in view
+  cam.fov_y_deg = 60;
+  v = ViewTransform(cam);
+  RenderSettings s;
+  s.mode = RenderMode::Dvr;
+  s.log_scale = true;
+  const FrameRequest request{v, s, 0.0, 0.0, "s"};
+  FrameSource source({store()}, store_options());
+  source.set_quality(0.0);
+  const SourceFrame exact = source.acquire(v, Fidelity::Exact);
+  EXPECT_TRUE(std::isnan(exact.coarse_value_min) && std::isnan(exact.coarse_value_max));
+  // The store holds densities in float32; its records' ranges are of the values before
+  // encoding (STORE_FORMAT.md): equal to float rounding, 6e-8.
+  const double f32 = 6e-8 * *hi;
+  const PreparedFrame e = prepare_frame(request, exact, false, false);
+  EXPECT_NEAR(e.settings.range_max, *hi, f32);  // every original in view
+  source.set_quality(1e6);                      // the coarsest cut: the root's representatives
+  const SourceFrame coarse = source.acquire(v, Fidelity::Exact);
+  ASSERT_EQ(coarse.lod->nodes_selected, 1u);
+  EXPECT_EQ(coarse.coarse_value_min, *lo);
+  EXPECT_EQ(coarse.coarse_value_max, *hi);
+  double reps_max = 0.0;
+  for (const auto& b : coarse.batches)
+    for (double d : b->density) reps_max = std::max(reps_max, d);
+  EXPECT_LT(reps_max, 0.9 * *hi);  // the representatives alone would fit another range
+  const PreparedFrame c = prepare_frame(request, coarse, false, false);
+  EXPECT_NEAR(c.settings.range_max, e.settings.range_max, f32);
+  EXPECT_NEAR(c.settings.range_min, e.settings.range_min, f32);
 }
 
 // From resident nodes only, a cold frame is covered by stand-ins (the pinned top levels), its mass
