@@ -131,7 +131,7 @@ void run_fly(FlyCommand& c) {
 
   // --target-ms: the particle budget per frame from a cost model fitted as frames render.
   std::optional<runtime::FrameBudget> budget;
-  if (c.target_ms > 0.0) budget = frame_budget(source, c.target_ms / 1000.0, "--target-ms");
+  if (c.target_ms > 0.0) budget = frame_budget(source, o, c.target_ms / 1000.0, "--target-ms");
   std::optional<runtime::Camera> last_camera;
   // Resting: the camera moved by less than 1e-9 of its distance to what it looks at (a path's
   // interpolation of equal keyframes is equal only to rounding).
@@ -158,8 +158,9 @@ void run_fly(FlyCommand& c) {
         source.acquire(view, c.stand_ins ? runtime::Fidelity::Available : runtime::Fidelity::Exact);
     if (!c.no_prefetch && k + 1 < int(times.size())) source.prefetch(view_at(times[k + 1]));
     coarsened += source.is_store() && particles.quality != o.quality;
-    const runtime::FrameResult out =
-        runtime::render_frame(*renderer, frame_request(o, view), particles);
+    const runtime::FrameRequest request =
+        budget ? frame_request(o, view, *budget) : frame_request(o, view);
+    const runtime::FrameResult out = runtime::render_frame(*renderer, request, particles);
     const double pipeline_seconds = seconds_since(t0);  // what the target is for: no writes
     nlohmann::json budget_stats;
     if (budget) {
@@ -168,6 +169,8 @@ void run_fly(FlyCommand& c) {
                       {"predicted_seconds", budget->predict(particles.particles)},
                       {"measured_seconds", pipeline_seconds},
                       {"quality", particles.quality},
+                      {"grid_scale", budget->grid_scale()},
+                      {"grid_cell", request.settings.grid_cell_factor},
                       {"resting", resting},
                       {"error_estimate", error_estimate_json(out, particles)}};
       if (k > 0) budget->observe(particles.particles, pipeline_seconds);  // frame 0: warm-up

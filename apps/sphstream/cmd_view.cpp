@@ -118,7 +118,7 @@ class RenderThread {
       // model (frame_budget.h); a resting camera's frame is the cut at the quality asked.
       std::optional<runtime::FrameBudget> budget;
       if (command_.target_fps > 0.0)
-        budget = frame_budget(source, 1.0 / command_.target_fps, "--target-fps");
+        budget = frame_budget(source, command_.look, 1.0 / command_.target_fps, "--target-fps");
       int previews = 0;
       {
         std::lock_guard lock(mutex_);
@@ -144,8 +144,9 @@ class RenderThread {
         source.set_particle_budget(budgeted ? budget->next(false) : 0);
         const runtime::SourceFrame particles = source.acquire(
             view, r.preview ? runtime::Fidelity::Available : runtime::Fidelity::Exact);
-        const runtime::FrameResult out =
-            runtime::render_frame(*renderer, frame_request(o, view), particles);
+        const runtime::FrameResult out = runtime::render_frame(
+            *renderer, budgeted ? frame_request(o, view, *budget) : frame_request(o, view),
+            particles);
         // The first preview warms up (shader compilation, first-touch) and is not modelled.
         if (budgeted && previews++ > 0) budget->observe(particles.particles, seconds_since(t0));
         Shown s;

@@ -153,17 +153,28 @@ runtime::SourceOptions source_options(const RenderOptions& o) {
   return so;
 }
 
-runtime::FrameBudget frame_budget(const runtime::FrameSource& source, double target_seconds,
-                                  const std::string& option) {
+runtime::FrameBudget frame_budget(const runtime::FrameSource& source, const RenderOptions& o,
+                                  double target_seconds, const std::string& option) {
   if (!source.is_store())
     throw std::invalid_argument(option +
                                 " needs a LOD store input: a snapshot has no levels of detail to "
                                 "choose from (make one with `sphstream preprocess`)");
-  return runtime::FrameBudget(target_seconds, source.max_particles());
+  // The volume modes' adaptive grid is the budget's second knob (frame_budget.h).
+  const runtime::RenderSettings& s = o.settings;
+  const bool grid = s.mode != runtime::RenderMode::Column && s.grid == runtime::GridKind::Adaptive;
+  return runtime::FrameBudget(target_seconds, source.max_particles(), 1000,
+                              grid ? kMaxBudgetGridScale : 1.0);
 }
 
 runtime::FrameRequest frame_request(const RenderOptions& o, const runtime::ViewTransform& view) {
   return {view, o.settings, o.z_near, o.z_far, o.inputs.front()};
+}
+
+runtime::FrameRequest frame_request(const RenderOptions& o, const runtime::ViewTransform& view,
+                                    const runtime::FrameBudget& budget) {
+  runtime::FrameRequest r = frame_request(o, view);
+  r.settings.grid_cell_factor *= budget.grid_scale();
+  return r;
 }
 
 std::uint64_t gpu_cache_bytes(const RenderOptions& o) {

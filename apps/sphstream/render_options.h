@@ -51,9 +51,16 @@ runtime::SourceOptions source_options(const RenderOptions& o);
 runtime::FrameRequest frame_request(const RenderOptions& o, const runtime::ViewTransform& view);
 
 // The frame budget (runtime/stream/frame_budget.h) of `option` (--target-ms, --target-fps) for a
-// frame time of target_seconds; refused for a snapshot, which has no levels of detail.
-runtime::FrameBudget frame_budget(const runtime::FrameSource& source, double target_seconds,
-                                  const std::string& option);
+// frame time of target_seconds; refused for a snapshot, which has no levels of detail. The volume
+// modes on the adaptive grid may get a grid up to kMaxBudgetGridScale times coarser than
+// --grid-cell (on this 2-core machine a 512² dvr frame's ray casting costs 1/5 at 8 times the
+// cell, and little less further).
+inline constexpr double kMaxBudgetGridScale = 8.0;
+runtime::FrameBudget frame_budget(const runtime::FrameSource& source, const RenderOptions& o,
+                                  double target_seconds, const std::string& option);
+// The budget's frame: o's request with the grid cell the budget chose.
+runtime::FrameRequest frame_request(const RenderOptions& o, const runtime::ViewTransform& view,
+                                    const runtime::FrameBudget& budget);
 
 // Parses and checks the look options into o.settings (throws std::invalid_argument).
 void resolve_look(RenderOptions& o);

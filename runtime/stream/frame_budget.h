@@ -10,7 +10,16 @@
 // quick first frame: ~0.05 s on llvmpipe, a few ms on a GPU); the caller leaves the first frame out
 // of the model (shader compilation, first-touch of buffers, the thread pool's start). While the
 // camera rests, each frame doubles the budget past the model's, up to the cut at the quality asked:
-// a still view refines to the exact frame. What it cannot do: coarsen a cut below what the tree
+// a still view refines to the exact frame.
+// The grid (volume modes on the adaptive grid, max_grid_scale > 1): a frame's lattice cells are
+// grid_scale() times the user's --grid-cell. Ray casting the lattice costs about the same however
+// few particles fill it, so a target below that fixed cost cannot be met by λ alone: the scale
+// grows by √2 while the fixed cost takes more than kFixedShare of the target, or the frames miss
+// it with a cut that coarsens no further (more particles than asked, or the floor); it shrinks
+// by √2 when the fixed cost falls under kRefineShare of it, or the cut at the quality asked fits
+// in half the time. Each change restarts the model (another grid, another cost); a resting camera
+// halves the scale each frame down to 1, so the still view still ends at the exact frame.
+// What it cannot do: coarsen a cut below what the tree
 // allows (a camera inside a node's cell always refines it, fit_lod_quality), or model a cost
 // that is not linear in the particles (column splats grow with their pixel footprint): the
 // window then re-fits as the view changes.
@@ -26,8 +35,11 @@ class FrameBudget {
   static constexpr int kWindow = 8;
   static constexpr double kForget = 0.6;  // a frame's weight in the fit per frame of age
   static constexpr std::uint64_t kFirstGuess = 100000;
-  // ceiling: the most particles a frame may have (the memory budget's); floor: the fewest.
-  FrameBudget(double target_seconds, std::uint64_t ceiling, std::uint64_t floor = 1000);
+  static constexpr double kFixedShare = 0.5, kRefineShare = 0.15;
+  // ceiling: the most particles a frame may have (the memory budget's); floor: the fewest;
+  // max_grid_scale: how much coarser than the user's the grid may get (1: the grid is fixed).
+  FrameBudget(double target_seconds, std::uint64_t ceiling, std::uint64_t floor = 1000,
+              double max_grid_scale = 1.0);
 
   // The particle budget of the next frame; `resting`: its view is the previous frame's.
   std::uint64_t next(bool resting);
@@ -36,17 +48,25 @@ class FrameBudget {
   // A rendered frame: its particles and its time.
   void observe(std::uint64_t particles, double seconds);
 
+  // The grid cell's multiple of the user's for the frame next() was asked for.
+  double grid_scale() const { return grid_scale_; }
   double target() const { return target_; }
   double fixed_seconds() const { return a_; }         // a
   double seconds_per_particle() const { return b_; }  // b
 
  private:
   void fit();
+  void scale_grid(bool resting, std::uint64_t n);
   double target_;
   std::uint64_t ceiling_, floor_;
+  double max_grid_scale_, grid_scale_ = 1.0;
+  std::uint64_t asked_ = 0;                       // the budget next() gave last
   std::uint64_t last_ = 0;                        // the particles of the last frame observed
+  double last_seconds_ = 0.0;                     // and its time
   std::deque<std::pair<double, double>> frames_;  // (particles, seconds)
   double a_ = 0.0, b_ = 0.0;
+  bool fixed_known_ = false;  // a was measured (frames of distinct sizes), as known_fixed_
+  double known_fixed_ = 0.0;
 };
 
 }  // namespace sphstream::runtime

@@ -237,6 +237,43 @@ TEST_F(Fly, FrameTimeTargetChoosesTheLevelOfDetail) {
   }
 }
 
+// dvr on the adaptive grid: a target below the grid's own cost coarsens the grid while the
+// camera moves (grid_scale up to render_options.h's 8), and once it rests the grid and the cut
+// refine back to the exact frame, `render` of that camera.
+TEST_F(Fly, FrameTimeTargetCoarsensTheVolumeGrid) {
+  std::ofstream(dir_->file("move-rest.json")) << R"({"keyframes": [
+      {"time": 0, "eye": [0, 0, 12], "look_at": [0, 0, 0], "fov": 50},
+      {"time": 1, "eye": [6, 3, 9]}, {"time": 2, "eye": [6, 3, 9]}, {"time": 3, "eye": [6, 3, 9]}]})";
+  const std::string look = " --mode dvr --log --backend cpu --grid adaptive";
+  const nlohmann::json f =
+      fly("--path '" + dir_->file("move-rest.json") + "' --frames 22 --target-ms 0.001" + look +
+          " --raw '" + dir_->file("v%02d.npy") + "'")["frames"];
+  ASSERT_EQ(f.size(), 22u);  // frame k at t = k/7: moving up to t = 2 (Catmull-Rom), then still
+  double scale = 1.0;
+  for (int k = 0; k < 7; ++k) {  // moving: t < 1
+    const auto& b = f[k]["budget"];
+    EXPECT_FALSE(b["resting"].get<bool>());
+    EXPECT_GE(b["grid_scale"].get<double>(), scale) << "frame " << k;
+    scale = b["grid_scale"].get<double>();
+    EXPECT_DOUBLE_EQ(b["grid_cell"].get<double>(), 0.75 * scale);
+  }
+  EXPECT_GE(scale, 4.0);
+  for (int k = 15; k < 22; ++k) EXPECT_TRUE(f[k]["budget"]["resting"].get<bool>());
+  const auto& last = f[21]["budget"];
+  EXPECT_EQ(last["grid_scale"].get<double>(), 1.0);
+  EXPECT_EQ(last["quality"].get<double>(), 1.0);
+  const auto& cam = f[21]["camera"];
+  ASSERT_EQ(run_sphstream("render '" + dir_->file("p.store") + "' --width 96 --height 96 --eye " +
+                          vec(cam["eye"]) + " --look-at " + vec(cam["look_at"]) + " --up " +
+                          vec(cam["up"]) + " --fov 50" + look + " --raw '" +
+                          dir_->file("v-exact.npy") + "'")
+                .exit_code,
+            0);
+  EXPECT_LT(runtime::relative_l2(runtime::read_npy(dir_->file("v21.npy")),
+                                 runtime::read_npy(dir_->file("v-exact.npy"))),
+            1e-6);
+}
+
 TEST_F(Fly, FrameTimeTargetNeedsAStore) {
   const auto r = run_sphstream("fly '" + dir_->file("p.hdf5") +
                                "' --width 32 --height 32 --orbit --frames 2 --target-ms 50 -o '" +

@@ -4,6 +4,7 @@
 // its floor and ceiling.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "runtime/stream/frame_budget.h"
@@ -71,6 +72,67 @@ TEST(FrameBudget, OneDistinctFrameSizeIsProportional) {
   EXPECT_EQ(b.fixed_seconds(), 0.0);
   EXPECT_NEAR(b.seconds_per_particle(), 4e-6, 1e-15);
   EXPECT_EQ(b.next(false), 5'000u);
+}
+
+// A grid whose ray casting costs 0.18 s at the user's cell size, s times less at s times the
+// cell (the lattice's samples along each ray), plus 1 µs a particle.
+double grid_cost(std::uint64_t n, double s) { return 0.18 / s + 1e-6 * double(n); }
+
+// A target below the grid's fixed cost: λ alone cannot meet it, so the grid coarsens (√2 a step)
+// until the fixed cost is at most half the target (s = 8, the first step there: 0.0225 s of
+// 0.05), and the particles take the rest: 27 500 of them; the frames then meet the target. A
+// resting camera then halves the scale each frame and doubles the particles: the still view ends at
+// the user's grid and the ceiling, the exact frame.
+TEST(FrameBudget, AFixedCostAboveTheTargetCoarsensTheGrid) {
+  FrameBudget b(0.05, 1'000'000, 1'000, 16.0);
+  double s = 1.0;
+  std::uint64_t n = 0;
+  for (int k = 0; k < 60; ++k) {
+    n = b.next(false);
+    s = b.grid_scale();
+    b.observe(n, grid_cost(n, s));
+  }
+  EXPECT_NEAR(s, 8.0, 1e-9);
+  EXPECT_NEAR(double(n), 27'500.0, 275.0);
+  EXPECT_NEAR(grid_cost(n, s), 0.05, 0.001);
+  for (int k = 0; k < 8; ++k) {
+    const double before = b.grid_scale();
+    n = b.next(true);
+    EXPECT_EQ(b.grid_scale(), std::max(1.0, before / 2.0)) << "resting frame " << k;
+    b.observe(n, grid_cost(n, b.grid_scale()));
+  }
+  for (int k = 0; k < 8; ++k) {
+    n = b.next(true);
+    b.observe(n, grid_cost(n, b.grid_scale()));
+  }
+  EXPECT_EQ(b.grid_scale(), 1.0);
+  EXPECT_EQ(n, 1'000'000u);
+  // Moving again: the grid coarsens back to where the target holds.
+  for (int k = 0; k < 60; ++k) {
+    n = b.next(false);
+    b.observe(n, grid_cost(n, b.grid_scale()));
+  }
+  EXPECT_NEAR(b.grid_scale(), 8.0, 1e-9);
+  EXPECT_NEAR(grid_cost(n, b.grid_scale()), 0.05, 0.001);
+}
+
+// Without a fixed cost the grid stays the user's; with max_grid_scale 1 it never moves.
+TEST(FrameBudget, TheGridStaysWhereParticlesAloneMeetTheTarget) {
+  FrameBudget b(0.05, 1'000'000, 1'000, 16.0);
+  std::uint64_t n = 0;
+  for (int k = 0; k < 40; ++k) {
+    n = b.next(false);
+    b.observe(n, 1e-6 * double(n) + 0.002);
+    EXPECT_EQ(b.grid_scale(), 1.0) << "frame " << k;
+  }
+  EXPECT_NEAR(double(n), 48'000.0, 100.0);
+  FrameBudget fixed(0.05, 1'000'000, 1'000);
+  for (int k = 0; k < 40; ++k) {
+    n = fixed.next(false);
+    fixed.observe(n, grid_cost(n, 1.0));
+    EXPECT_EQ(fixed.grid_scale(), 1.0);
+  }
+  EXPECT_EQ(n, 1'000u);  // the floor: the target is out of reach
 }
 
 }  // namespace
