@@ -262,9 +262,9 @@ void add_fly_command(CLI::App& app) {
   cmd->add_flag("--no-prefetch", c->no_prefetch,
                 "LOD store input: do not load the next frame's nodes while rendering");
   cmd->add_option("--target-ms", c->target_ms,
-                  "LOD store input: choose each frame's level of detail for this frame time "
-                  "(milliseconds; a still camera refines up to --quality); per-frame figures in "
-                  "--stats under \"budget\"")
+                  "LOD store input: choose each frame's level of detail (λ; on the adaptive grid "
+                  "also the grid's cell) for this frame time (milliseconds; a still camera refines "
+                  "up to --quality and --grid-cell); per-frame figures in --stats under \"budget\"")
       ->check(above(0.0));
   cmd->add_option("--video", c->video, "Encode the PNG frames to this video with ffmpeg");
   cmd->add_option("--fps", c->fps, "Video frame rate")->check(above(0.0))->capture_default_str();
