@@ -203,6 +203,11 @@ class RenderThread {
         double(out.particles_in_view));
     if (source.is_store()) {
       add("LOD quality %.3g (asked %.3g)", particles.quality, r.quality);
+      // The adaptive grid's cell, which a --target-fps preview may coarsen (frame_budget.h).
+      if (r.settings.mode != runtime::RenderMode::Column &&
+          r.settings.grid == runtime::GridKind::Adaptive)
+        add("grid cell %.3g h (asked %.3g)", out.resolved.grid_cell_factor,
+            r.settings.grid_cell_factor);
       // How far the cut moves the mass in view (lod_cut.h's CutDisplacement): the cut's own
       // error estimate, 0 px for the leaves.
       if (particles.lod) {

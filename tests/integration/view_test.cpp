@@ -95,6 +95,15 @@ TEST(View, ScriptedOrbitAndModeSwitch) {
             1);
 }
 
+// A 20 000-particle Plummer sphere at `snap` and its LOD store at `store` (leaves of 256).
+void make_store(const std::string& snap, const std::string& store) {
+  ASSERT_EQ(run_sphstream("generate plummer --n 20000 --truncate 5 -o '" + snap + "'").exit_code,
+            0);
+  ASSERT_EQ(
+      run_sphstream("preprocess '" + snap + "' -o '" + store + "' --leaf-capacity 256").exit_code,
+      0);
+}
+
 // The quality keys change λ of a store's LOD cut: each '-' coarsens it by √2, each '+' refines it
 // (they once changed a value the render thread never read). Eight '-' are λ = 16, shown as
 // `render --quality 16` writes it (2% rel. L2 from λ = 1 here: at λ <= 2 this view's cut is all
@@ -103,11 +112,7 @@ TEST(View, QualityKeysChangeTheLodCut) {
   if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
   TempDir dir;
   const std::string snap = dir.file("p.hdf5"), store = dir.file("p.store");
-  ASSERT_EQ(run_sphstream("generate plummer --n 20000 --truncate 5 -o '" + snap + "'").exit_code,
-            0);
-  ASSERT_EQ(
-      run_sphstream("preprocess '" + snap + "' -o '" + store + "' --leaf-capacity 256").exit_code,
-      0);
+  ASSERT_NO_FATAL_FAILURE(make_store(snap, store));
   {
     std::ofstream script(dir.file("script"));
     script << "wait\n";
@@ -149,11 +154,7 @@ TEST(View, FrameRateTargetRestsOnTheExactCut) {
   if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
   TempDir dir;
   const std::string snap = dir.file("p.hdf5"), store = dir.file("p.store");
-  ASSERT_EQ(run_sphstream("generate plummer --n 20000 --truncate 5 -o '" + snap + "'").exit_code,
-            0);
-  ASSERT_EQ(
-      run_sphstream("preprocess '" + snap + "' -o '" + store + "' --leaf-capacity 256").exit_code,
-      0);
+  ASSERT_NO_FATAL_FAILURE(make_store(snap, store));
   std::ofstream(dir.file("script"))
       << "wait\norbit 40 0\norbit 40 0\norbit -80 0\nwait\ngrab " << dir.file("g.npy") << "\n";
   const std::string look = " --width 96 --height 96 --eye 0,0,6 --look-at 0,0,0 --fov 50 ";
@@ -249,11 +250,7 @@ TEST(View, HudTextNamesTheCutAndItsError) {
   if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
   TempDir dir;
   const std::string snap = dir.file("p.hdf5"), store = dir.file("p.store");
-  ASSERT_EQ(run_sphstream("generate plummer --n 20000 --truncate 5 -o '" + snap + "'").exit_code,
-            0);
-  ASSERT_EQ(
-      run_sphstream("preprocess '" + snap + "' -o '" + store + "' --leaf-capacity 256").exit_code,
-      0);
+  ASSERT_NO_FATAL_FAILURE(make_store(snap, store));
   auto hud_after = [&](const std::string& keys, const std::string& quality) {
     std::ofstream(dir.file("script")) << "wait\n"
                                       << keys << "wait\nhud " << dir.file("h.txt") << "\n";
