@@ -75,7 +75,7 @@ void FrameBudget::scale_grid(bool resting, std::uint64_t n) {
   } else if (!frames_.empty()) {
     const bool saturated = last_ > asked_ + asked_ / 10 || n <= floor_;  // no coarser cut
     const bool over = a_ > kFixedShare * target_ || (saturated && last_seconds_ > target_);
-    const bool under = (fixed_known_ && a_ < kRefineShare * target_ && !saturated) ||
+    const bool under = (fixed_known_ && a_ < kRefineShare * target_ && last_seconds_ <= target_ && !saturated) ||
                        (n >= ceiling_ && last_seconds_ < 0.5 * target_);
     if (over)
       scale = std::min(max_grid_scale_, scale * std::sqrt(2.0));

@@ -16,7 +16,8 @@
 // few particles fill it, so a target below that fixed cost cannot be met by λ alone: the scale
 // grows by √2 while the fixed cost takes more than kFixedShare of the target, or the frames miss
 // it with a cut that coarsens no further (more particles than asked, or the floor); it shrinks
-// by √2 when the fixed cost falls under kRefineShare of it, or the cut at the quality asked fits
+// by √2 when the fixed cost falls under kRefineShare of it (and the frames meet it), or the cut
+// at the quality asked fits
 // in half the time. Each change restarts the model (another grid, another cost); a resting camera
 // halves the scale each frame down to 1, so the still view still ends at the exact frame.
 // What it cannot do: coarsen a cut below what the tree

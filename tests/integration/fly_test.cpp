@@ -250,7 +250,7 @@ TEST_F(Fly, FrameTimeTargetCoarsensTheVolumeGrid) {
           " --raw '" + dir_->file("v%02d.npy") + "'")["frames"];
   ASSERT_EQ(f.size(), 22u);  // frame k at t = k/7: moving up to t = 2 (Catmull-Rom), then still
   double scale = 1.0;
-  for (int k = 0; k < 7; ++k) {  // moving: t < 1
+  for (int k = 0; k < 14; ++k) {  // moving: t < 2
     const auto& b = f[k]["budget"];
     EXPECT_FALSE(b["resting"].get<bool>());
     EXPECT_GE(b["grid_scale"].get<double>(), scale) << "frame " << k;
