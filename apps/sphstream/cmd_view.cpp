@@ -195,6 +195,9 @@ class RenderThread {
     };
     add("%s %dx%d%s via %s", runtime::mode_name(r.settings.mode), s.width, s.height,
         r.preview ? " preview" : "", out.render.stats.backend.c_str());
+    // The camera as `render --eye --look-at` takes it (the up vector is --up's).
+    const glm::dvec3 &e = r.camera.eye, &a = r.camera.look_at;
+    add("eye %.6g,%.6g,%.6g look-at %.6g,%.6g,%.6g", e.x, e.y, e.z, a.x, a.y, a.z);
     if (target > 0.0)
       add("frame %.0f ms (target %.0f ms)", 1e3 * seconds, 1e3 * target);
     else

@@ -3,13 +3,16 @@
 // was built without GLFW.
 #include <gtest/gtest.h>
 
+#include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "integration/cli_fixture.h"
@@ -222,10 +225,10 @@ TEST(View, HudKeyShowsAPanelOverTheFrame) {
   if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
   const HudPanel p = hud_panel_of("");
   EXPECT_TRUE(p.hidden_again);  // hidden again: the frame alone
-  // A snapshot's seven lines of 12-pixel text (the last the column frame's LOD error estimate)
+  // A snapshot's eight lines of 12-pixel text (the last the column frame's LOD error estimate)
   // and 4-pixel margins from the top-left corner (scale 1 in a window narrower than 640); the
   // rest of the frame untouched.
-  EXPECT_EQ(p.bottom, 7 * 12 + 2 * 4);
+  EXPECT_EQ(p.bottom, 8 * 12 + 2 * 4);
   EXPECT_GT(p.right, 100);
   EXPECT_GT(p.text, 500);
   EXPECT_GT(p.backdrop, p.text);
@@ -236,7 +239,7 @@ TEST(View, HudShowsTheGpuNodeCache) {
   if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
   const HudPanel p = hud_panel_of("--backend gl --gpu-cache 64M");
   EXPECT_TRUE(p.hidden_again);
-  EXPECT_EQ(p.bottom, 8 * 12 + 2 * 4);
+  EXPECT_EQ(p.bottom, 9 * 12 + 2 * 4);
 }
 
 // The HUD's text (script `hud FILE`) of a store's frames: the LOD quality asked and used, the
@@ -290,6 +293,79 @@ TEST(View, HudTextNamesTheCutAndItsError) {
   const auto e = cut_error(hud_after("", "0"));
   EXPECT_EQ(e[0], 0.0);
   EXPECT_EQ(e[2], 0.0);
+}
+
+// The camera keys and gestures through --script, read back from the HUD's camera line (`hud
+// FILE`): from --eye 0,0,12 --look-at 0,0,0 (right +x, up +y, distance 12, a key's step 5 % of
+// it), W/S dolly by a step, A/D, Q/E move eye and look-at together, R returns home, `dolly DY`
+// scales the distance by e^{2 DY}, `pan DX DY` moves both by the distance times (−DX right +
+// DY up); L toggles the log scale (the frame is then `render --log`'s) and P writes a
+// screenshot of the window (a PNG of its size) into the working directory.
+TEST(View, KeysAndGesturesMoveTheCamera) {
+  if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
+  TempDir dir;
+  const std::string snap = dir.file("p.hdf5"), store = dir.file("p.store");
+  ASSERT_NO_FATAL_FAILURE(make_store(snap, store));
+  struct Step {
+    std::string actions;
+    glm::dvec3 eye, at;
+  };
+  const double d = 12.0, step = 0.05 * d;
+  const Step steps[] = {
+      {"", {0, 0, 12}, {0, 0, 0}},
+      {"key w\n", {0, 0, 12 - step}, {0, 0, 0}},
+      {"key r\nkey s\n", {0, 0, 12 + step}, {0, 0, 0}},
+      {"key r\nkey a\n", {-step, 0, 12}, {-step, 0, 0}},
+      {"key r\nkey d\n", {step, 0, 12}, {step, 0, 0}},
+      {"key r\nkey q\n", {0, -step, 12}, {0, -step, 0}},
+      {"key r\nkey e\n", {0, step, 12}, {0, step, 0}},
+      {"key r\ndolly 0.1\n", {0, 0, 12 * std::exp(0.2)}, {0, 0, 0}},
+      {"key r\npan 0.1 0.05\n", {-0.1 * d, 0.05 * d, 12}, {-0.1 * d, 0.05 * d, 0}},
+      {"key r\n", {0, 0, 12}, {0, 0, 0}},
+  };
+  {
+    std::ofstream script(dir.file("script"));
+    for (std::size_t k = 0; k < std::size(steps); ++k)
+      script << steps[k].actions << "wait\nhud " << dir.file(std::to_string(k) + ".hud") << "\n";
+    script << "key 2\nkey l\nwait\ngrab " << dir.file("log.npy") << "\nkey p\nwait\n";
+  }
+  const std::string look = " --width 96 --height 96 --eye 0,0,12 --look-at 0,0,0 --fov 50 ";
+  const std::string cmd = "cd '" + dir.file("") + "' && xvfb-run -a -s '-screen 0 640x480x24' " +
+                          SPHSTREAM_BINARY " view '" + store + "'" + look + "--script '" +
+                          dir.file("script") + "' > '" + dir.file("log") + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  for (std::size_t k = 0; k < std::size(steps); ++k) {
+    std::ifstream in(dir.file(std::to_string(k) + ".hud"));
+    glm::dvec3 e(NAN), a(NAN);
+    for (std::string l; std::getline(in, l);)
+      std::sscanf(l.c_str(), "eye %lf,%lf,%lf look-at %lf,%lf,%lf", &e.x, &e.y, &e.z, &a.x, &a.y,
+                  &a.z);
+    // %.6g: six digits of 12.
+    EXPECT_LT(glm::length(e - steps[k].eye), 1e-4) << "step " << k << ": " << steps[k].actions;
+    EXPECT_LT(glm::length(a - steps[k].at), 1e-4) << "step " << k << ": " << steps[k].actions;
+  }
+  // L in dvr: the frame shown is `render --mode dvr --log`'s.
+  ASSERT_EQ(run_sphstream("render '" + store + "'" + look + "--mode dvr --log --raw '" +
+                          dir.file("r.npy") + "'")
+                .exit_code,
+            0);
+  const runtime::Image shown = runtime::read_npy(dir.file("log.npy"));
+  const std::vector<unsigned char> want = runtime::to_rgb8(runtime::read_npy(dir.file("r.npy")));
+  int worst = 0;
+  for (std::size_t i = 0; i < want.size(); ++i)
+    worst = std::max(worst, std::abs(int(std::lround(shown.pixels[i])) - int(want[i])));
+  EXPECT_LE(worst, 1);
+  // P: view-000.png, a PNG of the window's 96 × 96 (its IHDR's width and height, big-endian).
+  std::ifstream png(dir.file("view-000.png"), std::ios::binary);
+  unsigned char head[24] = {};
+  png.read(reinterpret_cast<char*>(head), sizeof head);
+  ASSERT_TRUE(png) << "no screenshot";
+  EXPECT_EQ(std::string(reinterpret_cast<char*>(head) + 1, 3), "PNG");
+  auto be32 = [&](int o) {
+    return int(head[o]) << 24 | int(head[o + 1]) << 16 | int(head[o + 2]) << 8 | int(head[o + 3]);
+  };
+  EXPECT_EQ(be32(16), 96);
+  EXPECT_EQ(be32(20), 96);
 }
 
 // The frame `view` shows at rest after a scripted Ctrl + left drag of (0.25, 0.1) (`range`),
