@@ -30,6 +30,14 @@ std::string cannot_open_windows() {
   return "";
 }
 
+// The largest difference in 8-bit levels between a grabbed frame and an RGB image.
+int worst_level(const runtime::Image& grab, const std::vector<unsigned char>& rgb) {
+  int worst = 0;
+  for (std::size_t i = 0; i < rgb.size(); ++i)
+    worst = std::max(worst, std::abs(int(std::lround(grab.pixels[i])) - int(rgb[i])));
+  return worst;
+}
+
 TEST(View, WindowShowsWhatRenderWrites) {
   if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
   TempDir dir;
@@ -83,12 +91,6 @@ TEST(View, ScriptedOrbitAndModeSwitch) {
                           dir.file("r.npy") + "'")
                 .exit_code,
             0);
-  auto worst_level = [](const runtime::Image& a, const std::vector<unsigned char>& b) {
-    int worst = 0;
-    for (std::size_t i = 0; i < b.size(); ++i)
-      worst = std::max(worst, std::abs(int(std::lround(a.pixels[i])) - int(b[i])));
-    return worst;
-  };
   const runtime::Image s0 = runtime::read_npy(dir.file("s0.npy"));
   const runtime::Image s1 = runtime::read_npy(dir.file("s1.npy"));
   std::vector<unsigned char> s0_bytes(s0.pixels.begin(), s0.pixels.end());
@@ -349,12 +351,9 @@ TEST(View, KeysAndGesturesMoveTheCamera) {
                           dir.file("r.npy") + "'")
                 .exit_code,
             0);
-  const runtime::Image shown = runtime::read_npy(dir.file("log.npy"));
-  const std::vector<unsigned char> want = runtime::to_rgb8(runtime::read_npy(dir.file("r.npy")));
-  int worst = 0;
-  for (std::size_t i = 0; i < want.size(); ++i)
-    worst = std::max(worst, std::abs(int(std::lround(shown.pixels[i])) - int(want[i])));
-  EXPECT_LE(worst, 1);
+  EXPECT_LE(worst_level(runtime::read_npy(dir.file("log.npy")),
+                        runtime::to_rgb8(runtime::read_npy(dir.file("r.npy")))),
+            1);
   // P: view-000.png, a PNG of the window's 96 × 96 (its IHDR's width and height, big-endian).
   std::ifstream png(dir.file("view-000.png"), std::ios::binary);
   unsigned char head[24] = {};
@@ -368,6 +367,52 @@ TEST(View, KeysAndGesturesMoveTheCamera) {
   EXPECT_EQ(be32(20), 96);
 }
 
+// Keys 1-4 switch the mode: with --iso given, 3 (iso), 4 (mixed) and 1 (column again) each show
+// the frame `render --mode` of it writes; without iso values, 3 leaves the mode as it is.
+TEST(View, ModeKeysShowWhatRenderWrites) {
+  if (const std::string why = cannot_open_windows(); !why.empty()) GTEST_SKIP() << why;
+  TempDir dir;
+  const std::string snap = dir.file("p.hdf5"), store = dir.file("p.store");
+  ASSERT_NO_FATAL_FAILURE(make_store(snap, store));
+  const std::string look =
+      " --width 80 --height 64 --eye 0,1,11 --look-at 0,0,0 --fov 50 --log --iso 0.05 ";
+  const char* modes[] = {"iso", "mixed", "column"};
+  std::ofstream(dir.file("script"))
+      << "wait\nkey 3\nwait\ngrab " << dir.file("iso.npy") << "\nkey 4\nwait\ngrab "
+      << dir.file("mixed.npy") << "\nkey 1\nwait\ngrab " << dir.file("column.npy") << "\n";
+  const std::string cmd = "xvfb-run -a -s '-screen 0 640x480x24' " SPHSTREAM_BINARY " view '" +
+                          store + "'" + look + "--script '" + dir.file("script") + "' > '" +
+                          dir.file("log") + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::vector<std::vector<unsigned char>> frames;
+  for (const char* m : modes) {
+    const std::string raw = dir.file(std::string(m) + "-render.npy");
+    ASSERT_EQ(
+        run_sphstream("render '" + store + "'" + look + "--mode " + m + " --raw '" + raw + "'")
+            .exit_code,
+        0);
+    const std::vector<unsigned char> want = runtime::to_rgb8(runtime::read_npy(raw));
+    EXPECT_LE(worst_level(runtime::read_npy(dir.file(std::string(m) + ".npy")), want), 1) << m;
+    frames.push_back(want);
+  }
+  EXPECT_NE(frames[0], frames[1]);  // three different frames: the keys did switch
+  EXPECT_NE(frames[1], frames[2]);
+  // Without --iso, key 3 keeps the column frame.
+  std::ofstream(dir.file("script2")) << "wait\nkey 3\nwait\ngrab " << dir.file("kept.npy") << "\n";
+  const std::string plain = " --width 80 --height 64 --eye 0,1,11 --look-at 0,0,0 --fov 50 ";
+  ASSERT_EQ(std::system(("xvfb-run -a -s '-screen 0 640x480x24' " SPHSTREAM_BINARY " view '" +
+                         store + "'" + plain + "--script '" + dir.file("script2") + "' > '" +
+                         dir.file("log2") + "' 2>&1")
+                            .c_str()),
+            0);
+  ASSERT_EQ(run_sphstream("render '" + store + "'" + plain + "--raw '" + dir.file("c.npy") + "'")
+                .exit_code,
+            0);
+  EXPECT_LE(worst_level(runtime::read_npy(dir.file("kept.npy")),
+                        runtime::to_rgb8(runtime::read_npy(dir.file("c.npy")))),
+            1);
+}
+
 // The frame `view` shows at rest after a scripted Ctrl + left drag of (0.25, 0.1) (`range`),
 // grabbed: RGB levels as floats.
 runtime::Image view_after_range_drag(const TempDir& dir, const std::string& snap,
@@ -379,14 +424,6 @@ runtime::Image view_after_range_drag(const TempDir& dir, const std::string& snap
                           dir.file("log") + "' 2>&1";
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   return runtime::read_npy(dir.file("g.npy"));
-}
-
-// The largest difference in 8-bit levels between a grabbed frame and an RGB image.
-int worst_level(const runtime::Image& grab, const std::vector<unsigned char>& rgb) {
-  int worst = 0;
-  for (std::size_t i = 0; i < rgb.size(); ++i)
-    worst = std::max(worst, std::abs(int(std::lround(grab.pixels[i])) - int(rgb[i])));
-  return worst;
 }
 
 // A Ctrl + left drag (script `range DX DY`) moves the transfer function's range: a quarter of its
